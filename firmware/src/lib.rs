@@ -1,0 +1,2 @@
+//! The helmsman device core (in progress).
+#![no_std]

@@ -1,0 +1,1 @@
+//! The helmsman host library (in progress).

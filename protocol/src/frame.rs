@@ -1,0 +1,316 @@
+//! Framing: `COBS(version | seq | postcard(message) | CRC-32) 0x00`.
+//!
+//! The raw frame, before COBS, is
+//!
+//! | bytes | what |
+//! |---|---|
+//! | 1 | protocol version ([`crate::PROTOCOL_VERSION`]) |
+//! | 2 | sequence number, little-endian `u16` |
+//! | n | postcard encoding of the message; its first byte is the *kind* (variant index) |
+//! | 4 | CRC-32/ISO-HDLC of all the bytes before it, little-endian |
+//!
+//! That is COBS-encoded and followed by a single `0x00` delimiter. A frame
+//! on the wire is at most [`MAX_FRAME_LEN`] bytes, delimiter included. Empty
+//! frames (`0x00 0x00`) are ignored, so a sender may start with a `0x00` to
+//! flush a receiver that saw line noise.
+
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use crate::segment::CRC32;
+use crate::PROTOCOL_VERSION;
+
+/// Most bytes of one frame on the wire, the `0x00` delimiter included.
+pub const MAX_FRAME_LEN: usize = 256;
+
+/// Most bytes of a raw frame (header + payload + CRC) before COBS.
+pub const MAX_RAW_LEN: usize = 252;
+
+/// Bytes of the header: version and sequence number.
+pub const HEADER_LEN: usize = 3;
+
+/// Bytes of the CRC trailer.
+pub const CRC_LEN: usize = 4;
+
+/// Most bytes of a postcard payload.
+pub const MAX_PAYLOAD_LEN: usize = MAX_RAW_LEN - HEADER_LEN - CRC_LEN;
+
+// A raw frame of MAX_RAW_LEN bytes must COBS-encode, with its delimiter,
+// into MAX_FRAME_LEN bytes.
+const _: () = assert!(cobs::max_encoding_length(MAX_RAW_LEN) < MAX_FRAME_LEN);
+
+/// A decoded frame: the sequence number and the message.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame<M> {
+    /// The frame's sequence number.
+    pub seq: u16,
+    /// The message.
+    pub message: M,
+}
+
+/// Why a frame could not be encoded or was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum FrameError {
+    /// More than [`MAX_FRAME_LEN`] bytes before a delimiter (received), or a
+    /// message too large for one frame (sent). The receiver drops
+    /// everything up to the next `0x00`.
+    Oversize,
+    /// The bytes between two delimiters are not valid COBS.
+    Cobs,
+    /// Too short to hold a header, a kind byte and a CRC.
+    TooShort,
+    /// The CRC does not match: the frame was damaged.
+    Crc,
+    /// The CRC is right but the frame is of another protocol version. The
+    /// header layout is the same in every version, so the sequence number
+    /// can still be answered.
+    VersionMismatch {
+        /// The version the frame carries.
+        version: u8,
+        /// The frame's sequence number.
+        seq: u16,
+    },
+    /// The CRC is right but the payload is not a message this side knows.
+    UnknownMessage {
+        /// The frame's sequence number.
+        seq: u16,
+    },
+    /// The payload decoded to a message with bytes left over.
+    TrailingBytes {
+        /// The frame's sequence number.
+        seq: u16,
+    },
+    /// The output buffer given to [`encode`] is too small.
+    BufferTooSmall,
+}
+
+impl FrameError {
+    /// The sequence number of an intact frame that was still refused, so the
+    /// receiver can answer it; `None` for a damaged frame.
+    pub fn seq(&self) -> Option<u16> {
+        match *self {
+            FrameError::VersionMismatch { seq, .. }
+            | FrameError::UnknownMessage { seq }
+            | FrameError::TrailingBytes { seq } => Some(seq),
+            _ => None,
+        }
+    }
+}
+
+/// Encodes `message` with sequence number `seq` into `out` (which should be
+/// [`MAX_FRAME_LEN`] bytes) and returns the number of bytes written,
+/// delimiter included.
+pub fn encode<M: Serialize>(seq: u16, message: &M, out: &mut [u8]) -> Result<usize, FrameError> {
+    encode_versioned(PROTOCOL_VERSION, seq, message, out)
+}
+
+/// Like [`encode`] with an explicit protocol version in the header; for
+/// tests of peers that speak another version.
+pub fn encode_versioned<M: Serialize>(
+    version: u8,
+    seq: u16,
+    message: &M,
+    out: &mut [u8],
+) -> Result<usize, FrameError> {
+    let mut raw = [0u8; MAX_RAW_LEN];
+    raw[0] = version;
+    raw[1..HEADER_LEN].copy_from_slice(&seq.to_le_bytes());
+    let payload_len = postcard::to_slice(message, &mut raw[HEADER_LEN..MAX_RAW_LEN - CRC_LEN])
+        .map_err(|_| FrameError::Oversize)?
+        .len();
+    let body_len = HEADER_LEN + payload_len;
+    let crc = CRC32.checksum(&raw[..body_len]);
+    raw[body_len..body_len + CRC_LEN].copy_from_slice(&crc.to_le_bytes());
+    encode_raw(&raw[..body_len + CRC_LEN], out)
+}
+
+/// COBS-encodes an already built raw frame and appends the delimiter.
+fn encode_raw(raw: &[u8], out: &mut [u8]) -> Result<usize, FrameError> {
+    let n = cobs::try_encode(raw, out).map_err(|_| FrameError::BufferTooSmall)?;
+    let slot = out.get_mut(n).ok_or(FrameError::BufferTooSmall)?;
+    *slot = 0;
+    Ok(n + 1)
+}
+
+/// Decodes one raw frame (the bytes between two delimiters, COBS-decoded).
+pub fn decode_raw<M: DeserializeOwned>(raw: &[u8]) -> Result<Frame<M>, FrameError> {
+    if raw.len() < HEADER_LEN + 1 + CRC_LEN {
+        return Err(FrameError::TooShort);
+    }
+    let (body, crc_bytes) = raw.split_at(raw.len() - CRC_LEN);
+    let sent = u32::from_le_bytes([crc_bytes[0], crc_bytes[1], crc_bytes[2], crc_bytes[3]]);
+    if CRC32.checksum(body) != sent {
+        return Err(FrameError::Crc);
+    }
+    let version = body[0];
+    let seq = u16::from_le_bytes([body[1], body[2]]);
+    if version != PROTOCOL_VERSION {
+        return Err(FrameError::VersionMismatch { version, seq });
+    }
+    match postcard::take_from_bytes::<M>(&body[HEADER_LEN..]) {
+        Ok((message, [])) => Ok(Frame { seq, message }),
+        Ok(_) => Err(FrameError::TrailingBytes { seq }),
+        Err(_) => Err(FrameError::UnknownMessage { seq }),
+    }
+}
+
+/// A byte-at-a-time frame decoder with a fixed buffer.
+///
+/// Bytes are collected up to the next `0x00`; only then is the frame
+/// COBS-decoded, CRC-checked and parsed, so a message is never returned from
+/// part of a frame. After any error, including an overflow, everything up to
+/// the next `0x00` is discarded and decoding starts afresh there.
+#[derive(Clone)]
+pub struct Decoder {
+    buf: [u8; MAX_FRAME_LEN],
+    len: usize,
+    overflowed: bool,
+}
+
+impl Decoder {
+    /// An empty decoder.
+    pub const fn new() -> Self {
+        Decoder {
+            buf: [0; MAX_FRAME_LEN],
+            len: 0,
+            overflowed: false,
+        }
+    }
+
+    /// Drops any partial frame; the next byte starts a new one.
+    pub fn reset(&mut self) {
+        self.len = 0;
+        self.overflowed = false;
+    }
+
+    /// Feeds one byte. Returns `Some` when a delimiter ends a non-empty frame:
+    /// the message, or why the frame was rejected.
+    pub fn push<M: DeserializeOwned>(&mut self, byte: u8) -> Option<Result<Frame<M>, FrameError>> {
+        if byte != 0 {
+            if self.overflowed {
+                return None;
+            }
+            match self.buf.get_mut(self.len) {
+                Some(slot) => {
+                    *slot = byte;
+                    self.len += 1;
+                }
+                None => self.overflowed = true,
+            }
+            return None;
+        }
+        let (len, overflowed) = (self.len, self.overflowed);
+        self.reset();
+        if overflowed {
+            return Some(Err(FrameError::Oversize));
+        }
+        if len == 0 {
+            return None;
+        }
+        let mut raw = [0u8; MAX_FRAME_LEN];
+        let result = match cobs::decode(&self.buf[..len], &mut raw) {
+            Ok(n) if n <= MAX_RAW_LEN => decode_raw(&raw[..n]),
+            Ok(_) => Err(FrameError::Oversize),
+            Err(_) => Err(FrameError::Cobs),
+        };
+        Some(result)
+    }
+}
+
+impl Default for Decoder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::HostMessage;
+
+    fn decode_all(bytes: &[u8]) -> ([Option<Result<Frame<HostMessage>, FrameError>>; 4], usize) {
+        let mut d = Decoder::new();
+        let mut out: [Option<Result<Frame<HostMessage>, FrameError>>; 4] = Default::default();
+        let mut n = 0;
+        for &b in bytes {
+            if let Some(r) = d.push(b) {
+                if n < out.len() {
+                    out[n] = Some(r);
+                }
+                n += 1;
+            }
+        }
+        (out, n)
+    }
+
+    #[test]
+    fn round_trip_and_empty_frames_ignored() {
+        let mut wire = [0u8; MAX_FRAME_LEN + 1];
+        wire[0] = 0;
+        let n = encode(513, &HostMessage::Heartbeat, &mut wire[1..]).unwrap();
+        let (out, count) = decode_all(&wire[..n + 1]);
+        assert_eq!(count, 1);
+        assert_eq!(
+            out[0],
+            Some(Ok(Frame {
+                seq: 513,
+                message: HostMessage::Heartbeat
+            }))
+        );
+    }
+
+    #[test]
+    fn overflow_discards_to_the_next_delimiter_then_recovers() {
+        let mut bytes = [0x55u8; MAX_FRAME_LEN + 40];
+        let mut frame = [0u8; MAX_FRAME_LEN];
+        let n = encode(9, &HostMessage::Ping, &mut frame).unwrap();
+        // A valid frame's tail inside the overflowing junk must not be accepted.
+        bytes[MAX_FRAME_LEN + 10..MAX_FRAME_LEN + 10 + n - 1].copy_from_slice(&frame[..n - 1]);
+        let junk_end = bytes.len() - 1;
+        bytes[junk_end] = 0;
+        let mut all = [0u8; MAX_FRAME_LEN * 2 + 40];
+        all[..bytes.len()].copy_from_slice(&bytes);
+        all[bytes.len()..bytes.len() + n].copy_from_slice(&frame[..n]);
+        let (out, count) = decode_all(&all[..bytes.len() + n]);
+        assert_eq!(count, 2);
+        assert_eq!(out[0], Some(Err(FrameError::Oversize)));
+        assert_eq!(
+            out[1],
+            Some(Ok(Frame {
+                seq: 9,
+                message: HostMessage::Ping
+            }))
+        );
+    }
+
+    #[test]
+    fn other_version_is_reported_with_its_seq() {
+        let mut wire = [0u8; MAX_FRAME_LEN];
+        let n = encode_versioned(2, 77, &HostMessage::Ping, &mut wire).unwrap();
+        let (out, _) = decode_all(&wire[..n]);
+        assert_eq!(
+            out[0],
+            Some(Err(FrameError::VersionMismatch {
+                version: 2,
+                seq: 77
+            }))
+        );
+    }
+
+    #[test]
+    fn trailing_bytes_are_rejected() {
+        // Build a raw frame whose payload has one byte too many.
+        let mut raw = [0u8; 16];
+        raw[0] = PROTOCOL_VERSION;
+        raw[1] = 5;
+        raw[3] = 1; // Ping
+        raw[4] = 0xAA; // junk after the message
+        let crc = CRC32.checksum(&raw[..5]);
+        raw[5..9].copy_from_slice(&crc.to_le_bytes());
+        assert_eq!(
+            decode_raw::<HostMessage>(&raw[..9]),
+            Err(FrameError::TrailingBytes { seq: 5 })
+        );
+    }
+}

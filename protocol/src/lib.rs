@@ -1,0 +1,51 @@
+//! The helmsman wire protocol, shared by the device firmware, the host and the
+//! simulator: message types, framing (header + postcard + CRC-32 + COBS), the
+//! per-axis field limits and the one limit check every side uses.
+//!
+//! `no_std`, no allocation, and no panic on any input: every decoder returns
+//! an error for what it cannot accept. The byte-level format is specified in
+//! `docs/protocol.md` at the repository root; the tests check every example
+//! there against this crate.
+//!
+//! ```
+//! use helmsman_protocol::{frame, HostMessage, MAX_FRAME_LEN};
+//!
+//! let mut wire = [0u8; MAX_FRAME_LEN];
+//! let n = frame::encode(7, &HostMessage::Ping, &mut wire).unwrap();
+//! let mut decoder = frame::Decoder::new();
+//! let mut got = None;
+//! for &b in &wire[..n] {
+//!     if let Some(r) = decoder.push::<HostMessage>(b) {
+//!         got = Some(r.unwrap());
+//!     }
+//! }
+//! let frame = got.unwrap();
+//! assert_eq!((frame.seq, frame.message), (7, HostMessage::Ping));
+//! ```
+#![no_std]
+#![forbid(unsafe_code)]
+
+pub mod axis;
+pub mod frame;
+pub mod limits;
+pub mod message;
+pub mod segment;
+pub mod waveform;
+
+pub use axis::Axis;
+pub use frame::{Frame, FrameError, MAX_FRAME_LEN};
+pub use message::{
+    DeviceMessage, Fault, FaultRecord, Field, HostMessage, Info, NackReason, Start, State, Status,
+    Telemetry,
+};
+pub use segment::Segment;
+pub use waveform::{Shape, Waveform};
+
+/// The version of the wire protocol, independent of the crate version.
+///
+/// It is the first byte of every frame and the argument of
+/// [`HostMessage::Hello`]. A peer that speaks another version is answered
+/// with [`NackReason::VersionMismatch`], never with a guess at its bytes.
+/// Bump it whenever an existing encoding changes; appending an enum variant
+/// at the end does not need a bump, reordering or removing one does.
+pub const PROTOCOL_VERSION: u8 = 1;
