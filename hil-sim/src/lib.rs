@@ -1,1 +1,12 @@
-//! The simulated helmsman rig (in progress).
+//! The simulated helmsman rig: the firmware core itself, a coil plant (R-L
+//! axes and field maps) and the bistable kirigami robot of the source study,
+//! behind a real pseudo-terminal, so that every test and every user can run
+//! without hardware.
+//!
+//! A scene builds only the models it needs: a coil-only scene has no robot,
+//! a centred robot uses the uniform field, crawling adds friction, swimming
+//! adds drag and paddles.
+
+pub mod cli;
+pub mod coil;
+pub mod robot;

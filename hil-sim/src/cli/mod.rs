@@ -1,0 +1,8 @@
+//! The `hil-sim` subcommands, one module each: its clap `Args` and `run`.
+
+pub mod coil;
+pub mod critical;
+pub mod energy;
+pub mod field;
+pub mod run;
+pub mod threshold;

@@ -1,0 +1,1 @@
+//! Coil rig: geometry, field models and the R-L plant of each axis.

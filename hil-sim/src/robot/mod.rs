@@ -1,0 +1,1 @@
+//! The bistable kirigami robot: unit energy and magnetics, body, locomotion.
