@@ -9,4 +9,7 @@
 
 pub mod cli;
 pub mod coil;
+pub mod integrate;
+pub mod plot;
 pub mod robot;
+pub mod scene;

@@ -1,0 +1,1 @@
+//! Time integrators for the robot models (not written yet).

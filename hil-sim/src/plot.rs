@@ -1,0 +1,1 @@
+//! Plots of trajectories and fields (not written yet).

@@ -1,0 +1,1 @@
+//! One kirigami unit: energy, magnetics and tilt-angle dynamics (not written yet).

@@ -1,0 +1,1 @@
+//! Scene files: which models a demonstration needs (not written yet).
