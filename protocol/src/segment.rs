@@ -68,7 +68,9 @@ impl ProgramChecksum {
         // A segment always fits the buffer (its largest encoding is
         // MAX_SEGMENT_ENCODED_LEN); an error here would be a bug in that bound,
         // and hashing an empty slice then makes the commit fail, not panic.
-        let bytes = postcard::to_slice(segment, &mut buf).map(|b| &*b).unwrap_or(&[]);
+        let bytes = postcard::to_slice(segment, &mut buf)
+            .map(|b| &*b)
+            .unwrap_or(&[]);
         self.digest.update(bytes);
     }
 
@@ -134,7 +136,13 @@ mod tests {
             Err(NackReason::InvalidValue { field, .. }) => field,
             other => panic!("{other:?}"),
         };
-        assert_eq!(field(Segment { duration_us: 0, ..ok }), Field::Duration);
+        assert_eq!(
+            field(Segment {
+                duration_us: 0,
+                ..ok
+            }),
+            Field::Duration
+        );
         assert_eq!(field(Segment { repeat: 0, ..ok }), Field::Repeat);
         assert_eq!(
             field(Segment {
