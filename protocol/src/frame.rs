@@ -229,9 +229,11 @@ mod tests {
     use super::*;
     use crate::HostMessage;
 
-    fn decode_all(bytes: &[u8]) -> ([Option<Result<Frame<HostMessage>, FrameError>>; 4], usize) {
+    type Decoded = Option<Result<Frame<HostMessage>, FrameError>>;
+
+    fn decode_all(bytes: &[u8]) -> ([Decoded; 4], usize) {
         let mut d = Decoder::new();
-        let mut out: [Option<Result<Frame<HostMessage>, FrameError>>; 4] = Default::default();
+        let mut out: [Decoded; 4] = Default::default();
         let mut n = 0;
         for &b in bytes {
             if let Some(r) = d.push(b) {
