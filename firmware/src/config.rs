@@ -1,0 +1,199 @@
+//! Static configuration of one device, and its identity.
+
+use helmsman_protocol::limits::FIELD_LIMIT_MT;
+
+/// Electrical, magnetic and thermal parameters of one coil pair.
+///
+/// The defaults are the reference rig of the physics brief (§1): a 10 cm
+/// radius pair giving 20 mT at 10 A, 33 mH, 2.4 ohm, on a 48 V driver. The
+/// thermal parameters are not in the brief; they are a plausible lumped
+/// model of such a pair (see [`CoilParams::REFERENCE`]) and are meant to be
+/// replaced by measured values for a real rig.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoilParams {
+    /// Field at the centre per ampere, mT/A (the calibration of this axis).
+    pub mt_per_a: f32,
+    /// Series resistance of the pair, ohm.
+    pub r_ohm: f32,
+    /// Series inductance of the pair, henry.
+    pub l_h: f32,
+    /// Largest voltage magnitude the driver can apply, volt.
+    pub v_max: f32,
+    /// Overcurrent trip: a measured |I| above this latches `Overcurrent`, A.
+    pub i_max: f32,
+    /// Thermal resistance coil-to-ambient, K/W.
+    pub thermal_r_k_per_w: f32,
+    /// Thermal time constant of the coil, s.
+    pub thermal_tau_s: f32,
+    /// Temperature rise above ambient that latches `OverTemperature`, K.
+    pub temp_rise_limit_k: f32,
+}
+
+impl CoilParams {
+    /// The reference pair. Thermal model: 0.25 K/W and 600 s, so 240 W
+    /// (10 A, the continuous rating) settles at the 60 K limit, and 15 A
+    /// reaches it after about six minutes.
+    pub const REFERENCE: CoilParams = CoilParams {
+        mt_per_a: 2.0,
+        r_ohm: 2.4,
+        l_h: 0.033,
+        v_max: 48.0,
+        i_max: 18.0,
+        thermal_r_k_per_w: 0.25,
+        thermal_tau_s: 600.0,
+        temp_rise_limit_k: 60.0,
+    };
+
+    /// The reference pair with the overcurrent trip at 120 % of the current
+    /// that gives `limit_mt`.
+    pub fn reference_for(limit_mt: f32) -> CoilParams {
+        let r = CoilParams::REFERENCE;
+        CoilParams {
+            i_max: 1.2 * limit_mt / r.mt_per_a,
+            ..r
+        }
+    }
+
+    /// Replaces every non-finite or non-positive value by the reference
+    /// value, so that no later division can be by zero.
+    pub fn sanitized(self) -> CoilParams {
+        let r = CoilParams::REFERENCE;
+        let pos = |v: f32, d: f32| if v.is_finite() && v > 0.0 { v } else { d };
+        CoilParams {
+            mt_per_a: pos(self.mt_per_a, r.mt_per_a),
+            r_ohm: pos(self.r_ohm, r.r_ohm),
+            l_h: pos(self.l_h, r.l_h),
+            v_max: pos(self.v_max, r.v_max),
+            i_max: pos(self.i_max, r.i_max),
+            thermal_r_k_per_w: pos(self.thermal_r_k_per_w, r.thermal_r_k_per_w),
+            thermal_tau_s: pos(self.thermal_tau_s, r.thermal_tau_s),
+            temp_rise_limit_k: pos(self.temp_rise_limit_k, r.temp_rise_limit_k),
+        }
+    }
+}
+
+/// Default slew limit on every axis, mT/s.
+///
+/// Conservative: the reference pair at the x axis's full 30 mT (15 A) has
+/// 12 V of the 48 V left above `R I`, enough for about 730 mT/s; 500 mT/s
+/// keeps the current loop out of voltage saturation on every axis at every
+/// field, so the field follows its setpoint. A 20 mT square-wave edge then
+/// takes 40 ms, well inside a 2 Hz crawling half-period.
+pub const DEFAULT_SLEW_MT_PER_S: f32 = 500.0;
+
+/// Static configuration of one device.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Config {
+    /// Control ticks per second (default 10 000).
+    pub tick_hz: u32,
+    /// Peak field per axis, mT; never above `protocol::limits::FIELD_LIMIT_MT`
+    /// (a higher value is lowered to it).
+    pub limits_mt: [f32; 3],
+    /// Slew limit per axis, mT/s (default [`DEFAULT_SLEW_MT_PER_S`]).
+    pub slew_mt_per_s: [f32; 3],
+    /// Optional limit on |B| over the three axes, mT.
+    pub magnitude_limit_mt: Option<f32>,
+    /// Link watchdog timeout, ms (default 500).
+    pub watchdog_ms: u32,
+    /// Coil parameters per axis.
+    pub coils: [CoilParams; 3],
+    /// Target 10-90 % rise time of the current loop, s (default 5 ms, a
+    /// third of the reference coil's L/R of 14 ms).
+    pub current_rise_time_s: f32,
+    /// Whether coil currents are measured. Without sensing the current loop
+    /// runs on feed-forward alone and the tracking check is off.
+    pub current_sense: bool,
+    /// A |measured - setpoint| current error above this, A ...
+    pub tracking_error_a: f32,
+    /// ... held for longer than this, ms, latches `TrackingError`.
+    pub tracking_time_ms: u32,
+}
+
+impl Default for Config {
+    /// The reference rig of the physics brief §1 at 10 kHz.
+    fn default() -> Self {
+        Config {
+            tick_hz: 10_000,
+            limits_mt: FIELD_LIMIT_MT,
+            slew_mt_per_s: [DEFAULT_SLEW_MT_PER_S; 3],
+            magnitude_limit_mt: None,
+            watchdog_ms: 500,
+            coils: [
+                CoilParams::reference_for(FIELD_LIMIT_MT[0]),
+                CoilParams::reference_for(FIELD_LIMIT_MT[1]),
+                CoilParams::reference_for(FIELD_LIMIT_MT[2]),
+            ],
+            current_rise_time_s: 0.005,
+            current_sense: true,
+            tracking_error_a: 1.0,
+            tracking_time_ms: 50,
+        }
+    }
+}
+
+impl Config {
+    /// This configuration made safe to run: limits lowered to the rig's hard
+    /// limits (and a non-finite or negative limit to zero), non-positive or
+    /// non-finite rates and times replaced by their defaults, a zero tick
+    /// rate raised to 1 Hz. The device always runs a sanitized copy.
+    pub fn sanitized(self) -> Config {
+        let d = Config::default();
+        let pos = |v: f32, dflt: f32| if v.is_finite() && v > 0.0 { v } else { dflt };
+        let mut c = self;
+        c.tick_hz = c.tick_hz.max(1);
+        for i in 0..3 {
+            let hard = FIELD_LIMIT_MT[i];
+            let l = c.limits_mt[i];
+            c.limits_mt[i] = if l.is_finite() && l > 0.0 {
+                l.min(hard)
+            } else {
+                0.0
+            };
+            c.slew_mt_per_s[i] = pos(c.slew_mt_per_s[i], d.slew_mt_per_s[i]);
+            c.coils[i] = c.coils[i].sanitized();
+        }
+        c.magnitude_limit_mt = match c.magnitude_limit_mt {
+            Some(m) if m.is_finite() => Some(m.max(0.0)),
+            Some(_) => Some(0.0),
+            None => None,
+        };
+        c.current_rise_time_s = pos(c.current_rise_time_s, d.current_rise_time_s);
+        c.tracking_error_a = pos(c.tracking_error_a, d.tracking_error_a);
+        c
+    }
+
+    /// Control period, s.
+    pub fn dt(&self) -> f32 {
+        1.0 / self.tick_hz.max(1) as f32
+    }
+
+    /// `ms` milliseconds in ticks, rounded up (at least one tick for a
+    /// non-zero time).
+    pub fn ms_to_ticks(&self, ms: u32) -> u64 {
+        (ms as u64 * self.tick_hz as u64).div_ceil(1000)
+    }
+
+    /// Longest time, in ticks, the slew limiter needs to bring every axis
+    /// from its limit to zero: the bound on a controlled ramp-down.
+    pub fn ramp_down_ticks(&self) -> u64 {
+        let mut worst = 0f32;
+        for i in 0..3 {
+            let t = self.limits_mt[i] / self.slew_mt_per_s[i];
+            if t > worst {
+                worst = t;
+            }
+        }
+        libm::ceilf(worst * self.tick_hz as f32) as u64
+    }
+}
+
+/// What the device tells the host about itself in `Info`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Identity {
+    /// Firmware name, e.g. `helmsman-qemu` (at most 24 bytes are sent).
+    pub firmware: &'static str,
+    /// Firmware version, semver (at most 16 bytes are sent).
+    pub version: &'static str,
+    /// Capability bits, `helmsman_protocol::Info::CAP_*`.
+    pub capabilities: u32,
+}

@@ -1,0 +1,346 @@
+//! Device-side limits: the checks a request must pass, and the limiter that
+//! every setpoint goes through on every tick.
+//!
+//! A request is checked whole before anything changes ([`check_axes`],
+//! [`check_segment`]); the runtime [`Limiter`] then enforces the same limits
+//! again on the actual setpoints (clamping is defence in depth: a checked
+//! request never needs it) and shapes every step, including square-wave
+//! edges and transitions between segments, to the slew limit.
+
+use helmsman_protocol::{Axis, NackReason, Segment, Waveform};
+
+use crate::config::Config;
+
+/// Checks three waveforms against the device's limits: per axis the
+/// protocol's value checks and the peak against `config.limits_mt`
+/// ([`Waveform::check_against`]), then the slope against the slew limit,
+/// then the bound on |B| (the root sum of the axes' peaks) against the
+/// magnitude limit. The first refusal wins.
+pub fn check_axes(config: &Config, axes: &[Waveform; 3]) -> Result<(), NackReason> {
+    for axis in Axis::ALL {
+        let i = axis.index();
+        let w = &axes[i];
+        w.check_against(axis, config.limits_mt[i])?;
+        if let Some(slope) = w.max_slope_mt_per_s() {
+            let limit = config.slew_mt_per_s[i];
+            if slope > limit {
+                return Err(NackReason::SlewExceeded {
+                    axis,
+                    requested_mt_per_s: slope,
+                    limit_mt_per_s: limit,
+                });
+            }
+        }
+    }
+    if let Some(limit) = config.magnitude_limit_mt {
+        let p = [axes[0].peak_mt(), axes[1].peak_mt(), axes[2].peak_mt()];
+        let bound = libm::sqrtf(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+        if bound > limit {
+            return Err(NackReason::MagnitudeExceeded {
+                requested_mt: bound,
+                limit_mt: limit,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Checks a program segment: the protocol's [`Segment::check`] (duration,
+/// repeat count, hard limits), then [`check_axes`] with the device's limits.
+pub fn check_segment(config: &Config, segment: &Segment) -> Result<(), NackReason> {
+    segment.check()?;
+    check_axes(config, &segment.axes)
+}
+
+/// The runtime limiter: holds the field setpoint and moves it toward each
+/// tick's target no faster than the slew limit, inside the peak and
+/// magnitude limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limiter {
+    setpoint: [f32; 3],
+    limits: [f32; 3],
+    step: [f32; 3],
+    magnitude: Option<f32>,
+}
+
+impl Limiter {
+    /// A limiter at zero for `config` (which should be sanitized).
+    pub fn new(config: &Config) -> Limiter {
+        let dt = config.dt();
+        Limiter {
+            setpoint: [0.0; 3],
+            limits: config.limits_mt,
+            step: [
+                config.slew_mt_per_s[0] * dt,
+                config.slew_mt_per_s[1] * dt,
+                config.slew_mt_per_s[2] * dt,
+            ],
+            magnitude: config.magnitude_limit_mt,
+        }
+    }
+
+    /// The current setpoint, mT.
+    pub fn setpoint(&self) -> [f32; 3] {
+        self.setpoint
+    }
+
+    /// Whether every axis is at exactly zero.
+    pub fn is_zero(&self) -> bool {
+        self.setpoint == [0.0; 3]
+    }
+
+    /// Sets zero at once, without slewing: for emergency stop and faults.
+    pub fn zero(&mut self) {
+        self.setpoint = [0.0; 3];
+    }
+
+    /// Moves the setpoint one tick toward `target` and returns it.
+    ///
+    /// The target is first clamped to the peak limits and scaled into the
+    /// magnitude limit (a non-finite target counts as zero). Each axis then
+    /// moves by at most its slew step. If the moved point would leave the
+    /// magnitude limit (axes moving at different rates can bulge outward),
+    /// only the axes whose magnitude shrinks move this tick; since the
+    /// setpoint starts inside the limit, it never leaves it.
+    pub fn step(&mut self, target: [f32; 3]) -> [f32; 3] {
+        let mut t = [0f32; 3];
+        for i in 0..3 {
+            let v = if target[i].is_finite() {
+                target[i]
+            } else {
+                0.0
+            };
+            t[i] = v.clamp(-self.limits[i], self.limits[i]);
+        }
+        if let Some(m) = self.magnitude {
+            let norm = libm::sqrtf(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+            if norm > m && norm > 0.0 {
+                let k = m / norm;
+                for v in t.iter_mut() {
+                    *v *= k;
+                }
+            }
+        }
+        let mut next = self.setpoint;
+        for i in 0..3 {
+            let d = (t[i] - self.setpoint[i]).clamp(-self.step[i], self.step[i]);
+            // Land exactly on the target when within one step, so a ramp
+            // down ends at exactly zero.
+            next[i] = if (t[i] - self.setpoint[i]).abs() <= self.step[i] {
+                t[i]
+            } else {
+                self.setpoint[i] + d
+            };
+        }
+        if let Some(m) = self.magnitude {
+            let norm2 = next[0] * next[0] + next[1] * next[1] + next[2] * next[2];
+            if norm2 > m * m {
+                for i in 0..3 {
+                    if next[i].abs() > self.setpoint[i].abs() {
+                        next[i] = self.setpoint[i];
+                    }
+                }
+            }
+        }
+        self.setpoint = next;
+        next
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use helmsman_protocol::{Field, Shape};
+
+    fn config() -> Config {
+        Config::default()
+    }
+
+    #[test]
+    fn peak_limits_are_the_rigs_and_refusals_are_typed() {
+        let c = config();
+        assert!(check_axes(
+            &c,
+            &[
+                Waveform::constant(30.0),
+                Waveform::constant(25.0),
+                Waveform::constant(-15.0)
+            ]
+        )
+        .is_ok());
+        assert_eq!(
+            check_axes(
+                &c,
+                &[Waveform::ZERO, Waveform::constant(25.5), Waveform::ZERO]
+            ),
+            Err(NackReason::LimitExceeded {
+                axis: Axis::Y,
+                requested_mt: 25.5,
+                limit_mt: 25.0
+            })
+        );
+        // A configured limit below the rig's is the one enforced.
+        let lower = Config {
+            limits_mt: [10.0, 25.0, 15.0],
+            ..c
+        };
+        assert!(matches!(
+            check_axes(
+                &lower,
+                &[Waveform::constant(12.0), Waveform::ZERO, Waveform::ZERO]
+            ),
+            Err(NackReason::LimitExceeded {
+                axis: Axis::X,
+                limit_mt: 10.0,
+                ..
+            })
+        ));
+        // A configured limit above the rig's is lowered by sanitizing.
+        let higher = Config {
+            limits_mt: [50.0, 25.0, 15.0],
+            ..c
+        }
+        .sanitized();
+        assert_eq!(higher.limits_mt[0], 30.0);
+    }
+
+    #[test]
+    fn slopes_above_the_slew_limit_are_refused() {
+        let c = config();
+        // 10 mT at 10 Hz: 628 mT/s > 500.
+        let r = check_axes(
+            &c,
+            &[
+                Waveform::sine(10.0, 10.0, 0.0),
+                Waveform::ZERO,
+                Waveform::ZERO,
+            ],
+        );
+        assert!(
+            matches!(r, Err(NackReason::SlewExceeded { axis: Axis::X, limit_mt_per_s, .. }) if limit_mt_per_s == 500.0)
+        );
+        // A ramp of 30 mT in 0.75 s is 40 mT/s.
+        assert!(check_axes(
+            &c,
+            &[
+                Waveform::ZERO,
+                Waveform::ZERO,
+                Waveform::ramp(0.0, 15.0, 0.75)
+            ]
+        )
+        .is_ok());
+        // Square waves are shaped, not refused.
+        assert!(check_axes(
+            &c,
+            &[
+                Waveform::square(20.0, 100.0, 0.0),
+                Waveform::ZERO,
+                Waveform::ZERO
+            ]
+        )
+        .is_ok());
+    }
+
+    #[test]
+    fn magnitude_limit_is_optional_and_checked_last() {
+        let axes = [
+            Waveform::constant(20.0),
+            Waveform::constant(20.0),
+            Waveform::ZERO,
+        ];
+        assert!(check_axes(&config(), &axes).is_ok());
+        let c = Config {
+            magnitude_limit_mt: Some(25.0),
+            ..config()
+        };
+        assert!(
+            matches!(check_axes(&c, &axes), Err(NackReason::MagnitudeExceeded { limit_mt, .. }) if limit_mt == 25.0)
+        );
+    }
+
+    #[test]
+    fn bad_values_are_refused_before_limits() {
+        let mut w = Waveform::square(1.0, 2.0, 0.0);
+        w.shape = Shape::Square { duty: 0.0 };
+        assert_eq!(
+            check_axes(&config(), &[Waveform::ZERO, Waveform::ZERO, w]),
+            Err(NackReason::InvalidValue {
+                field: Field::Duty,
+                axis: Some(Axis::Z)
+            })
+        );
+        let s = Segment {
+            duration_us: 0,
+            repeat: 1,
+            axes: [Waveform::ZERO; 3],
+        };
+        assert!(matches!(
+            check_segment(&config(), &s),
+            Err(NackReason::InvalidValue {
+                field: Field::Duration,
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn steps_never_exceed_the_slew_limit() {
+        let c = config();
+        let mut l = Limiter::new(&c);
+        let max_step = 500.0 / 10_000.0;
+        let targets = [
+            [30.0, -25.0, 15.0],
+            [-30.0, 25.0, -15.0],
+            [0.0; 3],
+            [f32::NAN, 1e9, -1e9],
+        ];
+        let mut prev = l.setpoint();
+        for t in targets {
+            for _ in 0..2_000 {
+                let s = l.step(t);
+                for i in 0..3 {
+                    assert!((s[i] - prev[i]).abs() <= max_step * 1.0001);
+                    assert!(s[i].abs() <= c.limits_mt[i]);
+                }
+                prev = s;
+            }
+        }
+        // The last target was clamped: NaN to 0, huge values to the limits.
+        assert_eq!(l.setpoint(), [0.0, 25.0, -15.0]);
+    }
+
+    #[test]
+    fn reaches_the_target_exactly() {
+        let mut l = Limiter::new(&config());
+        for _ in 0..1000 {
+            l.step([1.234, 0.0, 0.0]);
+        }
+        assert_eq!(l.setpoint(), [1.234, 0.0, 0.0]);
+        for _ in 0..1000 {
+            l.step([0.0; 3]);
+        }
+        assert!(l.is_zero());
+    }
+
+    #[test]
+    fn magnitude_is_never_exceeded_on_the_way() {
+        let c = Config {
+            magnitude_limit_mt: Some(20.0),
+            slew_mt_per_s: [100.0, 500.0, 500.0],
+            ..config()
+        };
+        let mut l = Limiter::new(&c);
+        for t in [
+            [20.0, 0.0, 0.0],
+            [0.0, 20.0, 0.0],
+            [0.0, 0.0, 15.0],
+            [30.0, 25.0, 15.0],
+        ] {
+            for _ in 0..5_000 {
+                let s = l.step(t);
+                let n = libm::sqrtf(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+                assert!(n <= 20.0 * 1.000_01, "{s:?}");
+            }
+        }
+    }
+}

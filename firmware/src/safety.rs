@@ -1,0 +1,253 @@
+//! The safety supervisor's parts: the link watchdog, the per-axis I²R
+//! thermal estimate, and the overcurrent and tracking checks.
+//!
+//! The device latches the first fault any of them reports (see
+//! [`crate::Device`]); a latched fault zeroes the output at once, except
+//! link loss, which ramps the field down under the slew limit (the host is
+//! gone, not the hardware, and a controlled ramp is gentler on the robot and
+//! the driver).
+
+use helmsman_protocol::{Axis, Fault};
+
+use crate::config::{CoilParams, Config};
+
+/// The link watchdog: expires when no host frame arrived for the timeout.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Watchdog {
+    last_fed: u64,
+    timeout_ticks: u64,
+}
+
+impl Watchdog {
+    /// A watchdog of `timeout_ticks`, fed at tick zero.
+    pub fn new(timeout_ticks: u64) -> Watchdog {
+        Watchdog {
+            last_fed: 0,
+            timeout_ticks: timeout_ticks.max(1),
+        }
+    }
+
+    /// Host traffic arrived at `now`.
+    pub fn feed(&mut self, now: u64) {
+        self.last_fed = self.last_fed.max(now);
+    }
+
+    /// Whether more than the timeout has passed since the last feed.
+    pub fn expired(&self, now: u64) -> bool {
+        now.saturating_sub(self.last_fed) > self.timeout_ticks
+    }
+}
+
+/// First-order thermal model of one coil: `tau dT/dt = I² R Rth - T`,
+/// T the rise above ambient. Exact for a current held over each tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Thermal {
+    rise_k: f32,
+    /// `1 - exp(-dt / tau)`.
+    alpha: f32,
+    r_ohm: f32,
+    r_th: f32,
+    limit_k: f32,
+}
+
+impl Thermal {
+    /// A coil at ambient temperature.
+    pub fn new(coil: &CoilParams, dt: f32) -> Thermal {
+        Thermal {
+            rise_k: 0.0,
+            alpha: -libm::expm1f(-dt / coil.thermal_tau_s),
+            r_ohm: coil.r_ohm,
+            r_th: coil.thermal_r_k_per_w,
+            limit_k: coil.temp_rise_limit_k,
+        }
+    }
+
+    /// One tick at current `i` A; returns whether the limit is exceeded.
+    pub fn update(&mut self, i: f32) -> bool {
+        let steady = i * i * self.r_ohm * self.r_th;
+        if steady.is_finite() {
+            self.rise_k += (steady - self.rise_k) * self.alpha;
+        }
+        self.rise_k > self.limit_k
+    }
+
+    /// The estimated rise above ambient, K.
+    pub fn rise_k(&self) -> f32 {
+        self.rise_k
+    }
+}
+
+/// Per-axis overcurrent, thermal and tracking checks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Supervisor {
+    thermal: [Thermal; 3],
+    i_max: [f32; 3],
+    tracking_error_a: f32,
+    tracking_ticks: u64,
+    off_track: [u64; 3],
+}
+
+impl Supervisor {
+    /// A supervisor for `config` (which should be sanitized).
+    pub fn new(config: &Config) -> Supervisor {
+        let dt = config.dt();
+        let c = &config.coils;
+        Supervisor {
+            thermal: [
+                Thermal::new(&c[0], dt),
+                Thermal::new(&c[1], dt),
+                Thermal::new(&c[2], dt),
+            ],
+            i_max: [c[0].i_max, c[1].i_max, c[2].i_max],
+            tracking_error_a: config.tracking_error_a,
+            tracking_ticks: config.ms_to_ticks(config.tracking_time_ms),
+            off_track: [0; 3],
+        }
+    }
+
+    /// Estimated temperature rise per axis, K.
+    pub fn temperature_rise_k(&self) -> [f32; 3] {
+        [
+            self.thermal[0].rise_k(),
+            self.thermal[1].rise_k(),
+            self.thermal[2].rise_k(),
+        ]
+    }
+
+    /// Checks one tick. `current_a` is the coil current (measured, or the
+    /// setpoint without sensing), `tracking` whether the current is expected
+    /// to follow `current_ref_a` (sensing on and the loop driving).
+    ///
+    /// Returns the first fault found, axis by axis: a non-finite
+    /// measurement counts as a tracking error (the sensor is not to be
+    /// believed), then overcurrent, over-temperature, tracking error.
+    pub fn check(
+        &mut self,
+        current_a: [f32; 3],
+        current_ref_a: [f32; 3],
+        tracking: bool,
+    ) -> Option<Fault> {
+        let mut found = None;
+        for axis in Axis::ALL {
+            let i = axis.index();
+            let measured = current_a[i];
+            let hot = self.thermal[i].update(if measured.is_finite() { measured } else { 0.0 });
+            let fault = if !measured.is_finite() {
+                Some(Fault::TrackingError { axis })
+            } else if measured.abs() > self.i_max[i] {
+                Some(Fault::Overcurrent { axis })
+            } else if hot {
+                Some(Fault::OverTemperature { axis })
+            } else if tracking && (current_ref_a[i] - measured).abs() > self.tracking_error_a {
+                self.off_track[i] = self.off_track[i].saturating_add(1);
+                if self.off_track[i] > self.tracking_ticks {
+                    Some(Fault::TrackingError { axis })
+                } else {
+                    None
+                }
+            } else {
+                self.off_track[i] = 0;
+                None
+            };
+            if found.is_none() {
+                found = fault;
+            }
+        }
+        found
+    }
+
+    /// Forgets the tracking history (after a fault is cleared).
+    pub fn reset_tracking(&mut self) {
+        self.off_track = [0; 3];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn watchdog_expires_after_its_timeout_only() {
+        let mut w = Watchdog::new(5_000);
+        w.feed(100);
+        assert!(!w.expired(5_100));
+        assert!(w.expired(5_101));
+        // An older tick never rewinds it.
+        w.feed(50);
+        assert!(!w.expired(5_100));
+    }
+
+    #[test]
+    fn thermal_estimate_settles_at_i2r_rth() {
+        let coil = CoilParams {
+            thermal_tau_s: 1.0,
+            ..CoilParams::REFERENCE
+        };
+        let mut t = Thermal::new(&coil, 1e-3);
+        // 5 A: 60 W, 15 K at 0.25 K/W.
+        for _ in 0..10_000 {
+            assert!(!t.update(5.0));
+        }
+        assert!((t.rise_k() - 15.0).abs() < 0.01);
+        // One time constant: 63 % of the way.
+        let mut t = Thermal::new(&coil, 1e-3);
+        for _ in 0..1_000 {
+            t.update(5.0);
+        }
+        assert!((t.rise_k() - 15.0 * (1.0 - (-1.0f32).exp())).abs() < 0.01);
+    }
+
+    #[test]
+    fn each_fault_is_reported_on_its_axis() {
+        let c = Config::default();
+        let mut s = Supervisor::new(&c);
+        assert_eq!(s.check([0.0; 3], [0.0; 3], true), None);
+        assert_eq!(
+            s.check([0.0, 16.0, 0.0], [0.0, 12.0, 0.0], true),
+            Some(Fault::Overcurrent { axis: Axis::Y })
+        );
+        assert_eq!(
+            s.check([0.0, 0.0, f32::NAN], [0.0; 3], true),
+            Some(Fault::TrackingError { axis: Axis::Z })
+        );
+        // Off track for the allowed 50 ms (500 ticks) is tolerated, not longer.
+        let mut s = Supervisor::new(&c);
+        for _ in 0..500 {
+            assert_eq!(s.check([0.0; 3], [5.0, 0.0, 0.0], true), None);
+        }
+        assert_eq!(
+            s.check([0.0; 3], [5.0, 0.0, 0.0], true),
+            Some(Fault::TrackingError { axis: Axis::X })
+        );
+        // Not tracking (sensing off or the loop idle): no tracking fault.
+        let mut s = Supervisor::new(&c);
+        for _ in 0..1_000 {
+            assert_eq!(s.check([0.0; 3], [5.0, 0.0, 0.0], false), None);
+        }
+    }
+
+    #[test]
+    fn over_temperature_latches_when_the_estimate_passes_the_limit() {
+        let coil = CoilParams {
+            thermal_tau_s: 0.1,
+            ..CoilParams::reference_for(30.0)
+        };
+        let c = Config {
+            coils: [coil; 3],
+            ..Config::default()
+        };
+        let mut s = Supervisor::new(&c);
+        // 17 A: 694 W, 173 K steady; the 60 K limit is passed within 0.1 s.
+        let mut fault = None;
+        for n in 0..2_000 {
+            if let Some(f) = s.check([17.0, 0.0, 0.0], [17.0, 0.0, 0.0], true) {
+                fault = Some((n, f));
+                break;
+            }
+        }
+        let (n, f) = fault.expect("no fault");
+        assert_eq!(f, Fault::OverTemperature { axis: Axis::X });
+        // t = -tau ln(1 - 60/173.4) = 42.5 ms.
+        assert!((420..=430).contains(&n), "{n}");
+    }
+}
