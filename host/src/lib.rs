@@ -1,1 +1,4 @@
-//! The helmsman host library (in progress).
+#![doc = include_str!("../README.md")]
+
+pub mod explain;
+pub mod gait;

@@ -1,0 +1,473 @@
+//! From the TOML text to checked protocol segments.
+
+use std::ops::Range;
+
+use helmsman_protocol::limits::MAX_REPEAT;
+use helmsman_protocol::{Axis, Field, NackReason, Segment, Shape, Waveform};
+use toml::Spanned;
+
+use super::error::{Diagnostic, GaitError, Location};
+use super::schema::{AxisSpec, AxisTable, Script, Step};
+use super::units::{self, Kind};
+use super::{frame, Program, SegmentSource, MAX_SEGMENTS};
+use crate::explain;
+
+/// The state of one compilation: the text, for locating spans, and the
+/// problems found so far.
+struct Ctx<'a> {
+    text: &'a str,
+    origin: &'a str,
+    errors: Vec<Diagnostic>,
+}
+
+impl Ctx<'_> {
+    fn error(&mut self, span: Range<usize>, message: impl Into<String>) {
+        self.errors
+            .push(Diagnostic::at(self.origin, self.text, span, message));
+    }
+
+    fn quantity(&mut self, value: &Spanned<String>, kind: Kind) -> Option<f64> {
+        match units::parse(value.get_ref(), kind) {
+            Ok(v) => Some(v),
+            Err(e) => {
+                self.error(value.span(), e);
+                None
+            }
+        }
+    }
+}
+
+/// A compiled segment before blocks are expanded.
+#[derive(Clone)]
+struct Compiled {
+    segment: Segment,
+    source: SegmentSource,
+}
+
+pub fn compile(text: &str, origin: &str) -> Result<Program, GaitError> {
+    let mut ctx = Ctx {
+        text,
+        origin,
+        errors: Vec::new(),
+    };
+    let script: Script = match toml::from_str(text) {
+        Ok(s) => s,
+        Err(e) => {
+            let span = e.span().unwrap_or(0..0);
+            ctx.error(span, e.message().trim().to_owned());
+            return Err(GaitError {
+                diagnostics: ctx.errors,
+            });
+        }
+    };
+
+    let mut heading = match &script.heading {
+        Some(h) => ctx.quantity(h, Kind::Angle).unwrap_or(0.0),
+        None => 0.0,
+    };
+    let mut out: Vec<Compiled> = Vec::new();
+    if script.step.is_empty() {
+        ctx.error(
+            0..0,
+            "the script has no steps; add at least one [[step]] with a duration",
+        );
+    }
+    for step in &script.step {
+        let span = step.span();
+        let step = step.get_ref();
+        if let Some(h) = &step.heading {
+            if let Some(v) = ctx.quantity(h, Kind::Angle) {
+                heading = v;
+            }
+        }
+        let repeat = repeat_of(&mut ctx, step, span.clone());
+        match &step.block {
+            Some(name) => {
+                for (key, present) in [
+                    ("duration", step.duration.is_some()),
+                    ("frame", step.frame.is_some()),
+                    ("x", step.x.is_some()),
+                    ("y", step.y.is_some()),
+                    ("z", step.z.is_some()),
+                    ("label", step.label.is_some()),
+                ] {
+                    if present {
+                        ctx.error(
+                            span.clone(),
+                            format!("a step that plays a block cannot have its own `{key}`; put it in the block's segments"),
+                        );
+                    }
+                }
+                let Some(block) = script.blocks.get(name.get_ref()) else {
+                    let known: Vec<&str> = script.blocks.keys().map(String::as_str).collect();
+                    ctx.error(
+                        name.span(),
+                        format!(
+                            "no block named \"{}\" (blocks defined: {})",
+                            name.get_ref(),
+                            if known.is_empty() {
+                                "none".to_owned()
+                            } else {
+                                known.join(", ")
+                            }
+                        ),
+                    );
+                    continue;
+                };
+                let mut body = Vec::new();
+                for seg in &block.segment {
+                    let seg_span = seg.span();
+                    let seg = seg.get_ref();
+                    if seg.block.is_some() || seg.heading.is_some() {
+                        ctx.error(
+                            seg_span.clone(),
+                            "a block's segment cannot play another block or set the heading; do that in the program's steps",
+                        );
+                        continue;
+                    }
+                    let seg_repeat = repeat_of(&mut ctx, seg, seg_span.clone());
+                    let label = seg.label.clone().or_else(|| Some(name.get_ref().clone()));
+                    if let Some(c) = segment(&mut ctx, seg, seg_span, heading, seg_repeat.value, label) {
+                        body.push(c);
+                    }
+                }
+                if body.len() == 1 {
+                    // A one-segment block repeats on the device: one entry.
+                    let mut c = body.pop().expect("one segment");
+                    let total = c.segment.repeat as u64 * repeat.value as u64;
+                    match u16::try_from(total) {
+                        Ok(r) if r <= MAX_REPEAT => {
+                            c.segment.repeat = r;
+                            out.push(c);
+                        }
+                        _ => ctx.error(
+                            repeat.span,
+                            format!("this repeat plays the block's segment {total} times, more than the device accepts"),
+                        ),
+                    }
+                } else if out.len() + body.len() * repeat.value as usize > MAX_SEGMENTS {
+                    ctx.error(
+                        repeat.span,
+                        format!("the program would expand to more than {MAX_SEGMENTS} segments"),
+                    );
+                } else {
+                    for _ in 0..repeat.value {
+                        out.extend(body.iter().cloned());
+                    }
+                }
+            }
+            None => {
+                if let Some(c) = segment(
+                    &mut ctx,
+                    step,
+                    span,
+                    heading,
+                    repeat.value,
+                    step.label.clone(),
+                ) {
+                    out.push(c);
+                }
+            }
+        }
+        if out.len() > MAX_SEGMENTS {
+            break;
+        }
+    }
+
+    if !ctx.errors.is_empty() {
+        ctx.errors.sort_by_key(|d| (d.location.line, d.location.column));
+        return Err(GaitError {
+            diagnostics: ctx.errors,
+        });
+    }
+    Ok(Program {
+        name: script.name.unwrap_or_else(|| origin.to_owned()),
+        description: script.description.unwrap_or_default(),
+        segments: out.iter().map(|c| c.segment).collect(),
+        sources: out.into_iter().map(|c| c.source).collect(),
+    })
+}
+
+struct Repeat {
+    value: u16,
+    span: Range<usize>,
+}
+
+/// The `repeat` of a step or segment, checked against the protocol's range.
+fn repeat_of(ctx: &mut Ctx, step: &Step, span: Range<usize>) -> Repeat {
+    match &step.repeat {
+        None => Repeat { value: 1, span },
+        Some(r) => {
+            let v = *r.get_ref();
+            if v < 1 || v > MAX_REPEAT as i64 {
+                ctx.errors.push(
+                    Diagnostic::at(
+                        ctx.origin,
+                        ctx.text,
+                        r.span(),
+                        format!("repeat {v} is out of range: must be between 1 and {MAX_REPEAT}"),
+                    )
+                    .with_limit(Some(format!("MAX_REPEAT = {MAX_REPEAT}"))),
+                );
+                Repeat {
+                    value: 1,
+                    span: r.span(),
+                }
+            } else {
+                Repeat {
+                    value: v as u16,
+                    span: r.span(),
+                }
+            }
+        }
+    }
+}
+
+/// Compiles one segment: units, frame rotation, then the protocol's check.
+fn segment(
+    ctx: &mut Ctx,
+    step: &Step,
+    span: Range<usize>,
+    heading: f64,
+    repeat: u16,
+    label: Option<String>,
+) -> Option<Compiled> {
+    let errors_before = ctx.errors.len();
+    let Some(duration) = &step.duration else {
+        ctx.error(
+            span,
+            "this segment has no `duration`; add e.g. duration = \"0.5 s\"",
+        );
+        return None;
+    };
+    let duration_s = ctx.quantity(duration, Kind::Time)?;
+    let duration_us = (duration_s * 1e6).round();
+    let body = match &step.frame {
+        None => false,
+        Some(f) => match f.get_ref().as_str() {
+            "global" => false,
+            "body" => true,
+            other => {
+                ctx.error(
+                    f.span(),
+                    format!("unknown frame \"{other}\"; write \"global\" or \"body\""),
+                );
+                false
+            }
+        },
+    };
+    let specs = [&step.x, &step.y, &step.z];
+    let mut axes = [Waveform::ZERO; 3];
+    let mut spans: [Range<usize>; 3] = [span.clone(), span.clone(), span.clone()];
+    for i in 0..3 {
+        if let Some(spec) = specs[i] {
+            spans[i] = spec.span();
+            if let Some(w) = waveform(ctx, spec, duration_s) {
+                axes[i] = w;
+            }
+        }
+    }
+    if ctx.errors.len() > errors_before {
+        return None;
+    }
+    if body {
+        match frame::to_global(heading, &axes[0], &axes[1]) {
+            Ok((x, y)) => {
+                let body_spans = [spans[0].clone(), spans[1].clone()];
+                for (g, global_span) in spans.iter_mut().take(2).enumerate() {
+                    if let Some(b) = (0..2).find(|&b| {
+                        specs[b].is_some() && frame::contributes(heading, b, g)
+                    }) {
+                        *global_span = body_spans[b].clone();
+                    }
+                }
+                axes[0] = x;
+                axes[1] = y;
+            }
+            Err(g) => {
+                ctx.error(
+                    span,
+                    format!(
+                        "at heading {heading} deg the body X and Y waveforms both land on global {} \
+                         with different shapes or timing, which one axis cannot play; \
+                         use a heading that is a multiple of 90 deg, or drive one in-plane body axis",
+                        Axis::ALL[g]
+                    ),
+                );
+                return None;
+            }
+        }
+    }
+    if !(1.0..=u32::MAX as f64).contains(&duration_us) {
+        let r = NackReason::InvalidValue {
+            field: Field::Duration,
+            axis: None,
+        };
+        ctx.errors.push(
+            Diagnostic::at(ctx.origin, ctx.text, duration.span(), explain::nack(&r))
+                .with_limit(explain::limit_name(&r)),
+        );
+        return None;
+    }
+    let segment = Segment {
+        duration_us: duration_us as u32,
+        repeat,
+        axes,
+    };
+    if let Err(reason) = segment.check() {
+        let at = match reason {
+            NackReason::LimitExceeded { axis, .. }
+            | NackReason::SlewExceeded { axis, .. }
+            | NackReason::InvalidValue {
+                axis: Some(axis), ..
+            } => spans[axis.index()].clone(),
+            NackReason::InvalidValue {
+                field: Field::Duration,
+                ..
+            } => duration.span(),
+            NackReason::InvalidValue {
+                field: Field::Repeat,
+                ..
+            } => step.repeat.as_ref().map_or(span.clone(), |r| r.span()),
+            _ => span.clone(),
+        };
+        let mut message = explain::nack(&reason);
+        if body {
+            message.push_str(&format!(" (after turning the body frame by {heading} deg)"));
+        }
+        ctx.errors.push(
+            Diagnostic::at(ctx.origin, ctx.text, at, message)
+                .with_limit(explain::limit_name(&reason)),
+        );
+        return None;
+    }
+    Some(Compiled {
+        segment,
+        source: SegmentSource {
+            label,
+            location: Location::of(ctx.text, span.start),
+            heading_deg: heading,
+        },
+    })
+}
+
+/// One axis's waveform from its text.
+fn waveform(ctx: &mut Ctx, spec: &Spanned<AxisSpec>, duration_s: f64) -> Option<Waveform> {
+    let span = spec.span();
+    match spec.get_ref() {
+        AxisSpec::Constant(text) => match units::parse(text, Kind::Field) {
+            Ok(v) => Some(Waveform::constant(v as f32)),
+            Err(e) => {
+                ctx.error(span, e);
+                None
+            }
+        },
+        AxisSpec::Table(t) => table(ctx, t, span, duration_s),
+    }
+}
+
+fn table(ctx: &mut Ctx, t: &AxisTable, span: Range<usize>, duration_s: f64) -> Option<Waveform> {
+    let kinds = [
+        ("constant", t.constant.is_some()),
+        ("square", t.square.is_some()),
+        ("sine", t.sine.is_some()),
+        ("from/to", t.from.is_some() || t.to.is_some()),
+    ];
+    let given: Vec<&str> = kinds.iter().filter(|k| k.1).map(|k| k.0).collect();
+    if given.len() != 1 {
+        ctx.error(
+            span,
+            format!(
+                "a waveform table needs exactly one of `constant`, `square`, `sine` or `from`/`to`; found {}",
+                if given.is_empty() { "none".to_owned() } else { given.join(", ") }
+            ),
+        );
+        return None;
+    }
+    let not_for = |ctx: &mut Ctx, what: &str, keys: &[(&str, Option<Range<usize>>)]| {
+        for (key, s) in keys {
+            if let Some(s) = s {
+                ctx.error(s.clone(), format!("`{key}` does not apply to a {what}"));
+            }
+        }
+    };
+    let sp = |v: &Option<Spanned<String>>| v.as_ref().map(|v| v.span());
+    let errors_before = ctx.errors.len();
+    let w = match given[0] {
+        "constant" => {
+            not_for(
+                ctx,
+                "constant",
+                &[
+                    ("frequency", sp(&t.frequency)),
+                    ("phase", sp(&t.phase)),
+                    ("offset", sp(&t.offset)),
+                    ("over", sp(&t.over)),
+                    ("duty", t.duty.as_ref().map(|d| d.span())),
+                ],
+            );
+            let v = ctx.quantity(t.constant.as_ref()?, Kind::Field)?;
+            Waveform::constant(v as f32)
+        }
+        "from/to" => {
+            not_for(
+                ctx,
+                "ramp",
+                &[
+                    ("frequency", sp(&t.frequency)),
+                    ("phase", sp(&t.phase)),
+                    ("offset", sp(&t.offset)),
+                    ("duty", t.duty.as_ref().map(|d| d.span())),
+                ],
+            );
+            let (Some(from), Some(to)) = (&t.from, &t.to) else {
+                ctx.error(span, "a ramp needs both `from` and `to`");
+                return None;
+            };
+            let from = ctx.quantity(from, Kind::Field);
+            let to = ctx.quantity(to, Kind::Field);
+            let over = match &t.over {
+                Some(o) => ctx.quantity(o, Kind::Time),
+                None => Some(duration_s),
+            };
+            Waveform::ramp(from? as f32, to? as f32, over? as f32)
+        }
+        periodic => {
+            let (amplitude, shape) = if periodic == "square" {
+                let duty = t.duty.as_ref().map_or(0.5, |d| *d.get_ref());
+                (t.square.as_ref()?, Shape::Square { duty: duty as f32 })
+            } else {
+                not_for(ctx, "sine", &[("duty", t.duty.as_ref().map(|d| d.span()))]);
+                (t.sine.as_ref()?, Shape::Sine)
+            };
+            not_for(ctx, periodic, &[("over", sp(&t.over))]);
+            let amplitude = ctx.quantity(amplitude, Kind::Field);
+            let frequency = match &t.frequency {
+                Some(f) => ctx.quantity(f, Kind::Frequency),
+                None => {
+                    ctx.error(
+                        span.clone(),
+                        format!("a {periodic} wave needs a `frequency`, e.g. frequency = \"2 Hz\""),
+                    );
+                    None
+                }
+            };
+            let phase = match &t.phase {
+                Some(p) => ctx.quantity(p, Kind::Angle),
+                None => Some(0.0),
+            };
+            let offset = match &t.offset {
+                Some(o) => ctx.quantity(o, Kind::Field),
+                None => Some(0.0),
+            };
+            Waveform {
+                shape,
+                amplitude_mt: amplitude? as f32,
+                offset_mt: offset? as f32,
+                frequency_hz: frequency? as f32,
+                phase_deg: phase? as f32,
+            }
+        }
+    };
+    (ctx.errors.len() == errors_before).then_some(w)
+}

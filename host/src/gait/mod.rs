@@ -1,0 +1,127 @@
+//! Gait scripts: TOML files of timed segments with per-axis waveforms, units
+//! written in the text, named blocks, repeats, and fields given in the global
+//! frame or in the robot's body frame. The format is described in
+//! `docs/gait-scripts.md`.
+//!
+//! [`parse_str`] turns a script into a [`Program`]: the
+//! [`helmsman_protocol::Segment`]s to upload, each checked with
+//! [`Segment::check`] (the same check the device makes), plus where each
+//! segment came from. This module does no I/O beyond [`parse_file`] and uses
+//! no async runtime, so the simulator can link it cheaply.
+//!
+//! ```
+//! let text = r#"
+//! name = "hold"
+//! [[step]]
+//! duration = "0.5 s"
+//! y = "24 mT"
+//! "#;
+//! let program = helmsman_host::gait::parse_str(text, "hold.toml").unwrap();
+//! assert_eq!(program.segments.len(), 1);
+//! assert_eq!(program.peak_mt(), [0.0, 24.0, 0.0]);
+//!
+//! let err = helmsman_host::gait::parse_str(&text.replace("24 mT", "25.1 mT"), "hold.toml")
+//!     .unwrap_err();
+//! assert!(err.to_string().starts_with("hold.toml:5:5: field limit exceeded on y"));
+//! ```
+
+mod compile;
+mod error;
+mod frame;
+mod schema;
+pub mod units;
+
+use std::path::Path;
+
+use helmsman_protocol::Segment;
+
+pub use error::{Diagnostic, GaitError, Location};
+
+/// Most segments one script may expand to, after blocks and repeats are
+/// unrolled. Far above any device's program capacity; it only stops a typo
+/// in a repeat count from allocating without bound.
+pub const MAX_SEGMENTS: usize = 4096;
+
+/// A parsed and checked gait script, ready to upload.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Program {
+    /// The script's `name`, or its origin when it has none.
+    pub name: String,
+    /// The script's `description` (may be empty).
+    pub description: String,
+    /// The segments, in the global frame, in play order.
+    pub segments: Vec<Segment>,
+    /// Where each segment came from, index for index with `segments`.
+    pub sources: Vec<SegmentSource>,
+}
+
+/// Where a segment of a [`Program`] came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SegmentSource {
+    /// The segment's `label`, or the name of the block it belongs to.
+    pub label: Option<String>,
+    /// Where the segment is written.
+    pub location: Location,
+    /// The robot heading in force for this segment, in degrees.
+    pub heading_deg: f64,
+}
+
+impl Program {
+    /// Total playing time in seconds (each segment's duration times its
+    /// repeats; the device rounds each duration to whole ticks).
+    pub fn duration_s(&self) -> f64 {
+        self.segments
+            .iter()
+            .map(|s| s.duration_us as f64 * s.repeat as f64 / 1e6)
+            .sum()
+    }
+
+    /// The largest |B| each axis reaches, in mT (x, y, z).
+    pub fn peak_mt(&self) -> [f32; 3] {
+        let mut peak = [0.0f32; 3];
+        for s in &self.segments {
+            for (p, w) in peak.iter_mut().zip(&s.axes) {
+                *p = p.max(w.peak_mt());
+            }
+        }
+        peak
+    }
+
+    /// The checksum announced when uploading this program.
+    pub fn checksum(&self) -> u32 {
+        helmsman_protocol::segment::program_checksum(&self.segments)
+    }
+
+    /// The index of the segment playing at `t_s` seconds from the start
+    /// (ignoring the device's rounding to ticks), or `None` past the end.
+    pub fn segment_at(&self, t_s: f64) -> Option<usize> {
+        let mut end = 0.0;
+        for (i, s) in self.segments.iter().enumerate() {
+            end += s.duration_us as f64 * s.repeat as f64 / 1e6;
+            if t_s < end {
+                return Some(i);
+            }
+        }
+        None
+    }
+}
+
+/// Parses and checks a script. `origin` names it in error messages (usually
+/// the file name).
+pub fn parse_str(text: &str, origin: &str) -> Result<Program, GaitError> {
+    compile::compile(text, origin)
+}
+
+/// Reads and parses the script at `path`.
+pub fn parse_file(path: &Path) -> Result<Program, GaitError> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| GaitError {
+        diagnostics: vec![Diagnostic {
+            origin: origin.clone(),
+            location: Location { line: 1, column: 1 },
+            message: format!("cannot read the script: {e}"),
+            limit: None,
+        }],
+    })?;
+    parse_str(&text, &origin)
+}

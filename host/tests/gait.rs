@@ -1,0 +1,158 @@
+//! Gait scripts: parsing, units, blocks, frames, and errors that point at
+//! the offending text and name the limit.
+
+use helmsman_host::gait::{parse_str, GaitError};
+use helmsman_protocol::{Shape, Waveform};
+
+fn errors(text: &str) -> GaitError {
+    parse_str(text, "t.toml").expect_err("the script should be refused")
+}
+
+#[test]
+fn segments_blocks_and_repeats_expand_in_order() {
+    let text = r#"
+name = "demo"
+[blocks.crawl]
+[[blocks.crawl.segment]]
+duration = "0.5 s"
+y = { square = "10 mT", frequency = "2 Hz" }
+z = { square = "10 mT", frequency = "2 Hz", phase = "180 deg" }
+
+[blocks.pair]
+[[blocks.pair.segment]]
+duration = "100 ms"
+x = "1 mT"
+[[blocks.pair.segment]]
+duration = "100 ms"
+x = "-1 mT"
+
+[[step]]
+block = "crawl"
+repeat = 4
+[[step]]
+block = "pair"
+repeat = 2
+[[step]]
+label = "switch"
+duration = "0.75 s"
+y = { from = "0 mT", to = "24 mT" }
+"#;
+    let p = parse_str(text, "t.toml").unwrap();
+    assert_eq!(p.name, "demo");
+    // The one-segment block repeats on the device; the two-segment block is unrolled.
+    assert_eq!(p.segments.len(), 1 + 4 + 1);
+    assert_eq!(p.segments[0].repeat, 4);
+    assert_eq!(p.segments[0].axes[2], Waveform::square(10.0, 2.0, 180.0));
+    assert_eq!(p.segments[1].axes[0].offset_mt, 1.0);
+    assert_eq!(p.segments[2].axes[0].offset_mt, -1.0);
+    assert_eq!(p.segments[3].axes[0].offset_mt, 1.0);
+    assert_eq!(p.segments[5].axes[1], Waveform::ramp(0.0, 24.0, 0.75));
+    assert_eq!(p.sources[0].label.as_deref(), Some("crawl"));
+    assert_eq!(p.sources[5].label.as_deref(), Some("switch"));
+    assert!((p.duration_s() - (2.0 + 0.4 + 0.75)).abs() < 1e-9);
+    assert_eq!(p.peak_mt(), [1.0, 24.0, 10.0]);
+    assert_eq!(p.segment_at(2.1), Some(2));
+    assert_eq!(p.segment_at(10.0), None);
+}
+
+#[test]
+fn body_frame_fields_follow_the_stated_heading() {
+    let text = r#"
+heading = "0 deg"
+[[step]]
+duration = "1 s"
+frame = "body"
+y = "24 mT"
+[[step]]
+heading = "-90 deg"
+duration = "1 s"
+frame = "body"
+y = { square = "10 mT", frequency = "2 Hz" }
+z = "5 mT"
+"#;
+    let p = parse_str(text, "t.toml").unwrap();
+    assert_eq!(p.segments[0].axes, [Waveform::ZERO, Waveform::constant(24.0), Waveform::ZERO]);
+    // Heading -90 deg: body Y lies along global +x.
+    assert_eq!(p.segments[1].axes[0], Waveform::square(10.0, 2.0, 0.0));
+    assert_eq!(p.segments[1].axes[1], Waveform::ZERO);
+    assert_eq!(p.segments[1].axes[2], Waveform::constant(5.0));
+    assert_eq!(p.sources[1].heading_deg, -90.0);
+}
+
+#[test]
+fn limit_violations_point_at_the_value_and_name_the_limit() {
+    let e = errors("[[step]]\nduration = \"1 s\"\nx = \"30.1 mT\"\n");
+    let d = &e.diagnostics[0];
+    assert_eq!((d.location.line, d.location.column), (3, 5));
+    assert_eq!(d.limit.as_deref(), Some("FIELD_LIMIT_MT[x] = 30 mT"));
+    assert!(e.to_string().starts_with("t.toml:3:5: field limit exceeded on x"), "{e}");
+
+    // A sine's peak is amplitude plus offset.
+    let e = errors("[[step]]\nduration = \"1 s\"\nz = { sine = \"10 mT\", offset = \"5.5 mT\", frequency = \"1 Hz\" }\n");
+    assert_eq!(e.diagnostics[0].limit.as_deref(), Some("FIELD_LIMIT_MT[z] = 15 mT"));
+
+    // In the body frame the error points at the body axis that lands on the global one.
+    let e = errors("heading = \"90 deg\"\n[[step]]\nduration = \"1 s\"\nframe = \"body\"\nx = \"25.5 mT\"\n");
+    let d = &e.diagnostics[0];
+    assert_eq!(d.location.line, 5);
+    assert_eq!(d.limit.as_deref(), Some("FIELD_LIMIT_MT[y] = 25 mT"));
+
+    let e = errors("[[step]]\nduration = \"1 s\"\nx = { square = \"1 mT\", frequency = \"2 kHz\" }\n");
+    assert!(e.diagnostics[0].limit.as_deref().unwrap().contains("MAX_FREQUENCY_HZ"));
+}
+
+#[test]
+fn limits_themselves_are_accepted() {
+    let p = parse_str(
+        "[[step]]\nduration = \"1 s\"\nx = \"30 mT\"\ny = \"-25 mT\"\nz = \"15 mT\"\n",
+        "t.toml",
+    )
+    .unwrap();
+    assert_eq!(p.peak_mt(), [30.0, 25.0, 15.0]);
+}
+
+#[test]
+fn every_problem_is_reported_with_its_position() {
+    let text = "[[step]]\nduration = \"1\"\n[[step]]\nduration = \"1 s\"\ny = \"2 Hz\"\n[[step]]\nblock = \"nope\"\n";
+    let e = errors(text);
+    let lines: Vec<usize> = e.diagnostics.iter().map(|d| d.location.line).collect();
+    assert_eq!(lines, vec![2, 5, 7], "{e}");
+    assert!(e.diagnostics[0].message.contains("no unit"));
+    assert!(e.diagnostics[1].message.contains("unknown unit \"Hz\""));
+    assert!(e.diagnostics[2].message.contains("no block named \"nope\""));
+}
+
+#[test]
+fn toml_errors_and_unknown_keys_have_positions() {
+    let e = errors("[[step]]\nduration = \"1 s\"\nxx = \"1 mT\"\n");
+    assert_eq!(e.diagnostics[0].location.line, 3, "{e}");
+    let e = errors("[[step]]\nduration = \"1 s\"\nx = 24\n");
+    assert_eq!(e.diagnostics[0].location.line, 3, "{e}");
+    assert!(e.to_string().contains("no unit"), "{e}");
+    let e = errors("[[step]\n");
+    assert_eq!(e.diagnostics[0].location.line, 1);
+}
+
+#[test]
+fn ramp_and_waveform_tables_are_checked() {
+    let p = parse_str(
+        "[[step]]\nduration = \"2 s\"\ny = { from = \"0 mT\", to = \"-24 mT\", over = \"0.5 s\" }\nx = { square = \"5 mT\", frequency = \"1 Hz\", duty = 0.25 }\n",
+        "t.toml",
+    )
+    .unwrap();
+    let w = p.segments[0].axes[1];
+    assert_eq!(w.shape, Shape::Ramp);
+    assert_eq!((w.offset_mt, w.amplitude_mt, w.frequency_hz), (0.0, -24.0, 2.0));
+    assert_eq!(p.segments[0].axes[0].shape, Shape::Square { duty: 0.25 });
+
+    let e = errors("[[step]]\nduration = \"1 s\"\nx = { square = \"5 mT\" }\n");
+    assert!(e.to_string().contains("needs a `frequency`"), "{e}");
+    let e = errors("[[step]]\nduration = \"1 s\"\nx = { from = \"0 mT\", to = \"1 mT\", phase = \"90 deg\" }\n");
+    assert!(e.to_string().contains("`phase` does not apply to a ramp"), "{e}");
+    let e = errors("[[step]]\nduration = \"1 s\"\nx = { sine = \"1 mT\", square = \"1 mT\", frequency = \"1 Hz\" }\n");
+    assert!(e.to_string().contains("exactly one"), "{e}");
+    let e = errors("[[step]]\nx = \"1 mT\"\n");
+    assert!(e.to_string().contains("no `duration`"), "{e}");
+    let e = errors("[[step]]\nduration = \"1 s\"\nrepeat = 0\n");
+    assert!(e.diagnostics[0].limit.as_deref().unwrap().starts_with("MAX_REPEAT"), "{e}");
+}
