@@ -4,10 +4,18 @@
 
 pub mod config;
 pub mod current;
+pub mod device;
+pub mod driver;
 pub mod limiter;
+pub mod outbox;
+pub mod program;
 pub mod safety;
+pub mod sense;
 pub mod sequencer;
 pub mod sine;
 pub mod waveform;
 
 pub use config::{CoilParams, Config, Identity};
+pub use device::{Device, Output};
+pub use driver::{HBridge, OutputStage, SpiDac};
+pub use sense::{CurrentSense, SpiAdc};

@@ -1,0 +1,510 @@
+//! The whole device core: protocol engine, modes, and the per-tick pipeline
+//! waveform -> limiter -> field to current -> current loop -> supervisor.
+
+use heapless::String;
+use helmsman_protocol::limits::MAX_TELEMETRY_HZ;
+use helmsman_protocol::{
+    frame, DeviceMessage, Fault, FaultRecord, Field, FrameError, HostMessage, Info, NackReason,
+    Start, State, Status, Telemetry, MAX_FRAME_LEN, PROTOCOL_VERSION,
+};
+
+use crate::config::{Config, Identity};
+use crate::current::CurrentLoop;
+use crate::limiter::{self, Limiter};
+use crate::outbox::Outbox;
+use crate::program::ProgramStore;
+use crate::safety::{Supervisor, Watchdog};
+use crate::sequencer::{Sequencer, Step};
+use crate::waveform::{self, Generator};
+
+/// What one control tick produces.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Output {
+    /// Field setpoint after limits and slew, mT.
+    pub setpoint_mt: [f32; 3],
+    /// Current setpoint, A.
+    pub current_ref_a: [f32; 3],
+    /// Current-loop output: the voltage the driver should apply, V.
+    pub voltage_v: [f32; 3],
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mode {
+    Idle,
+    /// Playing `SetWaveforms`; time counts from `start` (the first tick).
+    Holding {
+        gens: [Generator; 3],
+        start: Option<u64>,
+    },
+    /// A program is armed or playing in the sequencer.
+    Program,
+    RampingDown,
+}
+
+/// The last frame executed, for answering a repeat without executing it.
+struct Executed {
+    seq: u16,
+    message: HostMessage,
+    reply: DeviceMessage,
+}
+
+/// The whole device core. `N` is the program capacity in segments; the
+/// store holds two banks of `N` (about 80 bytes each).
+pub struct Device<const N: usize> {
+    config: Config,
+    identity: Identity,
+    decoder: frame::Decoder,
+    outbox: Outbox,
+    last: Option<Executed>,
+    programs: ProgramStore<N>,
+    mode: Mode,
+    sequencer: Sequencer,
+    limiter: Limiter,
+    loops: [CurrentLoop; 3],
+    supervisor: Supervisor,
+    watchdog: Watchdog,
+    fault: Option<FaultRecord>,
+    /// A fault (other than link loss) or an emergency stop holds the output
+    /// at exactly zero until cleared.
+    hard_zero: bool,
+    now: u64,
+    telemetry_period: u64,
+    last_telemetry: u64,
+    current_a: [f32; 3],
+}
+
+impl<const N: usize> Device<N> {
+    /// A device for `config` (sanitized first, see [`Config::sanitized`]),
+    /// idle with zero output.
+    pub fn new(config: Config, identity: Identity) -> Self {
+        let config = config.sanitized();
+        let dt = config.dt();
+        let c = &config.coils;
+        let tr = config.current_rise_time_s;
+        Device {
+            identity,
+            decoder: frame::Decoder::new(),
+            outbox: Outbox::new(),
+            last: None,
+            programs: ProgramStore::new(),
+            mode: Mode::Idle,
+            sequencer: Sequencer::new(config.tick_hz),
+            limiter: Limiter::new(&config),
+            loops: [
+                CurrentLoop::new(&c[0], tr, dt),
+                CurrentLoop::new(&c[1], tr, dt),
+                CurrentLoop::new(&c[2], tr, dt),
+            ],
+            supervisor: Supervisor::new(&config),
+            watchdog: Watchdog::new(config.ms_to_ticks(config.watchdog_ms)),
+            fault: None,
+            hard_zero: false,
+            now: 0,
+            telemetry_period: 0,
+            last_telemetry: 0,
+            current_a: [0.0; 3],
+            config,
+        }
+    }
+
+    /// The configuration in force (sanitized).
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// The latched fault, if any.
+    pub fn fault(&self) -> Option<FaultRecord> {
+        self.fault
+    }
+
+    /// Frames dropped because the host did not read them in time.
+    pub fn dropped_frames(&self) -> u32 {
+        self.outbox.dropped()
+    }
+
+    /// The answer to `Hello`.
+    pub fn info(&self) -> Info {
+        Info {
+            firmware: truncated(self.identity.firmware),
+            firmware_version: truncated(self.identity.version),
+            protocol_version: PROTOCOL_VERSION,
+            limits_mt: self.config.limits_mt,
+            slew_mt_per_s: self.config.slew_mt_per_s,
+            magnitude_limit_mt: self.config.magnitude_limit_mt,
+            tick_hz: self.config.tick_hz,
+            program_capacity: self.programs.capacity(),
+            watchdog_ms: self.config.watchdog_ms,
+            capabilities: self.identity.capabilities,
+        }
+    }
+
+    /// What the device is doing.
+    pub fn state(&self) -> State {
+        if self.fault.is_some() {
+            return if self.hard_zero || self.limiter.is_zero() {
+                State::Faulted
+            } else {
+                State::RampingDown
+            };
+        }
+        match self.mode {
+            Mode::Idle => State::Idle,
+            Mode::Holding { .. } => State::Holding,
+            Mode::Program if self.sequencer.is_playing() => State::Running,
+            Mode::Program => State::Armed,
+            Mode::RampingDown => State::RampingDown,
+        }
+    }
+
+    /// The answer to `GetStatus`.
+    pub fn status(&self) -> Status {
+        Status {
+            tick: self.now,
+            state: self.state(),
+            fault: self.fault,
+            program: self.programs.committed_id(),
+            segment: self.sequencer.segment(),
+            setpoint_mt: self.limiter.setpoint(),
+            current_a: self.current_a,
+            temperature_rise_k: self.supervisor.temperature_rise_k(),
+        }
+    }
+
+    /// Next frame to send to the host, encoded with the protocol's framing:
+    /// replies first, then fault events, then telemetry.
+    pub fn pop_tx(&mut self, out: &mut [u8; MAX_FRAME_LEN]) -> Option<usize> {
+        self.outbox.pop(out)
+    }
+
+    // ------------------------------------------------------------ receive
+
+    /// Bytes received from the host at device tick `now`. Decodes frames,
+    /// executes each complete one at once, and queues the replies. Damaged
+    /// frames are dropped silently; an intact frame of another protocol
+    /// version or with an unknown message is answered with a `Nack`. Every
+    /// intact frame feeds the link watchdog.
+    pub fn receive(&mut self, now: u64, bytes: &[u8]) {
+        for &b in bytes {
+            match self.decoder.push::<HostMessage>(b) {
+                None => {}
+                Some(Ok(f)) => {
+                    self.watchdog.feed(now);
+                    self.execute(now, f.seq, f.message);
+                }
+                Some(Err(e)) => {
+                    let reason = match e {
+                        FrameError::VersionMismatch { .. } => NackReason::VersionMismatch {
+                            device: PROTOCOL_VERSION,
+                        },
+                        FrameError::UnknownMessage { .. } | FrameError::TrailingBytes { .. } => {
+                            NackReason::UnknownMessage
+                        }
+                        _ => continue,
+                    };
+                    if let Some(seq) = e.seq() {
+                        self.watchdog.feed(now);
+                        self.outbox.reply(seq, DeviceMessage::Nack(reason));
+                    }
+                }
+            }
+        }
+    }
+
+    /// Executes one frame, or answers a repeat of the last one again.
+    ///
+    /// A repeat is a frame with the same sequence number *and* the same
+    /// message as the last executed one: a retransmission. A different
+    /// message under a reused sequence number (a host that restarted its
+    /// counter) is a new command.
+    fn execute(&mut self, now: u64, seq: u16, message: HostMessage) {
+        if let Some(last) = &self.last {
+            if last.seq == seq && last.message == message {
+                let reply = last.reply.clone();
+                self.outbox.reply(seq, reply);
+                return;
+            }
+        }
+        let urgent = matches!(message, HostMessage::EmergencyStop);
+        let reply = self.command(now, &message);
+        if urgent {
+            self.outbox.reply_first(seq, reply.clone());
+        } else {
+            self.outbox.reply(seq, reply.clone());
+        }
+        self.last = Some(Executed {
+            seq,
+            message,
+            reply,
+        });
+    }
+
+    fn refuse_if_faulted(&self) -> Result<(), NackReason> {
+        match self.fault {
+            Some(r) => Err(NackReason::Faulted { fault: r.fault }),
+            None => Ok(()),
+        }
+    }
+
+    fn command(&mut self, now: u64, message: &HostMessage) -> DeviceMessage {
+        let result = match message {
+            HostMessage::Hello { version } => {
+                if *version != PROTOCOL_VERSION {
+                    Err(NackReason::VersionMismatch {
+                        device: PROTOCOL_VERSION,
+                    })
+                } else {
+                    return DeviceMessage::Info(self.info());
+                }
+            }
+            HostMessage::Ping | HostMessage::Heartbeat => Ok(()),
+            HostMessage::GetStatus => return DeviceMessage::Status(self.status()),
+            HostMessage::SetWaveforms { axes } => self.set_waveforms(axes),
+            HostMessage::ProgramBegin {
+                id,
+                segments,
+                checksum,
+            } => {
+                if self.mode == Mode::Program {
+                    Err(NackReason::Busy)
+                } else {
+                    self.programs.begin(*id, *segments, *checksum)
+                }
+            }
+            HostMessage::ProgramSegment { index, segment } => {
+                self.programs.segment(&self.config, *index, segment)
+            }
+            HostMessage::ProgramCommit { id } => {
+                if self.mode == Mode::Program {
+                    Err(NackReason::Busy)
+                } else {
+                    self.programs.commit(*id)
+                }
+            }
+            HostMessage::Run { id, start } => self.run(now, *id, *start),
+            HostMessage::Stop => {
+                self.stop();
+                Ok(())
+            }
+            HostMessage::EmergencyStop => {
+                self.emergency_stop(now);
+                Ok(())
+            }
+            HostMessage::ClearFault => {
+                self.clear_fault();
+                Ok(())
+            }
+            HostMessage::Subscribe { rate_hz } => self.subscribe(now, *rate_hz),
+        };
+        match result {
+            Ok(()) => DeviceMessage::Ack,
+            Err(r) => DeviceMessage::Nack(r),
+        }
+    }
+
+    fn set_waveforms(&mut self, axes: &[helmsman_protocol::Waveform; 3]) -> Result<(), NackReason> {
+        self.refuse_if_faulted()?;
+        limiter::check_axes(&self.config, axes)?;
+        // Replaces whatever plays, a program included; the limiter slews
+        // the transition.
+        self.sequencer.cancel();
+        self.mode = Mode::Holding {
+            gens: waveform::generators(axes, self.config.tick_hz),
+            start: None,
+        };
+        Ok(())
+    }
+
+    fn run(&mut self, now: u64, id: u32, start: Start) -> Result<(), NackReason> {
+        self.refuse_if_faulted()?;
+        if self.mode == Mode::Program {
+            return Err(NackReason::Busy);
+        }
+        if self.programs.program(id).is_none() {
+            return Err(NackReason::NoProgram { id });
+        }
+        let at = match start {
+            Start::Now => None,
+            Start::AtTick(t) if t < now => return Err(NackReason::BadSequence),
+            Start::AtTick(t) => Some(t),
+        };
+        self.sequencer.arm(at);
+        self.mode = Mode::Program;
+        Ok(())
+    }
+
+    fn stop(&mut self) {
+        self.sequencer.cancel();
+        if self.mode != Mode::Idle {
+            self.mode = Mode::RampingDown;
+        }
+    }
+
+    fn emergency_stop(&mut self, now: u64) {
+        self.latch(Fault::EmergencyStop, now);
+        // Zero at once even if another fault (a link-loss ramp) came first.
+        self.zero_output();
+    }
+
+    fn clear_fault(&mut self) {
+        self.fault = None;
+        self.hard_zero = false;
+        self.supervisor.reset_tracking();
+        self.mode = if self.limiter.is_zero() {
+            Mode::Idle
+        } else {
+            Mode::RampingDown
+        };
+    }
+
+    fn subscribe(&mut self, now: u64, rate_hz: u16) -> Result<(), NackReason> {
+        if rate_hz > MAX_TELEMETRY_HZ {
+            return Err(NackReason::InvalidValue {
+                field: Field::TelemetryRate,
+                axis: None,
+            });
+        }
+        self.telemetry_period = if rate_hz == 0 {
+            0
+        } else {
+            (self.config.tick_hz / rate_hz as u32).max(1) as u64
+        };
+        self.last_telemetry = now;
+        Ok(())
+    }
+
+    fn zero_output(&mut self) {
+        self.hard_zero = true;
+        self.sequencer.cancel();
+        self.mode = Mode::Idle;
+        self.limiter.zero();
+        for l in self.loops.iter_mut() {
+            l.reset();
+        }
+    }
+
+    /// Latches `fault` at `now` unless one is latched already (the first
+    /// cause is the one reported). Link loss ramps down; every other fault
+    /// zeroes the output at once.
+    fn latch(&mut self, fault: Fault, now: u64) {
+        if self.fault.is_some() {
+            return;
+        }
+        let record = FaultRecord { fault, tick: now };
+        self.fault = Some(record);
+        self.outbox.fault(record);
+        if fault == Fault::LinkLost {
+            self.sequencer.cancel();
+            self.mode = Mode::RampingDown;
+        } else {
+            self.zero_output();
+        }
+    }
+
+    // --------------------------------------------------------------- tick
+
+    /// Whether the watchdog guards anything: a program armed or running,
+    /// waveforms that are not identically zero, or a non-zero setpoint.
+    fn guarded(&self) -> bool {
+        match self.mode {
+            Mode::Program => true,
+            Mode::Holding { gens, .. } => {
+                !gens.iter().all(Generator::is_zero) || !self.limiter.is_zero()
+            }
+            Mode::Idle | Mode::RampingDown => !self.limiter.is_zero(),
+        }
+    }
+
+    /// One control tick at device tick `now`: measured coil currents in (A),
+    /// outputs out. Constant work per call, whatever the state.
+    pub fn tick(&mut self, now: u64, measured_a: [f32; 3]) -> Output {
+        self.now = now;
+        if self.fault.is_none() && self.watchdog.expired(now) && self.guarded() {
+            self.latch(Fault::LinkLost, now);
+        }
+
+        let target = match &mut self.mode {
+            Mode::Idle | Mode::RampingDown => [0.0; 3],
+            Mode::Holding { gens, start } => {
+                let s = *start.get_or_insert(now);
+                waveform::values(gens, now.saturating_sub(s))
+            }
+            Mode::Program => match self.sequencer.step(now, self.programs.committed()) {
+                Step::Waiting => [0.0; 3],
+                Step::Playing { target_mt, .. } => target_mt,
+                Step::Finished => {
+                    self.sequencer.cancel();
+                    self.mode = Mode::RampingDown;
+                    [0.0; 3]
+                }
+            },
+        };
+
+        let setpoint = if self.hard_zero {
+            self.limiter.zero();
+            [0.0; 3]
+        } else {
+            self.limiter.step(target)
+        };
+        if self.mode == Mode::RampingDown && self.limiter.is_zero() {
+            self.mode = Mode::Idle;
+        }
+
+        let mut out = Output {
+            setpoint_mt: setpoint,
+            ..Output::default()
+        };
+        for i in 0..3 {
+            out.current_ref_a[i] = setpoint[i] / self.config.coils[i].mt_per_a;
+        }
+        let sense = self.config.current_sense;
+        let current = if sense { measured_a } else { out.current_ref_a };
+        let driving = !self.hard_zero && !(self.mode == Mode::Idle && self.limiter.is_zero());
+        for (i, l) in self.loops.iter_mut().enumerate() {
+            out.voltage_v[i] = if !driving {
+                l.reset();
+                0.0
+            } else if sense {
+                l.step(out.current_ref_a[i], measured_a[i])
+            } else {
+                l.open_loop(out.current_ref_a[i])
+            };
+        }
+        self.current_a = current;
+
+        if let Some(f) = self
+            .supervisor
+            .check(current, out.current_ref_a, driving && sense)
+        {
+            if self.fault.is_none() {
+                self.latch(f, now);
+                out = Output::default();
+            }
+        }
+
+        if self.telemetry_period > 0
+            && now.saturating_sub(self.last_telemetry) >= self.telemetry_period
+        {
+            self.last_telemetry = now;
+            let t = Telemetry {
+                tick: now,
+                state: self.state(),
+                segment: self.sequencer.segment(),
+                setpoint_mt: self.limiter.setpoint(),
+                current_a: self.current_a,
+            };
+            self.outbox.telemetry(t);
+        }
+        out
+    }
+}
+
+/// `s` cut to the first `L` bytes that end on a character boundary.
+fn truncated<const L: usize>(s: &str) -> String<L> {
+    let mut out = String::new();
+    for c in s.chars() {
+        if out.push(c).is_err() {
+            break;
+        }
+    }
+    out
+}
