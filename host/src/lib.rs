@@ -2,3 +2,8 @@
 
 pub mod explain;
 pub mod gait;
+pub mod client;
+pub mod serial;
+pub mod run;
+pub mod plot;
+pub mod preview;

@@ -1,0 +1,571 @@
+//! The async client: one connection to a device over any byte stream.
+//!
+//! Requests carry a sequence number and the device's reply carries it back;
+//! a reader task routes each reply to the request waiting for it, and
+//! telemetry and fault events to [`Client::events`]. A request with no reply
+//! within [`Options::timeout`] is sent again, with the same sequence number,
+//! up to [`Options::retries`] times. A heartbeat task keeps the device's link
+//! watchdog fed and declares the link dead when nothing at all arrives for
+//! [`Options::silence`].
+//!
+//! ```no_run
+//! # async fn demo() -> Result<(), helmsman_host::client::Error> {
+//! use helmsman_host::client::{Client, Options};
+//! let (near, _far) = tokio::io::duplex(4096);
+//! let client = Client::connect(near, Options::default()).await?;
+//! println!("{}", client.info().firmware);
+//! client.set_fields([0.0, 10.0, 0.0]).await?;
+//! # Ok(()) }
+//! ```
+
+mod error;
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicU16, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use helmsman_protocol::frame::{self, Decoder, FrameError};
+use helmsman_protocol::{
+    DeviceMessage, FaultRecord, HostMessage, Info, NackReason, Segment, Start, Status, Telemetry,
+    Waveform, MAX_FRAME_LEN, PROTOCOL_VERSION,
+};
+use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
+use tokio::sync::{broadcast, oneshot, watch};
+use tokio::task::JoinHandle;
+
+pub use error::{Error, LinkError};
+
+/// Timing of the client.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// How long to wait for a reply before sending the request again.
+    pub timeout: Duration,
+    /// How many times a request is sent again before the link is declared failed.
+    pub retries: u32,
+    /// Heartbeat period; `None` picks a third of the device's watchdog timeout.
+    pub heartbeat: Option<Duration>,
+    /// The link is dead when nothing arrives for this long.
+    pub silence: Duration,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            timeout: Duration::from_millis(300),
+            retries: 3,
+            heartbeat: None,
+            silence: Duration::from_millis(1500),
+        }
+    }
+}
+
+/// Something the device sent unasked.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// A telemetry sample, with the device's event counter.
+    Telemetry {
+        /// The device's event counter (gaps mean lost samples).
+        counter: u16,
+        /// The sample.
+        sample: Telemetry,
+    },
+    /// A fault was latched.
+    Fault(FaultRecord),
+    /// The link is gone; no more events follow.
+    Closed(LinkError),
+}
+
+/// What the reader hands to a waiting request.
+enum Reply {
+    Message(DeviceMessage),
+    OtherVersion(u8),
+}
+
+struct Shared {
+    writer: tokio::sync::Mutex<Box<dyn AsyncWrite + Send + Unpin>>,
+    pending: Mutex<HashMap<u16, oneshot::Sender<Reply>>>,
+    next_seq: AtomicU16,
+    closed: watch::Sender<Option<LinkError>>,
+    events: broadcast::Sender<Event>,
+    last_rx: Mutex<Instant>,
+    last_tx: Mutex<Instant>,
+    /// One request at a time: the device answers a retransmission from its
+    /// record of the last frame it executed, which only works when that
+    /// frame is the one being retransmitted.
+    inflight: tokio::sync::Mutex<()>,
+    options: Options,
+}
+
+impl Shared {
+    fn close(&self, why: LinkError) {
+        let first = self.closed.send_if_modified(|c| {
+            if c.is_none() {
+                *c = Some(why.clone());
+                true
+            } else {
+                false
+            }
+        });
+        if first {
+            // Dropping the senders wakes every waiting request.
+            self.pending.lock().expect("pending lock").clear();
+            let _ = self.events.send(Event::Closed(why));
+        }
+    }
+
+    fn closed_reason(&self) -> Option<LinkError> {
+        self.closed.borrow().clone()
+    }
+}
+
+/// A connection to one device. Dropping it stops its tasks.
+pub struct Client {
+    shared: Arc<Shared>,
+    info: Info,
+    tasks: Vec<JoinHandle<()>>,
+}
+
+impl Drop for Client {
+    fn drop(&mut self) {
+        for t in &self.tasks {
+            t.abort();
+        }
+    }
+}
+
+fn request_name(m: &HostMessage) -> &'static str {
+    match m {
+        HostMessage::Hello { .. } => "Hello",
+        HostMessage::Ping => "Ping",
+        HostMessage::SetWaveforms { .. } => "SetWaveforms",
+        HostMessage::ProgramBegin { .. } => "ProgramBegin",
+        HostMessage::ProgramSegment { .. } => "ProgramSegment",
+        HostMessage::ProgramCommit { .. } => "ProgramCommit",
+        HostMessage::Run { .. } => "Run",
+        HostMessage::Stop => "Stop",
+        HostMessage::EmergencyStop => "EmergencyStop",
+        HostMessage::ClearFault => "ClearFault",
+        HostMessage::GetStatus => "GetStatus",
+        HostMessage::Subscribe { .. } => "Subscribe",
+        HostMessage::Heartbeat => "Heartbeat",
+    }
+}
+
+/// Whether an I/O error means the other end is gone. On a pty `EIO` is what
+/// the slave reads once the master closes; `BrokenPipe` is what serialport
+/// reports on a hang-up.
+pub fn is_disconnect(e: &std::io::Error) -> bool {
+    use std::io::ErrorKind as K;
+    matches!(
+        e.kind(),
+        K::BrokenPipe | K::UnexpectedEof | K::ConnectionReset | K::ConnectionAborted | K::NotConnected
+    ) || e.raw_os_error() == Some(5)
+}
+
+impl Client {
+    /// Opens a session on `stream`: starts the reader, sends `Hello`, checks
+    /// the protocol version, and starts the heartbeat.
+    pub async fn connect<S>(stream: S, options: Options) -> Result<Client, Error>
+    where
+        S: AsyncRead + AsyncWrite + Send + 'static,
+    {
+        let (reader, writer) = tokio::io::split(stream);
+        let (closed, _) = watch::channel(None);
+        let (events, _) = broadcast::channel(4096);
+        let shared = Arc::new(Shared {
+            writer: tokio::sync::Mutex::new(Box::new(writer)),
+            pending: Mutex::new(HashMap::new()),
+            next_seq: AtomicU16::new(1),
+            closed,
+            events,
+            last_rx: Mutex::new(Instant::now()),
+            last_tx: Mutex::new(Instant::now()),
+            inflight: tokio::sync::Mutex::new(()),
+            options,
+        });
+        let reader_task = tokio::spawn(read_loop(shared.clone(), reader));
+        let mut client = Client {
+            shared,
+            // Replaced by the device's answer below.
+            info: placeholder_info(),
+            tasks: vec![reader_task],
+        };
+        // A leading delimiter flushes whatever line noise the device holds.
+        client.write_raw(&[0]).await?;
+        let reply = client
+            .request(HostMessage::Hello {
+                version: PROTOCOL_VERSION,
+            })
+            .await?;
+        client.info = match reply {
+            DeviceMessage::Info(info) => info,
+            DeviceMessage::Nack(NackReason::VersionMismatch { device }) => {
+                return Err(Error::VersionMismatch {
+                    device,
+                    host: PROTOCOL_VERSION,
+                })
+            }
+            DeviceMessage::Nack(r) => return Err(Error::Refused(r)),
+            other => {
+                return Err(Error::Unexpected {
+                    request: "Hello",
+                    reply: Box::new(other),
+                })
+            }
+        };
+        if client.info.protocol_version != PROTOCOL_VERSION {
+            return Err(Error::VersionMismatch {
+                device: client.info.protocol_version,
+                host: PROTOCOL_VERSION,
+            });
+        }
+        let period = client.shared.options.heartbeat.unwrap_or_else(|| {
+            Duration::from_millis((client.info.watchdog_ms / 3).clamp(20, 500) as u64)
+        });
+        client
+            .tasks
+            .push(tokio::spawn(heartbeat_loop(client.shared.clone(), period)));
+        Ok(client)
+    }
+
+    /// The device's description of itself, from `Hello`.
+    pub fn info(&self) -> &Info {
+        &self.info
+    }
+
+    /// A receiver of telemetry, faults and the link's end, from now on.
+    pub fn events(&self) -> broadcast::Receiver<Event> {
+        self.shared.events.subscribe()
+    }
+
+    /// Why the link is gone, if it is.
+    pub fn link_error(&self) -> Option<LinkError> {
+        self.shared.closed_reason()
+    }
+
+    /// Resolves when the link is gone, with the reason.
+    pub async fn closed(&self) -> LinkError {
+        let mut rx = self.shared.closed.subscribe();
+        loop {
+            if let Some(why) = rx.borrow_and_update().clone() {
+                return why;
+            }
+            if rx.changed().await.is_err() {
+                return LinkError::Disconnected("client dropped".into());
+            }
+        }
+    }
+
+    async fn write_raw(&self, bytes: &[u8]) -> Result<(), LinkError> {
+        write_bytes(&self.shared, bytes).await
+    }
+
+    /// Sends `message` and waits for the reply with its sequence number,
+    /// sending it again after each [`Options::timeout`].
+    pub async fn request(&self, message: HostMessage) -> Result<DeviceMessage, Error> {
+        request_on(&self.shared, message, self.shared.options.retries).await
+    }
+
+    /// Sends `message` and expects an `Ack`.
+    pub async fn command(&self, message: HostMessage) -> Result<(), Error> {
+        let name = request_name(&message);
+        match self.request(message).await? {
+            DeviceMessage::Ack => Ok(()),
+            DeviceMessage::Nack(r) => Err(Error::Refused(r)),
+            other => Err(Error::Unexpected {
+                request: name,
+                reply: Box::new(other),
+            }),
+        }
+    }
+
+    /// Checks `axes` against the device's limits before sending, as the
+    /// device will.
+    pub fn check_axes(&self, axes: &[Waveform; 3]) -> Result<(), Error> {
+        for axis in helmsman_protocol::Axis::ALL {
+            let i = axis.index();
+            let limit = self.info.limits_mt[i].min(helmsman_protocol::limits::FIELD_LIMIT_MT[i]);
+            axes[i].check_against(axis, limit).map_err(Error::Rejected)?;
+            if let Some(slope) = axes[i].max_slope_mt_per_s() {
+                let max = self.info.slew_mt_per_s[i];
+                if max > 0.0 && slope > max {
+                    return Err(Error::Rejected(NackReason::SlewExceeded {
+                        axis,
+                        requested_mt_per_s: slope,
+                        limit_mt_per_s: max,
+                    }));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Replaces the output with `axes` (checked here first).
+    pub async fn set_waveforms(&self, axes: [Waveform; 3]) -> Result<(), Error> {
+        self.check_axes(&axes)?;
+        self.command(HostMessage::SetWaveforms { axes }).await
+    }
+
+    /// Holds constant fields, in mT (x, y, z).
+    pub async fn set_fields(&self, mt: [f32; 3]) -> Result<(), Error> {
+        self.set_waveforms(mt.map(Waveform::constant)).await
+    }
+
+    /// Uploads and commits program `id` (each segment checked here first).
+    pub async fn upload(&self, id: u32, segments: &[Segment]) -> Result<(), Error> {
+        for s in segments {
+            s.check().map_err(Error::Rejected)?;
+            self.check_axes(&s.axes)?;
+        }
+        if segments.len() > self.info.program_capacity as usize {
+            return Err(Error::Rejected(NackReason::ProgramTooLarge {
+                capacity: self.info.program_capacity,
+            }));
+        }
+        let count = u16::try_from(segments.len()).map_err(|_| {
+            Error::Rejected(NackReason::ProgramTooLarge {
+                capacity: self.info.program_capacity,
+            })
+        })?;
+        self.command(HostMessage::ProgramBegin {
+            id,
+            segments: count,
+            checksum: helmsman_protocol::segment::program_checksum(segments),
+        })
+        .await?;
+        for (index, segment) in segments.iter().enumerate() {
+            self.command(HostMessage::ProgramSegment {
+                index: index as u16,
+                segment: *segment,
+            })
+            .await?;
+        }
+        self.command(HostMessage::ProgramCommit { id }).await
+    }
+
+    /// Runs committed program `id`.
+    pub async fn run(&self, id: u32, start: Start) -> Result<(), Error> {
+        self.command(HostMessage::Run { id, start }).await
+    }
+
+    /// Controlled stop: the device ramps every axis to zero.
+    pub async fn stop(&self) -> Result<(), Error> {
+        self.command(HostMessage::Stop).await
+    }
+
+    /// Emergency stop: zero output now, fault latched.
+    pub async fn emergency_stop(&self) -> Result<(), Error> {
+        self.command(HostMessage::EmergencyStop).await
+    }
+
+    /// Clears a latched fault.
+    pub async fn clear_fault(&self) -> Result<(), Error> {
+        self.command(HostMessage::ClearFault).await
+    }
+
+    /// Telemetry at `rate_hz` (0 stops it).
+    pub async fn subscribe(&self, rate_hz: u16) -> Result<(), Error> {
+        self.command(HostMessage::Subscribe { rate_hz }).await
+    }
+
+    /// The device's status.
+    pub async fn status(&self) -> Result<Status, Error> {
+        match self.request(HostMessage::GetStatus).await? {
+            DeviceMessage::Status(s) => Ok(s),
+            DeviceMessage::Nack(r) => Err(Error::Refused(r)),
+            other => Err(Error::Unexpected {
+                request: "GetStatus",
+                reply: Box::new(other),
+            }),
+        }
+    }
+
+    /// Round trip time of one `Ping`.
+    pub async fn ping(&self) -> Result<Duration, Error> {
+        let t0 = Instant::now();
+        self.command(HostMessage::Ping).await?;
+        Ok(t0.elapsed())
+    }
+}
+
+fn placeholder_info() -> Info {
+    Info {
+        firmware: heapless::String::new(),
+        firmware_version: heapless::String::new(),
+        protocol_version: PROTOCOL_VERSION,
+        limits_mt: helmsman_protocol::limits::FIELD_LIMIT_MT,
+        slew_mt_per_s: [0.0; 3],
+        magnitude_limit_mt: None,
+        tick_hz: 0,
+        program_capacity: 0,
+        watchdog_ms: 0,
+        capabilities: 0,
+    }
+}
+
+async fn write_bytes(shared: &Shared, bytes: &[u8]) -> Result<(), LinkError> {
+    if let Some(why) = shared.closed_reason() {
+        return Err(why);
+    }
+    let mut w = shared.writer.lock().await;
+    let result = async {
+        w.write_all(bytes).await?;
+        w.flush().await
+    }
+    .await;
+    match result {
+        Ok(()) => {
+            *shared.last_tx.lock().expect("tx lock") = Instant::now();
+            Ok(())
+        }
+        Err(e) => {
+            let why = if is_disconnect(&e) {
+                LinkError::Disconnected(e.to_string())
+            } else {
+                LinkError::Io(e.to_string())
+            };
+            shared.close(why.clone());
+            Err(why)
+        }
+    }
+}
+
+async fn request_on(
+    shared: &Shared,
+    message: HostMessage,
+    retries: u32,
+) -> Result<DeviceMessage, Error> {
+    let _turn = shared.inflight.lock().await;
+    let name = request_name(&message);
+    let seq = shared.next_seq.fetch_add(1, Ordering::Relaxed);
+    let mut wire = [0u8; MAX_FRAME_LEN];
+    let n = frame::encode(seq, &message, &mut wire)
+        .map_err(|e| LinkError::Encode(format!("{e:?}")))?;
+    let (tx, mut rx) = oneshot::channel();
+    shared
+        .pending
+        .lock()
+        .expect("pending lock")
+        .insert(seq, tx);
+    let started = Instant::now();
+    let timeout = shared.options.timeout;
+    for _attempt in 0..=retries {
+        if let Err(e) = write_bytes(shared, &wire[..n]).await {
+            shared.pending.lock().expect("pending lock").remove(&seq);
+            return Err(e.into());
+        }
+        match tokio::time::timeout(timeout, &mut rx).await {
+            Ok(Ok(Reply::Message(m))) => return Ok(m),
+            Ok(Ok(Reply::OtherVersion(device))) => {
+                return Err(Error::VersionMismatch {
+                    device,
+                    host: PROTOCOL_VERSION,
+                })
+            }
+            // The sender was dropped: the link closed.
+            Ok(Err(_)) => {
+                return Err(shared
+                    .closed_reason()
+                    .unwrap_or_else(|| LinkError::Disconnected("reader stopped".into()))
+                    .into())
+            }
+            Err(_) => continue,
+        }
+    }
+    shared.pending.lock().expect("pending lock").remove(&seq);
+    Err(LinkError::Timeout {
+        request: name,
+        attempts: retries + 1,
+        waited: started.elapsed(),
+    }
+    .into())
+}
+
+async fn read_loop<R: AsyncRead + Unpin>(shared: Arc<Shared>, mut reader: R) {
+    let mut decoder = Decoder::new();
+    let mut buf = [0u8; 1024];
+    loop {
+        let n = match reader.read(&mut buf).await {
+            Ok(0) => {
+                shared.close(LinkError::Disconnected("end of stream".into()));
+                return;
+            }
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => {
+                shared.close(if is_disconnect(&e) {
+                    LinkError::Disconnected(e.to_string())
+                } else {
+                    LinkError::Io(e.to_string())
+                });
+                return;
+            }
+        };
+        *shared.last_rx.lock().expect("rx lock") = Instant::now();
+        for &b in &buf[..n] {
+            match decoder.push::<DeviceMessage>(b) {
+                None => {}
+                Some(Ok(f)) => route(&shared, f.seq, f.message),
+                Some(Err(FrameError::VersionMismatch { version, seq })) => {
+                    if let Some(tx) = shared.pending.lock().expect("pending lock").remove(&seq) {
+                        let _ = tx.send(Reply::OtherVersion(version));
+                    }
+                }
+                // Damaged frames are dropped; the request is retransmitted.
+                Some(Err(_)) => {}
+            }
+        }
+    }
+}
+
+fn route(shared: &Shared, seq: u16, message: DeviceMessage) {
+    match message {
+        DeviceMessage::Telemetry(sample) => {
+            let _ = shared.events.send(Event::Telemetry {
+                counter: seq,
+                sample,
+            });
+        }
+        DeviceMessage::Fault(record) => {
+            let _ = shared.events.send(Event::Fault(record));
+        }
+        reply => {
+            // A reply to a request that already gave up (or a duplicate
+            // answer to a retransmission) has nobody waiting: dropped.
+            if let Some(tx) = shared.pending.lock().expect("pending lock").remove(&seq) {
+                let _ = tx.send(Reply::Message(reply));
+            }
+        }
+    }
+}
+
+async fn heartbeat_loop(shared: Arc<Shared>, period: Duration) {
+    let mut tick = tokio::time::interval(period);
+    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    loop {
+        tick.tick().await;
+        if shared.closed_reason().is_some() {
+            return;
+        }
+        let quiet = shared.last_rx.lock().expect("rx lock").elapsed();
+        if quiet > shared.options.silence {
+            shared.close(LinkError::Silent(quiet));
+            return;
+        }
+        let idle = shared.last_tx.lock().expect("tx lock").elapsed();
+        if idle >= period {
+            // Fire and forget: the answer only refreshes `last_rx`, and a
+            // lost one is what the silence check above is for.
+            // Only when no request is in flight: one that is already feeds
+            // the watchdog.
+            if let Ok(turn) = shared.inflight.try_lock() {
+                drop(turn);
+                let shared = shared.clone();
+                tokio::spawn(async move {
+                    let _ = request_on(&shared, HostMessage::Heartbeat, 0).await;
+                });
+            }
+        }
+    }
+}

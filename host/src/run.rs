@@ -1,0 +1,264 @@
+//! Running a program on a device: upload, subscribe, start, follow the
+//! telemetry to the end, and stop in a controlled way when asked.
+//!
+//! `helmsman run` and `helmsman demo` both go through [`run_program`], so the
+//! demonstration exercises exactly the path a lab uses.
+
+use std::future::Future;
+use std::io::Write;
+use std::path::Path;
+use std::time::Duration;
+
+use helmsman_protocol::{FaultRecord, Info, Start, State, Telemetry};
+use tokio::sync::broadcast::error::RecvError;
+
+use crate::client::{Client, Error, Event, LinkError};
+use crate::gait::Program;
+
+/// How to run a program.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// The program id used for the upload.
+    pub program_id: u32,
+    /// Telemetry rate asked for, in Hz (capped by the protocol's maximum).
+    pub telemetry_hz: u16,
+    /// Delay between the start command and the program's first tick, when
+    /// the device can start at a given tick (gives every sample a known
+    /// time origin).
+    pub start_delay: Duration,
+    /// Longest wait for the ramp-down after a stop.
+    pub ramp_down_timeout: Duration,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            program_id: 1,
+            telemetry_hz: 100,
+            start_delay: Duration::from_millis(100),
+            ramp_down_timeout: Duration::from_secs(5),
+        }
+    }
+}
+
+/// One telemetry sample with its time from the program's start.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// Seconds from the program's first tick (negative while armed).
+    pub t_s: f64,
+    /// The device's sample.
+    pub telemetry: Telemetry,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// The program played to its end and the device returned to idle.
+    Completed,
+    /// Stopped on request; the device ramped down to idle.
+    Stopped,
+    /// A fault latched during the run (output is zero).
+    Faulted(FaultRecord),
+}
+
+/// The record of one run.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Every sample received, in order.
+    pub samples: Vec<Sample>,
+    /// The device tick of the program's first tick (when known exactly) or
+    /// of the start command's acknowledgement.
+    pub start_tick: u64,
+    /// Telemetry samples lost on the way (gaps in the event counter).
+    pub lost_samples: u64,
+}
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// A request failed: the link, or a refusal.
+    #[error(transparent)]
+    Client(#[from] Error),
+    /// The device did not come back to idle after a stop within the timeout.
+    #[error("the device did not finish ramping down within {0:?}; check the rig")]
+    RampDownTimeout(Duration),
+}
+
+/// What the caller sees while the program runs.
+pub trait Progress {
+    /// A new sample; `fraction` is the share of the program played, 0..=1.
+    fn sample(&mut self, sample: &Sample, fraction: f64);
+    /// A stop was requested and sent; waiting for the ramp-down.
+    fn stopping(&mut self) {}
+}
+
+impl Progress for () {
+    fn sample(&mut self, _: &Sample, _: f64) {}
+}
+
+/// Uploads `program`, runs it, and follows it to the end. When `stop`
+/// resolves, sends a controlled stop and waits for the ramp-down.
+///
+/// Whatever happens after the start (except a lost link), the function
+/// returns only once the device reports idle or a latched fault, so the
+/// coils are ramped down.
+pub async fn run_program(
+    client: &Client,
+    program: &Program,
+    options: &RunOptions,
+    progress: &mut dyn Progress,
+    stop: impl Future<Output = ()>,
+) -> Result<Report, RunError> {
+    let info = client.info().clone();
+    let tick_hz = info.tick_hz.max(1) as f64;
+    // A device left holding a field from `set` refuses uploads as busy:
+    // only uploads while idle are defined.
+    let status = client.status().await?;
+    if status.state == State::Faulted {
+        if let Some(f) = status.fault {
+            return Err(Error::Refused(helmsman_protocol::NackReason::Faulted { fault: f.fault }).into());
+        }
+    }
+    client.upload(options.program_id, &program.segments).await?;
+    let mut events = client.events();
+    let rate = options
+        .telemetry_hz
+        .clamp(1, helmsman_protocol::limits::MAX_TELEMETRY_HZ);
+    if info.capabilities & Info::CAP_TELEMETRY != 0 {
+        client.subscribe(rate).await?;
+    }
+    let (start, mut start_tick) = if info.capabilities & Info::CAP_START_AT_TICK != 0 {
+        let now = client.status().await?.tick;
+        let at = now + (options.start_delay.as_secs_f64() * tick_hz).ceil() as u64;
+        (Start::AtTick(at), at)
+    } else {
+        (Start::Now, 0)
+    };
+    client.run(options.program_id, start).await?;
+    if start == Start::Now {
+        start_tick = client.status().await?.tick;
+    }
+
+    let total_s = program.duration_s();
+    let mut report = Report {
+        outcome: Outcome::Completed,
+        samples: Vec::new(),
+        start_tick,
+        lost_samples: 0,
+    };
+    let mut last_counter: Option<u16> = None;
+    let mut seen_active = false;
+    let mut stopping = false;
+    let mut stop_deadline: Option<tokio::time::Instant> = None;
+    tokio::pin!(stop);
+    let mut stop_armed = true;
+    let end_tick = start_tick + (total_s * tick_hz).round() as u64;
+    loop {
+        let deadline = stop_deadline;
+        tokio::select! {
+            () = &mut stop, if stop_armed => {
+                stop_armed = false;
+                stopping = true;
+                client.stop().await?;
+                progress.stopping();
+                stop_deadline = Some(tokio::time::Instant::now() + options.ramp_down_timeout);
+            }
+            () = async { tokio::time::sleep_until(deadline.expect("deadline")).await }, if deadline.is_some() => {
+                return Err(RunError::RampDownTimeout(options.ramp_down_timeout));
+            }
+            ev = events.recv() => match ev {
+                Ok(Event::Telemetry { counter, sample }) => {
+                    if let Some(last) = last_counter {
+                        report.lost_samples += counter.wrapping_sub(last).saturating_sub(1) as u64;
+                    }
+                    last_counter = Some(counter);
+                    let state = sample.state;
+                    let tick = sample.tick;
+                    let s = Sample {
+                        t_s: (tick as f64 - start_tick as f64) / tick_hz,
+                        telemetry: sample,
+                    };
+                    let fraction = if total_s > 0.0 { (s.t_s / total_s).clamp(0.0, 1.0) } else { 1.0 };
+                    progress.sample(&s, fraction);
+                    report.samples.push(s);
+                    if matches!(state, State::Running | State::RampingDown) {
+                        seen_active = true;
+                    }
+                    if state == State::Faulted {
+                        // The Fault event carries the details; it follows or precedes.
+                        if let Ok(st) = client.status().await {
+                            if let Some(f) = st.fault {
+                                report.outcome = Outcome::Faulted(f);
+                                return Ok(report);
+                            }
+                        }
+                    }
+                    if state == State::Idle && (seen_active || tick >= end_tick) && tick > start_tick {
+                        report.outcome = if stopping { Outcome::Stopped } else { Outcome::Completed };
+                        break;
+                    }
+                }
+                Ok(Event::Fault(record)) => {
+                    report.outcome = Outcome::Faulted(record);
+                    return Ok(report);
+                }
+                Ok(Event::Closed(why)) => return Err(Error::Link(why).into()),
+                Err(RecvError::Lagged(n)) => report.lost_samples += n,
+                Err(RecvError::Closed) => {
+                    return Err(Error::Link(LinkError::Disconnected("client closed".into())).into())
+                }
+            },
+            // Without telemetry, poll the status instead.
+            () = tokio::time::sleep(Duration::from_millis(200)), if info.capabilities & Info::CAP_TELEMETRY == 0 => {
+                let st = client.status().await?;
+                if matches!(st.state, State::Running | State::RampingDown) {
+                    seen_active = true;
+                }
+                if st.state == State::Idle && (seen_active || st.tick >= end_tick) {
+                    report.outcome = if stopping { Outcome::Stopped } else { Outcome::Completed };
+                    break;
+                }
+                if let (State::Faulted, Some(f)) = (st.state, st.fault) {
+                    report.outcome = Outcome::Faulted(f);
+                    return Ok(report);
+                }
+            }
+        }
+    }
+    if info.capabilities & Info::CAP_TELEMETRY != 0 {
+        // Best effort: the run is over whether or not this is acknowledged.
+        let _ = client.subscribe(0).await;
+    }
+    Ok(report)
+}
+
+/// The CSV header of a telemetry recording.
+pub const TELEMETRY_CSV_HEADER: &str =
+    "t_s,tick,state,segment,bx_mt,by_mt,bz_mt,ix_a,iy_a,iz_a";
+
+/// Writes `samples` as CSV (header [`TELEMETRY_CSV_HEADER`]).
+pub fn write_telemetry_csv(path: &Path, samples: &[Sample]) -> std::io::Result<()> {
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(out, "{TELEMETRY_CSV_HEADER}")?;
+    for s in samples {
+        let t = &s.telemetry;
+        writeln!(
+            out,
+            "{:.6},{},{:?},{},{},{},{},{},{},{}",
+            s.t_s,
+            t.tick,
+            t.state,
+            t.segment.map(|s| s.to_string()).unwrap_or_default(),
+            t.setpoint_mt[0],
+            t.setpoint_mt[1],
+            t.setpoint_mt[2],
+            t.current_a[0],
+            t.current_a[1],
+            t.current_a[2],
+        )?;
+    }
+    out.flush()
+}
