@@ -174,7 +174,9 @@ impl Config {
     }
 
     /// Longest time, in ticks, the slew limiter needs to bring every axis
-    /// from its limit to zero: the bound on a controlled ramp-down.
+    /// from its limit to zero: the bound on a controlled ramp-down
+    /// (`ceil(limit / slew * tick_hz)` over the axes, plus one tick for the
+    /// rounding of the `f32` steps).
     pub fn ramp_down_ticks(&self) -> u64 {
         let mut worst = 0f32;
         for i in 0..3 {
@@ -183,7 +185,7 @@ impl Config {
                 worst = t;
             }
         }
-        libm::ceilf(worst * self.tick_hz as f32) as u64
+        (libm::ceilf(worst * self.tick_hz as f32) as u64).saturating_add(1)
     }
 }
 

@@ -8,6 +8,7 @@ pub mod device;
 pub mod driver;
 pub mod limiter;
 pub mod outbox;
+pub mod preview;
 pub mod program;
 pub mod safety;
 pub mod sense;

@@ -1,0 +1,444 @@
+//! The protocol engine fed good frames, garbage, duplicates, other
+//! versions, and uploads out of order, incomplete or corrupt.
+
+mod common;
+
+use common::Rig;
+use helmsman_firmware::Config;
+use helmsman_protocol::frame::{self, encode_versioned, CRC_LEN, HEADER_LEN};
+use helmsman_protocol::segment::{program_checksum, CRC32};
+use helmsman_protocol::{
+    DeviceMessage as D, Field, HostMessage as H, NackReason, Segment, Start, State, Waveform,
+    MAX_FRAME_LEN, PROTOCOL_VERSION,
+};
+
+fn seg(duration_us: u32, x: Waveform) -> Segment {
+    Segment {
+        duration_us,
+        repeat: 1,
+        axes: [x, Waveform::ZERO, Waveform::ZERO],
+    }
+}
+
+fn upload(rig: &mut Rig, id: u32, program: &[Segment]) -> D {
+    let begin = H::ProgramBegin {
+        id,
+        segments: program.len() as u16,
+        checksum: program_checksum(program),
+    };
+    assert_eq!(rig.ask(&begin), D::Ack);
+    for (i, s) in program.iter().enumerate() {
+        assert_eq!(
+            rig.ask(&H::ProgramSegment {
+                index: i as u16,
+                segment: *s
+            }),
+            D::Ack
+        );
+    }
+    rig.ask(&H::ProgramCommit { id })
+}
+
+#[test]
+fn power_on_is_idle_with_zero_output() {
+    let mut rig = Rig::new(Config::default());
+    let st = rig.dev.status();
+    assert_eq!(st.state, State::Idle);
+    assert_eq!(st.fault, None);
+    for _ in 0..100 {
+        let out = rig.tick();
+        assert_eq!(out.setpoint_mt, [0.0; 3]);
+        assert_eq!(out.voltage_v, [0.0; 3]);
+    }
+}
+
+#[test]
+fn hello_answers_info_and_versions_are_checked() {
+    let mut rig = Rig::new(Config::default());
+    match rig.ask(&H::Hello {
+        version: PROTOCOL_VERSION,
+    }) {
+        D::Info(info) => {
+            assert_eq!(info.firmware.as_str(), "helmsman-test");
+            assert_eq!(info.tick_hz, 10_000);
+            assert_eq!(info.program_capacity, 64);
+            assert_eq!(info.limits_mt, [30.0, 25.0, 15.0]);
+            assert_eq!(info.watchdog_ms, 500);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(
+        rig.ask(&H::Hello { version: 9 }),
+        D::Nack(NackReason::VersionMismatch {
+            device: PROTOCOL_VERSION
+        })
+    );
+    // A frame of another version is answered with its own seq.
+    let mut buf = [0u8; MAX_FRAME_LEN];
+    let n = encode_versioned(PROTOCOL_VERSION + 1, 4242, &H::Ping, &mut buf).unwrap();
+    rig.dev.receive(0, &buf[..n]);
+    let f = rig.drain();
+    assert_eq!(f.len(), 1);
+    assert_eq!(f[0].seq, 4242);
+    assert_eq!(
+        f[0].message,
+        D::Nack(NackReason::VersionMismatch {
+            device: PROTOCOL_VERSION
+        })
+    );
+}
+
+/// A raw frame with a valid CRC around an arbitrary payload.
+fn raw_frame(seq: u16, payload: &[u8]) -> Vec<u8> {
+    let mut raw = vec![PROTOCOL_VERSION];
+    raw.extend_from_slice(&seq.to_le_bytes());
+    raw.extend_from_slice(payload);
+    let crc = CRC32.checksum(&raw);
+    raw.extend_from_slice(&crc.to_le_bytes());
+    assert!(raw.len() >= HEADER_LEN + 1 + CRC_LEN);
+    let mut out = vec![0u8; MAX_FRAME_LEN];
+    let n = cobs::encode(&raw, &mut out);
+    out.truncate(n);
+    out.push(0);
+    out
+}
+
+#[test]
+fn unknown_messages_are_nacked_and_damaged_frames_dropped() {
+    let mut rig = Rig::new(Config::default());
+    rig.dev.receive(0, &raw_frame(77, &[0xEE, 1, 2]));
+    let f = rig.drain();
+    assert_eq!(f.len(), 1);
+    assert_eq!(
+        (f[0].seq, &f[0].message),
+        (77, &D::Nack(NackReason::UnknownMessage))
+    );
+
+    // Flip one bit of a good frame: the CRC fails, nothing is answered.
+    let mut buf = [0u8; MAX_FRAME_LEN];
+    let n = frame::encode(5, &H::Ping, &mut buf).unwrap();
+    for bit in 0..8 {
+        let mut bad = buf[..n].to_vec();
+        bad[2] ^= 1 << bit;
+        if bad[2] == 0 {
+            continue;
+        }
+        rig.dev.receive(0, &bad);
+        rig.dev.receive(0, &[0]);
+    }
+    assert!(rig.drain().is_empty());
+}
+
+#[test]
+fn garbage_never_panics_and_the_link_recovers() {
+    let mut rig = Rig::new(Config::default());
+    // A deterministic pseudo-random byte stream, with zeros sprinkled in.
+    let mut x: u32 = 0x1234_5678;
+    let mut junk = Vec::new();
+    for _ in 0..50_000 {
+        x ^= x << 13;
+        x ^= x >> 17;
+        x ^= x << 5;
+        junk.push(if x % 61 == 0 { 0 } else { x as u8 });
+    }
+    for chunk in junk.chunks(97) {
+        rig.dev.receive(rig.now, chunk);
+        rig.tick();
+    }
+    assert_eq!(rig.dev.status().state, State::Idle);
+    rig.dev.receive(rig.now, &[0]);
+    rig.drain();
+    assert_eq!(rig.ask(&H::Ping), D::Ack);
+}
+
+#[test]
+fn a_repeated_frame_is_answered_again_but_not_executed_twice() {
+    let mut rig = Rig::new(Config::default());
+    assert_eq!(
+        upload(&mut rig, 1, &[seg(100_000, Waveform::constant(1.0))]),
+        D::Ack
+    );
+    let run = H::Run {
+        id: 1,
+        start: Start::Now,
+    };
+    let seq = rig.send(&run);
+    rig.send_seq(seq, &run);
+    let f = rig.drain();
+    assert_eq!(f.len(), 2);
+    assert!(f.iter().all(|f| f.seq == seq && f.message == D::Ack));
+    // Executing it again would have been refused as busy, as a new frame is.
+    assert_eq!(rig.ask(&run), D::Nack(NackReason::Busy));
+    // Same seq, different message: a new command, executed.
+    rig.send_seq(seq, &H::Stop);
+    assert_eq!(rig.drain()[0].message, D::Ack);
+    rig.tick();
+    assert_eq!(rig.dev.status().state, State::Idle);
+}
+
+#[test]
+fn uploads_out_of_order_and_resent_commit() {
+    let mut rig = Rig::new(Config::default());
+    let p = [
+        seg(1_000, Waveform::constant(1.0)),
+        seg(2_000, Waveform::constant(2.0)),
+        seg(3_000, Waveform::constant(3.0)),
+    ];
+    rig.ask(&H::ProgramBegin {
+        id: 9,
+        segments: 3,
+        checksum: program_checksum(&p),
+    });
+    for i in [2usize, 1, 1, 0] {
+        assert_eq!(
+            rig.ask(&H::ProgramSegment {
+                index: i as u16,
+                segment: p[i]
+            }),
+            D::Ack
+        );
+    }
+    assert_eq!(rig.ask(&H::ProgramCommit { id: 9 }), D::Ack);
+    assert_eq!(rig.dev.status().program, Some(9));
+}
+
+#[test]
+fn missing_or_corrupt_programs_never_run() {
+    let mut rig = Rig::new(Config::default());
+    let p = [
+        seg(1_000, Waveform::constant(1.0)),
+        seg(2_000, Waveform::constant(2.0)),
+    ];
+    // Segments and commits without a begin.
+    assert_eq!(
+        rig.ask(&H::ProgramSegment {
+            index: 0,
+            segment: p[0]
+        }),
+        D::Nack(NackReason::BadSequence)
+    );
+    assert_eq!(
+        rig.ask(&H::ProgramCommit { id: 3 }),
+        D::Nack(NackReason::BadSequence)
+    );
+    // Missing segment.
+    rig.ask(&H::ProgramBegin {
+        id: 3,
+        segments: 2,
+        checksum: program_checksum(&p),
+    });
+    rig.ask(&H::ProgramSegment {
+        index: 1,
+        segment: p[1],
+    });
+    assert_eq!(
+        rig.ask(&H::ProgramSegment {
+            index: 2,
+            segment: p[1]
+        }),
+        D::Nack(NackReason::BadSequence)
+    );
+    assert_eq!(
+        rig.ask(&H::ProgramCommit { id: 3 }),
+        D::Nack(NackReason::IncompleteProgram { missing: 0 })
+    );
+    assert_eq!(
+        rig.ask(&H::Run {
+            id: 3,
+            start: Start::Now
+        }),
+        D::Nack(NackReason::NoProgram { id: 3 })
+    );
+    // Corrupt: a segment other than the one the checksum covers.
+    rig.ask(&H::ProgramSegment {
+        index: 0,
+        segment: seg(1_000, Waveform::constant(1.5)),
+    });
+    assert!(matches!(
+        rig.ask(&H::ProgramCommit { id: 3 }),
+        D::Nack(NackReason::ChecksumMismatch { .. })
+    ));
+    assert_eq!(
+        rig.ask(&H::Run {
+            id: 3,
+            start: Start::Now
+        }),
+        D::Nack(NackReason::NoProgram { id: 3 })
+    );
+    // Too large, zero segments.
+    assert_eq!(
+        rig.ask(&H::ProgramBegin {
+            id: 4,
+            segments: 65,
+            checksum: 0
+        }),
+        D::Nack(NackReason::ProgramTooLarge { capacity: 64 })
+    );
+    assert_eq!(
+        rig.ask(&H::ProgramBegin {
+            id: 4,
+            segments: 0,
+            checksum: 0
+        }),
+        D::Nack(NackReason::InvalidValue {
+            field: Field::SegmentCount,
+            axis: None
+        })
+    );
+    rig.run(10);
+    assert_eq!(rig.last.setpoint_mt, [0.0; 3]);
+}
+
+#[test]
+fn uploads_while_a_program_runs_are_busy() {
+    let mut rig = Rig::new(Config::default());
+    let p = [seg(1_000_000, Waveform::constant(1.0))];
+    upload(&mut rig, 1, &p);
+    rig.ask(&H::Run {
+        id: 1,
+        start: Start::Now,
+    });
+    rig.tick();
+    assert_eq!(
+        rig.ask(&H::ProgramBegin {
+            id: 2,
+            segments: 1,
+            checksum: 0
+        }),
+        D::Nack(NackReason::Busy)
+    );
+}
+
+#[test]
+fn out_of_limit_requests_are_refused_and_change_nothing() {
+    let mut rig = Rig::new(Config {
+        magnitude_limit_mt: Some(28.0),
+        ..Config::default()
+    });
+    let good = [Waveform::constant(5.0), Waveform::ZERO, Waveform::ZERO];
+    assert_eq!(rig.ask(&H::SetWaveforms { axes: good }), D::Ack);
+    rig.run(2_000);
+    let before = rig.dev.status();
+    let refused = [
+        [Waveform::constant(31.0), Waveform::ZERO, Waveform::ZERO],
+        [
+            Waveform::ZERO,
+            Waveform::sine(10.0, 20.0, 0.0),
+            Waveform::ZERO,
+        ],
+        [
+            Waveform::constant(20.0),
+            Waveform::constant(20.0),
+            Waveform::ZERO,
+        ],
+        [Waveform::constant(f32::NAN), Waveform::ZERO, Waveform::ZERO],
+    ];
+    let mut reasons = Vec::new();
+    for axes in refused {
+        match rig.ask(&H::SetWaveforms { axes }) {
+            D::Nack(r) => reasons.push(r),
+            other => panic!("{other:?}"),
+        }
+    }
+    assert!(matches!(reasons[0], NackReason::LimitExceeded { .. }));
+    assert!(matches!(reasons[1], NackReason::SlewExceeded { .. }));
+    assert!(matches!(reasons[2], NackReason::MagnitudeExceeded { .. }));
+    assert!(matches!(
+        reasons[3],
+        NackReason::InvalidValue {
+            field: Field::Offset,
+            ..
+        }
+    ));
+    rig.run(2_000);
+    let after = rig.dev.status();
+    assert_eq!(after.state, before.state);
+    assert_eq!(after.setpoint_mt, [5.0, 0.0, 0.0]);
+    // A refused segment is not stored either.
+    rig.ask(&H::ProgramBegin {
+        id: 1,
+        segments: 1,
+        checksum: 0,
+    });
+    assert!(matches!(
+        rig.ask(&H::ProgramSegment {
+            index: 0,
+            segment: seg(1_000, Waveform::constant(-30.5))
+        }),
+        D::Nack(NackReason::LimitExceeded { .. })
+    ));
+    assert_eq!(
+        rig.ask(&H::ProgramCommit { id: 1 }),
+        D::Nack(NackReason::IncompleteProgram { missing: 0 })
+    );
+}
+
+#[test]
+fn subscribe_sends_telemetry_after_replies_with_an_event_counter() {
+    let mut rig = Rig::new(Config::default());
+    assert_eq!(
+        rig.ask(&H::Subscribe { rate_hz: 2_000 }),
+        D::Nack(NackReason::InvalidValue {
+            field: Field::TelemetryRate,
+            axis: None
+        })
+    );
+    assert_eq!(rig.ask(&H::Subscribe { rate_hz: 100 }), D::Ack);
+    let mut seqs = Vec::new();
+    // Samples fall on ticks 100, 200, ... after subscribing on tick 0.
+    rig.tick();
+    for _ in 0..10 {
+        rig.run(100);
+        for f in rig.drain() {
+            match f.message {
+                D::Telemetry(t) => {
+                    seqs.push(f.seq);
+                    assert_eq!(t.state, State::Idle);
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+    assert_eq!(seqs, (0..10).collect::<Vec<u16>>());
+    // Unread telemetry does not pile up, and replies go first.
+    rig.run(1_000);
+    let seq = rig.send(&H::Ping);
+    let f = rig.drain();
+    assert_eq!(f.len(), 2);
+    assert_eq!((f[0].seq, &f[0].message), (seq, &D::Ack));
+    assert!(matches!(f[1].message, D::Telemetry(_)));
+    assert!(f[1].seq > 10, "dropped samples show as a gap");
+    assert_eq!(rig.ask(&H::Subscribe { rate_hz: 0 }), D::Ack);
+    rig.run(1_000);
+    assert!(rig.drain().is_empty());
+}
+
+#[test]
+fn run_at_a_tick_waits_and_past_ticks_are_refused() {
+    let mut rig = Rig::new(Config::default());
+    upload(&mut rig, 5, &[seg(10_000, Waveform::constant(2.0))]);
+    rig.run(100);
+    assert_eq!(
+        rig.ask(&H::Run {
+            id: 5,
+            start: Start::AtTick(50)
+        }),
+        D::Nack(NackReason::BadSequence)
+    );
+    assert_eq!(
+        rig.ask(&H::Run {
+            id: 5,
+            start: Start::AtTick(300)
+        }),
+        D::Ack
+    );
+    while rig.now < 300 {
+        rig.tick();
+        assert_eq!(rig.dev.status().state, State::Armed);
+        assert_eq!(rig.last.setpoint_mt, [0.0; 3]);
+    }
+    rig.tick();
+    assert_eq!(rig.dev.status().state, State::Running);
+    assert_eq!(rig.dev.status().segment, Some(0));
+    assert!(rig.last.setpoint_mt[0] > 0.0);
+}

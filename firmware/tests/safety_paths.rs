@@ -1,0 +1,386 @@
+//! Every safety path, and programs played through the whole device:
+//! slew-limited transitions, Stop, emergency stop, the watchdog, each fault,
+//! the current loop on an R-L plant, and the preview matching the device.
+
+mod common;
+
+use common::Rig;
+use helmsman_firmware::preview::Preview;
+use helmsman_firmware::{CoilParams, Config};
+use helmsman_protocol::segment::program_checksum;
+use helmsman_protocol::{
+    Axis, DeviceMessage as D, Fault, HostMessage as H, NackReason, Segment, Start, State, Waveform,
+};
+
+fn program() -> Vec<Segment> {
+    vec![
+        // The study's switching ramp on y, then crawling square waves on y
+        // and z, then a constant x field: every transition is a step.
+        Segment {
+            duration_us: 750_000,
+            repeat: 1,
+            axes: [
+                Waveform::ZERO,
+                Waveform::ramp(0.0, 25.0, 0.75),
+                Waveform::ZERO,
+            ],
+        },
+        Segment {
+            duration_us: 500_000,
+            repeat: 3,
+            axes: [
+                Waveform::ZERO,
+                Waveform::square(10.0, 2.0, 0.0),
+                Waveform::square(10.0, 2.0, 180.0),
+            ],
+        },
+        Segment {
+            duration_us: 200_000,
+            repeat: 1,
+            axes: [
+                Waveform::constant(-20.0),
+                Waveform::ZERO,
+                Waveform::sine(5.0, 3.0, 90.0),
+            ],
+        },
+    ]
+}
+
+fn start(rig: &mut Rig, p: &[Segment]) {
+    assert_eq!(
+        rig.ask(&H::ProgramBegin {
+            id: 1,
+            segments: p.len() as u16,
+            checksum: program_checksum(p)
+        }),
+        D::Ack
+    );
+    for (i, s) in p.iter().enumerate() {
+        assert_eq!(
+            rig.ask(&H::ProgramSegment {
+                index: i as u16,
+                segment: *s
+            }),
+            D::Ack
+        );
+    }
+    assert_eq!(rig.ask(&H::ProgramCommit { id: 1 }), D::Ack);
+    assert_eq!(
+        rig.ask(&H::Run {
+            id: 1,
+            start: Start::Now
+        }),
+        D::Ack
+    );
+}
+
+fn max_step(c: &Config) -> [f32; 3] {
+    core::array::from_fn(|i| c.slew_mt_per_s[i] / c.tick_hz as f32 * 1.0001)
+}
+
+/// Runs with heartbeats every 100 ms; checks the slew limit on every tick.
+fn run_checked(rig: &mut Rig, ticks: u64) {
+    let step = max_step(rig.dev.config());
+    let mut prev = rig.last.setpoint_mt;
+    for _ in 0..ticks {
+        if rig.now % 1_000 == 0 {
+            rig.send(&H::Heartbeat);
+            rig.drain();
+        }
+        let out = rig.tick();
+        for i in 0..3 {
+            assert!(
+                (out.setpoint_mt[i] - prev[i]).abs() <= step[i],
+                "tick {}: {:?} -> {:?}",
+                rig.now,
+                prev,
+                out.setpoint_mt
+            );
+        }
+        prev = out.setpoint_mt;
+    }
+}
+
+#[test]
+fn a_program_plays_within_the_slew_limit_and_ends_at_zero() {
+    let mut rig = Rig::new(Config::default());
+    let p = program();
+    start(&mut rig, &p);
+    run_checked(&mut rig, 100);
+    assert_eq!(rig.dev.status().state, State::Running);
+    assert_eq!(rig.dev.status().segment, Some(0));
+    // 7500 + 15000 + 2000 ticks of program, then the ramp-down.
+    run_checked(&mut rig, 24_400);
+    assert_eq!(rig.dev.status().segment, Some(2));
+    run_checked(&mut rig, 2_000);
+    assert_eq!(rig.dev.status().state, State::Idle);
+    assert_eq!(rig.last.setpoint_mt, [0.0; 3]);
+    assert_eq!(rig.last.voltage_v, [0.0; 3]);
+    assert_eq!(rig.dev.fault(), None);
+}
+
+#[test]
+fn the_current_follows_the_field_through_the_loop() {
+    let mut rig = Rig::new(Config::default());
+    rig.ask(&H::SetWaveforms {
+        axes: [
+            Waveform::constant(20.0),
+            Waveform::sine(5.0, 2.0, 0.0),
+            Waveform::ZERO,
+        ],
+    });
+    let mut worst = 0f32;
+    for _ in 0..20_000 {
+        if rig.now % 1_000 == 0 {
+            rig.send(&H::Heartbeat);
+        }
+        let out = rig.tick();
+        for i in 0..3 {
+            worst = worst.max((rig.measured[i] - out.current_ref_a[i]).abs());
+            assert!(out.voltage_v[i].abs() <= 48.0);
+        }
+    }
+    assert!((rig.measured[0] - 10.0).abs() < 1e-3, "{:?}", rig.measured);
+    // Feed-forward keeps the slewed transient within a few tens of mA.
+    assert!(worst < 0.1, "{worst}");
+    assert_eq!(rig.dev.fault(), None);
+}
+
+#[test]
+fn stop_ramps_down_under_the_slew_limit() {
+    let mut rig = Rig::new(Config::default());
+    rig.ask(&H::SetWaveforms {
+        axes: [
+            Waveform::constant(30.0),
+            Waveform::constant(-25.0),
+            Waveform::constant(15.0),
+        ],
+    });
+    run_checked(&mut rig, 700);
+    assert_eq!(rig.last.setpoint_mt, [30.0, -25.0, 15.0]);
+    assert_eq!(rig.ask(&H::Stop), D::Ack);
+    rig.tick();
+    assert_eq!(rig.dev.status().state, State::RampingDown);
+    // 30 mT at 500 mT/s: 60 ms, 600 ticks, one more for f32 rounding.
+    let bound = rig.dev.config().ramp_down_ticks();
+    assert_eq!(bound, 601);
+    run_checked(&mut rig, bound - 1);
+    assert_eq!(rig.last.setpoint_mt, [0.0; 3]);
+    assert_eq!(rig.dev.status().state, State::Idle);
+}
+
+#[test]
+fn emergency_stop_during_a_program_zeroes_at_once_and_latches() {
+    let mut rig = Rig::new(Config::default());
+    start(&mut rig, &program());
+    run_checked(&mut rig, 5_000);
+    assert!(rig.last.setpoint_mt[1] > 10.0);
+    // Queue some replies, then the stop: its Ack overtakes them.
+    rig.send(&H::Ping);
+    rig.send(&H::GetStatus);
+    let seq = rig.send(&H::EmergencyStop);
+    let f = rig.drain();
+    assert_eq!((f[0].seq, &f[0].message), (seq, &D::Ack));
+    assert!(f.iter().any(
+        |f| matches!(f.message, D::Fault(r) if r.fault == Fault::EmergencyStop && r.tick == 5_000)
+    ));
+    assert_eq!(rig.dev.status().setpoint_mt, [0.0; 3]);
+    let out = rig.tick();
+    assert_eq!(out.setpoint_mt, [0.0; 3]);
+    assert_eq!(out.voltage_v, [0.0; 3]);
+    let st = rig.dev.status();
+    assert_eq!(st.state, State::Faulted);
+    assert_eq!(
+        st.fault.map(|r| (r.fault, r.tick)),
+        Some((Fault::EmergencyStop, 5_000))
+    );
+    // Latched: nothing that makes a field is accepted until cleared.
+    let refused = D::Nack(NackReason::Faulted {
+        fault: Fault::EmergencyStop,
+    });
+    assert_eq!(
+        rig.ask(&H::Run {
+            id: 1,
+            start: Start::Now
+        }),
+        refused
+    );
+    assert_eq!(
+        rig.ask(&H::SetWaveforms {
+            axes: [Waveform::constant(1.0), Waveform::ZERO, Waveform::ZERO]
+        }),
+        refused
+    );
+    rig.run(1_000);
+    assert_eq!(rig.last.setpoint_mt, [0.0; 3]);
+    assert_eq!(rig.ask(&H::ClearFault), D::Ack);
+    assert_eq!(rig.dev.status().state, State::Idle);
+    assert_eq!(
+        rig.ask(&H::Run {
+            id: 1,
+            start: Start::Now
+        }),
+        D::Ack
+    );
+}
+
+#[test]
+fn the_watchdog_ramps_a_program_down_and_latches_link_lost() {
+    let cfg = Config::default();
+    let mut rig = Rig::new(cfg);
+    start(&mut rig, &program());
+    let last_frame = rig.now;
+    let step = max_step(&cfg);
+    let mut prev = [0f32; 3];
+    let mut latched_at = None;
+    let mut zero_at = None;
+    for _ in 0..10_000 {
+        let out = rig.tick();
+        for i in 0..3 {
+            assert!((out.setpoint_mt[i] - prev[i]).abs() <= step[i]);
+        }
+        prev = out.setpoint_mt;
+        if latched_at.is_none() {
+            latched_at = rig.dev.fault().map(|r| r.tick);
+        }
+        if latched_at.is_some() && zero_at.is_none() && out.setpoint_mt == [0.0; 3] {
+            zero_at = Some(rig.now - 1);
+        }
+    }
+    let latched_at = latched_at.expect("watchdog never fired");
+    // 500 ms = 5000 ticks without a frame; fires on the first tick past it.
+    assert_eq!(latched_at, last_frame + 5_001);
+    assert_eq!(rig.dev.fault().unwrap().fault, Fault::LinkLost);
+    let zero_at = zero_at.unwrap();
+    // Bound: the ramp-down never takes longer than limit / slew (60 ms).
+    assert!(
+        zero_at - latched_at <= cfg.ramp_down_ticks(),
+        "{}",
+        zero_at - latched_at
+    );
+    assert_eq!(rig.dev.status().state, State::Faulted);
+    let frames = rig.drain();
+    assert!(frames
+        .iter()
+        .any(|f| matches!(f.message, D::Fault(r) if r.fault == Fault::LinkLost)));
+}
+
+#[test]
+fn heartbeats_keep_the_watchdog_fed_and_idle_needs_no_feeding() {
+    let mut rig = Rig::new(Config::default());
+    rig.run(20_000);
+    assert_eq!(rig.dev.fault(), None);
+    rig.ask(&H::SetWaveforms {
+        axes: [Waveform::constant(2.0), Waveform::ZERO, Waveform::ZERO],
+    });
+    for _ in 0..20_000 {
+        if rig.now % 4_000 == 0 {
+            rig.send(&H::Heartbeat);
+        }
+        rig.tick();
+    }
+    assert_eq!(rig.dev.fault(), None);
+    assert_eq!(rig.dev.status().state, State::Holding);
+}
+
+#[test]
+fn overcurrent_latches_and_zeroes_the_output() {
+    let mut rig = Rig::new(Config::default());
+    rig.ask(&H::SetWaveforms {
+        axes: [Waveform::ZERO, Waveform::constant(10.0), Waveform::ZERO],
+    });
+    rig.run(1_000);
+    // A short in the y driver: the measured current jumps past 15 A.
+    let out = rig.dev.tick(rig.now, [0.0, 16.0, 0.0]);
+    assert_eq!(out.voltage_v, [0.0; 3]);
+    assert_eq!(out.setpoint_mt, [0.0; 3]);
+    let st = rig.dev.status();
+    assert_eq!(st.state, State::Faulted);
+    assert_eq!(
+        st.fault.map(|r| (r.fault, r.tick)),
+        Some((Fault::Overcurrent { axis: Axis::Y }, 1_000))
+    );
+}
+
+#[test]
+fn an_open_coil_is_a_tracking_error() {
+    let mut rig = Rig::new(Config::default());
+    rig.ask(&H::SetWaveforms {
+        axes: [Waveform::ZERO, Waveform::ZERO, Waveform::constant(10.0)],
+    });
+    // The z coil is open: no current flows whatever the voltage.
+    let mut fault = None;
+    for n in 0..2_000u64 {
+        let out = rig.dev.tick(n, [0.0; 3]);
+        if let Some(r) = rig.dev.fault() {
+            fault = Some(r);
+            assert_eq!(out.voltage_v, [0.0; 3]);
+            break;
+        }
+    }
+    let r = fault.expect("no fault");
+    assert_eq!(r.fault, Fault::TrackingError { axis: Axis::Z });
+    // The setpoint passes 1 A (2 mT) on tick 40; 50 ms later it trips.
+    assert!((540..=545).contains(&r.tick), "{}", r.tick);
+}
+
+#[test]
+fn over_temperature_latches_from_the_i2r_estimate() {
+    let hot = CoilParams {
+        thermal_tau_s: 2.0,
+        temp_rise_limit_k: 20.0,
+        ..CoilParams::reference_for(30.0)
+    };
+    let mut cfg = Config::default();
+    cfg.coils[0] = hot;
+    let mut rig = Rig::new(cfg);
+    rig.ask(&H::SetWaveforms {
+        axes: [Waveform::constant(30.0), Waveform::ZERO, Waveform::ZERO],
+    });
+    let mut fault = None;
+    for _ in 0..20_000 {
+        if rig.now % 1_000 == 0 {
+            rig.send(&H::Heartbeat);
+        }
+        rig.tick();
+        if let Some(r) = rig.dev.fault() {
+            fault = Some(r);
+            break;
+        }
+    }
+    let r = fault.expect("no fault");
+    assert_eq!(r.fault, Fault::OverTemperature { axis: Axis::X });
+    // 15 A in 2.4 ohm at 0.25 K/W settles at 135 K; 20 K is reached after
+    // -2 s ln(1 - 20/135) = 0.3207 s at full current. The 60 ms ramp up
+    // heats as I^2 grows with t^2, a third as much: 40 ms of full heating,
+    // so the trip is expected 3207 + 600 - 200 = 3607 ticks in.
+    assert!((3_590..=3_625).contains(&r.tick), "{}", r.tick);
+    assert!(rig.dev.status().temperature_rise_k[0] > 20.0);
+    assert_eq!(rig.tick().voltage_v, [0.0; 3]);
+}
+
+#[test]
+fn preview_matches_the_device_tick_for_tick() {
+    let cfg = Config::default();
+    let p = program();
+    let preview: Vec<_> = Preview::new(cfg, &p).unwrap().collect();
+    let mut rig = Rig::new(cfg);
+    start(&mut rig, &p);
+    for s in &preview {
+        if rig.now % 1_000 == 0 {
+            rig.send(&H::Heartbeat);
+        }
+        let out = rig.tick();
+        assert_eq!(out.setpoint_mt, s.setpoint_mt, "tick {}", s.tick);
+        assert_eq!(out.current_ref_a, s.current_ref_a);
+    }
+    assert_eq!(preview.last().unwrap().setpoint_mt, [0.0; 3]);
+    assert_eq!(rig.dev.status().state, State::Idle);
+    // Refused programs are refused by the preview too, with the index.
+    let mut bad = p.clone();
+    bad[1].axes[2] = Waveform::constant(16.0);
+    assert!(matches!(
+        Preview::new(cfg, &bad).err(),
+        Some((1, NackReason::LimitExceeded { axis: Axis::Z, .. }))
+    ));
+}
