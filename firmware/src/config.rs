@@ -141,8 +141,7 @@ impl Config {
         let pos = |v: f32, dflt: f32| if v.is_finite() && v > 0.0 { v } else { dflt };
         let mut c = self;
         c.tick_hz = c.tick_hz.max(1);
-        for i in 0..3 {
-            let hard = FIELD_LIMIT_MT[i];
+        for (i, &hard) in FIELD_LIMIT_MT.iter().enumerate() {
             let l = c.limits_mt[i];
             c.limits_mt[i] = if l.is_finite() && l > 0.0 {
                 l.min(hard)

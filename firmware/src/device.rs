@@ -453,12 +453,17 @@ impl<const N: usize> Device<N> {
             setpoint_mt: setpoint,
             ..Output::default()
         };
-        for i in 0..3 {
-            out.current_ref_a[i] = setpoint[i] / self.config.coils[i].mt_per_a;
+        for ((r, s), coil) in out
+            .current_ref_a
+            .iter_mut()
+            .zip(setpoint)
+            .zip(&self.config.coils)
+        {
+            *r = s / coil.mt_per_a;
         }
         let sense = self.config.current_sense;
         let current = if sense { measured_a } else { out.current_ref_a };
-        let driving = !self.hard_zero && !(self.mode == Mode::Idle && self.limiter.is_zero());
+        let driving = !self.hard_zero && (self.mode != Mode::Idle || !self.limiter.is_zero());
         for (i, l) in self.loops.iter_mut().enumerate() {
             out.voltage_v[i] = if !driving {
                 l.reset();

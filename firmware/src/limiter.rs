@@ -135,9 +135,9 @@ impl Limiter {
         if let Some(m) = self.magnitude {
             let norm2 = next[0] * next[0] + next[1] * next[1] + next[2] * next[2];
             if norm2 > m * m {
-                for i in 0..3 {
-                    if next[i].abs() > self.setpoint[i].abs() {
-                        next[i] = self.setpoint[i];
+                for (n, s) in next.iter_mut().zip(self.setpoint) {
+                    if n.abs() > s.abs() {
+                        *n = s;
                     }
                 }
             }

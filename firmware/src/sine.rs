@@ -163,7 +163,7 @@ fn fold_quarter(phase: u32) -> f32 {
 // Coefficients of x, x^3, ... approximating sin(2 pi x) on |x| <= 1/4 with
 // the least maximum absolute error (Remez exchange in f64, equioscillating
 // errors of 6.8e-5 and 5.9e-7).
-const P5: [f32; 3] = [6.281_280_1, -41.095_243, 73.585_515];
+const P5: [f32; 3] = [6.281_28, -41.095_24, 73.585_52];
 const P7: [f32; 4] = [6.283_164, -41.337_143, 81.340_77, -70.993_43];
 
 fn poly5(phase: u32) -> f32 {
