@@ -7,3 +7,4 @@ pub mod serial;
 pub mod run;
 pub mod plot;
 pub mod preview;
+pub mod demo;

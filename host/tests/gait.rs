@@ -156,3 +156,13 @@ fn ramp_and_waveform_tables_are_checked() {
     let e = errors("[[step]]\nduration = \"1 s\"\nrepeat = 0\n");
     assert!(e.diagnostics[0].limit.as_deref().unwrap().starts_with("MAX_REPEAT"), "{e}");
 }
+
+#[test]
+fn every_axis_over_its_limit_is_reported() {
+    let e = errors("[[step]]\nduration = \"1 s\"\nx = \"30.1 mT\"\ny = \"25.1 mT\"\nz = \"15.1 mT\"\n");
+    let limits: Vec<&str> = e.diagnostics.iter().map(|d| d.limit.as_deref().unwrap()).collect();
+    assert_eq!(
+        limits,
+        ["FIELD_LIMIT_MT[x] = 30 mT", "FIELD_LIMIT_MT[y] = 25 mT", "FIELD_LIMIT_MT[z] = 15 mT"]
+    );
+}

@@ -314,7 +314,15 @@ fn segment(
         repeat,
         axes,
     };
-    if let Err(reason) = segment.check() {
+    // Each axis on its own first, so that every axis over its limit is
+    // reported, not only the first.
+    let per_axis = Axis::ALL.iter().filter_map(|&a| axes[a.index()].check(a).err());
+    let mut reasons: Vec<NackReason> = per_axis.collect();
+    if reasons.is_empty() {
+        reasons.extend(segment.check().err());
+    }
+    for reason in &reasons {
+        let reason = *reason;
         let at = match reason {
             NackReason::LimitExceeded { axis, .. }
             | NackReason::SlewExceeded { axis, .. }
@@ -339,6 +347,8 @@ fn segment(
             Diagnostic::at(ctx.origin, ctx.text, at, message)
                 .with_limit(explain::limit_name(&reason)),
         );
+    }
+    if !reasons.is_empty() {
         return None;
     }
     Some(Compiled {

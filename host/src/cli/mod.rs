@@ -1,0 +1,256 @@
+//! Command-line parsing, dispatch, and the mapping of every failure to one
+//! line of advice and a distinct exit code.
+
+mod device;
+mod exit;
+mod script;
+mod sim;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::{Parser, Subcommand};
+
+pub use exit::{Code, Failure};
+
+/// Drives a 3-axis Helmholtz coil rig: gait scripts, a device over a serial
+/// port, and demonstrations on a simulated rig.
+///
+/// Exit codes: 0 success; 1 bad usage or an invalid script; 2 the device (or
+/// the host, with the device's limits) refused a request; 3 the link failed
+/// (no such port, port busy, no reply, disconnected, device silent); 4 the
+/// device speaks another protocol version; 5 a fault latched during a run;
+/// 6 the simulator is missing or failed; 130 stopped by Ctrl-C, fields ramped
+/// down.
+#[derive(Debug, Parser)]
+#[command(name = "helmsman", version, about, long_about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Where the device is and how patient to be with it.
+#[derive(Debug, Clone, clap::Args)]
+pub struct PortArgs {
+    /// Serial port of the device (e.g. /dev/ttyACM0, or a pty like /dev/pts/3).
+    #[arg(long, short)]
+    port: String,
+    /// Baud rate (ignored by pseudo-terminals).
+    #[arg(long, default_value_t = helmsman_host::serial::DEFAULT_BAUD)]
+    baud: u32,
+    /// Reply timeout per attempt, in milliseconds.
+    #[arg(long, default_value_t = 300)]
+    timeout_ms: u64,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// List serial ports with what is known about them.
+    Ports {
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Show the device's description of itself (firmware, limits, rates).
+    Info {
+        #[command(flatten)]
+        port: PortArgs,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Show what the device is doing.
+    Status {
+        #[command(flatten)]
+        port: PortArgs,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Validate a gait script; summarise its duration and peak field per axis.
+    Check {
+        /// The gait script (TOML).
+        script: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print the exact per-tick setpoints of a script as the firmware computes them.
+    Preview {
+        /// The gait script (TOML).
+        script: PathBuf,
+        /// Print CSV `t_s,bx_mt,by_mt,bz_mt` (the only format).
+        #[arg(long, required = true)]
+        csv: bool,
+        /// Down-sample to this rate in Hz (picks device ticks, never interpolates).
+        #[arg(long)]
+        rate: Option<f64>,
+        /// Write to this file instead of standard output.
+        #[arg(long, short)]
+        output: Option<PathBuf>,
+    },
+    /// Plot the three axes of a script over time (SVG or PNG by extension).
+    Plot {
+        /// The gait script (TOML).
+        script: PathBuf,
+        /// Output file, .svg or .png.
+        #[arg(long, short)]
+        output: PathBuf,
+    },
+    /// Upload and run a script, with progress; Ctrl-C stops with a controlled ramp-down.
+    Run {
+        /// The gait script (TOML).
+        script: PathBuf,
+        #[command(flatten)]
+        port: PortArgs,
+        /// Record the telemetry to this CSV file.
+        #[arg(long)]
+        record: Option<PathBuf>,
+        /// Plot the recorded fields to this file (.svg or .png).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Telemetry rate in Hz.
+        #[arg(long, default_value_t = 100)]
+        telemetry_hz: u16,
+        /// Print a JSON summary at the end.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Hold constant fields (mT) until Ctrl-C or --for elapses, then ramp down.
+    Set {
+        #[command(flatten)]
+        port: PortArgs,
+        /// Field on x in mT.
+        #[arg(long, allow_negative_numbers = true)]
+        x: Option<f32>,
+        /// Field on y in mT.
+        #[arg(long, allow_negative_numbers = true)]
+        y: Option<f32>,
+        /// Field on z in mT.
+        #[arg(long, allow_negative_numbers = true)]
+        z: Option<f32>,
+        /// Hold for this long (e.g. "2 s") instead of until Ctrl-C.
+        #[arg(long = "for")]
+        hold: Option<String>,
+    },
+    /// Controlled stop: ramp every axis to zero.
+    Stop {
+        #[command(flatten)]
+        port: PortArgs,
+    },
+    /// Emergency stop: zero output now and latch a fault until `clear`.
+    Estop {
+        #[command(flatten)]
+        port: PortArgs,
+    },
+    /// Clear a latched fault.
+    Clear {
+        #[command(flatten)]
+        port: PortArgs,
+    },
+    /// Run a demonstration of the study on a simulated rig and write its pictures.
+    Demo {
+        /// The demonstration (see --list).
+        #[arg(required_unless_present = "list")]
+        name: Option<String>,
+        /// List the demonstrations.
+        #[arg(long)]
+        list: bool,
+        /// Output directory (default out/demo-NAME).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+/// Parses the arguments, runs the command, and reports a failure as one line.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return match e.kind() {
+                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion => {
+                    ExitCode::SUCCESS
+                }
+                _ => Code::Usage.into(),
+            };
+        }
+    };
+    let runtime = match tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+    {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: cannot start the async runtime: {e}");
+            return Code::Usage.into();
+        }
+    };
+    match runtime.block_on(dispatch(cli.command)) {
+        Ok(code) => code.into(),
+        Err(f) => {
+            eprintln!("error: {}", f.message);
+            f.code.into()
+        }
+    }
+}
+
+async fn dispatch(command: Command) -> Result<Code, Failure> {
+    match command {
+        Command::Ports { json } => device::ports(json),
+        Command::Info { port, json } => device::info(&port, json).await,
+        Command::Status { port, json } => device::status(&port, json).await,
+        Command::Check { script, json } => script::check(&script, json),
+        Command::Preview {
+            script,
+            csv: _,
+            rate,
+            output,
+        } => script::preview(&script, rate, output.as_deref()),
+        Command::Plot { script, output } => script::plot(&script, &output),
+        Command::Run {
+            script,
+            port,
+            record,
+            plot,
+            telemetry_hz,
+            json,
+        } => {
+            let program = script::load(&script)?;
+            device::run(
+                &port,
+                &program,
+                device::RunOutputs {
+                    record: record.as_deref(),
+                    plot: plot.as_deref(),
+                    telemetry_hz,
+                    json,
+                },
+            )
+            .await
+        }
+        Command::Set { port, x, y, z, hold } => {
+            let hold = hold
+                .map(|h| {
+                    helmsman_host::gait::units::parse(&h, helmsman_host::gait::units::Kind::Time)
+                        .map(Duration::from_secs_f64)
+                        .map_err(|e| Failure::new(Code::Usage, format!("--for: {e}")))
+                })
+                .transpose()?;
+            device::set(&port, [x, y, z], hold).await
+        }
+        Command::Stop { port } => device::simple(&port, device::Simple::Stop).await,
+        Command::Estop { port } => device::simple(&port, device::Simple::EmergencyStop).await,
+        Command::Clear { port } => device::simple(&port, device::Simple::ClearFault).await,
+        Command::Demo { name, list, out } => {
+            if list {
+                sim::list();
+                Ok(Code::Ok)
+            } else {
+                sim::demo(name.as_deref().unwrap_or_default(), out).await
+            }
+        }
+    }
+}

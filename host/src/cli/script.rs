@@ -1,0 +1,108 @@
+//! Commands on a script alone: `check`, `preview`, `plot`.
+
+use std::io::Write;
+use std::path::Path;
+
+use helmsman_host::gait::{self, Program};
+use helmsman_host::{plot, preview};
+use helmsman_protocol::limits::FIELD_LIMIT_MT;
+
+use super::{Code, Failure};
+
+/// Parses and checks a script; a failure lists every problem.
+pub fn load(path: &Path) -> Result<Program, Failure> {
+    gait::parse_file(path).map_err(|e| Failure::new(Code::Usage, e.to_string()))
+}
+
+pub fn check(path: &Path, json: bool) -> Result<Code, Failure> {
+    match gait::parse_file(path) {
+        Ok(p) => {
+            let peak = p.peak_mt();
+            if json {
+                let v = serde_json::json!({
+                    "valid": true,
+                    "name": p.name,
+                    "description": p.description,
+                    "segments": p.segments.len(),
+                    "duration_s": p.duration_s(),
+                    "peak_mt": { "x": peak[0], "y": peak[1], "z": peak[2] },
+                    "limit_mt": { "x": FIELD_LIMIT_MT[0], "y": FIELD_LIMIT_MT[1], "z": FIELD_LIMIT_MT[2] },
+                });
+                println!("{v:#}");
+            } else {
+                println!("{}: valid", path.display());
+                println!("  name      {}", p.name);
+                println!("  segments  {}", p.segments.len());
+                println!("  duration  {:.3} s", p.duration_s());
+                for (i, axis) in ["x", "y", "z"].iter().enumerate() {
+                    println!(
+                        "  peak {axis}    {:.3} mT (limit {} mT)",
+                        peak[i], FIELD_LIMIT_MT[i]
+                    );
+                }
+            }
+            Ok(Code::Ok)
+        }
+        Err(e) => {
+            if json {
+                let v = serde_json::json!({ "valid": false, "errors": e.diagnostics });
+                println!("{v:#}");
+                Err(Failure::new(
+                    Code::Usage,
+                    format!("{}: {} error(s)", path.display(), e.diagnostics.len()),
+                ))
+            } else {
+                Err(Failure::new(Code::Usage, e.to_string()))
+            }
+        }
+    }
+}
+
+fn rows(program: &Program, rate: Option<f64>) -> Result<Vec<preview::Row>, Failure> {
+    preview::preview(program, preview::config(None), rate)
+        .map_err(|e| Failure::new(Code::Refused, e.to_string()))
+}
+
+pub fn preview(path: &Path, rate: Option<f64>, output: Option<&Path>) -> Result<Code, Failure> {
+    if let Some(r) = rate {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(Failure::new(Code::Usage, "--rate must be a positive number of Hz"));
+        }
+    }
+    let program = load(path)?;
+    let rows = rows(&program, rate)?;
+    let io = |e: std::io::Error| Failure::new(Code::Usage, format!("cannot write the preview: {e}"));
+    let quiet_pipe = |r: std::io::Result<()>| match r {
+        // A reader that stops early (`| head`) is not a failure.
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        other => other,
+    };
+    match output {
+        Some(file) => {
+            let mut f = std::io::BufWriter::new(std::fs::File::create(file).map_err(io)?);
+            preview::write_csv(&mut f, &rows).map_err(io)?;
+        }
+        None => {
+            let stdout = std::io::stdout();
+            let mut lock = std::io::BufWriter::new(stdout.lock());
+            quiet_pipe(preview::write_csv(&mut lock, &rows).and_then(|()| lock.flush()))
+                .map_err(io)?;
+        }
+    }
+    Ok(Code::Ok)
+}
+
+pub fn plot(path: &Path, output: &Path) -> Result<Code, Failure> {
+    let program = load(path)?;
+    let rows = rows(&program, None)?;
+    let points: Vec<plot::Point> = rows.iter().map(|r| (r.t_s, r.setpoint_mt)).collect();
+    plot::fields(
+        output,
+        &format!("{}: field setpoints", program.name),
+        &points,
+        FIELD_LIMIT_MT,
+    )
+    .map_err(|e| Failure::new(Code::Usage, e.to_string()))?;
+    println!("{}", output.display());
+    Ok(Code::Ok)
+}
