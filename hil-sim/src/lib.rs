@@ -6,10 +6,17 @@
 //! A scene builds only the models it needs: a coil-only scene has no robot,
 //! a centred robot uses the uniform field, crawling adds friction, swimming
 //! adds drag and paddles.
+//!
+//! [`sim::Simulator`] binds the firmware core, the coil plant and the world
+//! per control tick; [`transport`] puts it behind a pseudo-terminal or TCP.
 
 pub mod cli;
 pub mod coil;
 pub mod integrate;
+pub mod output;
 pub mod plot;
 pub mod robot;
 pub mod scene;
+pub mod scenes;
+pub mod sim;
+pub mod transport;

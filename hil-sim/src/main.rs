@@ -25,6 +25,8 @@ enum Command {
     Threshold(cli::threshold::Args),
     /// Run a scene offline with a gait script.
     Run(cli::run::Args),
+    /// Serve the simulated rig on a pseudo-terminal (or TCP) in real time.
+    Serve(cli::serve::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -35,6 +37,7 @@ fn main() -> std::process::ExitCode {
         Command::Critical(a) => cli::critical::run(a),
         Command::Threshold(a) => cli::threshold::run(a),
         Command::Run(a) => cli::run::run(a),
+        Command::Serve(a) => cli::serve::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

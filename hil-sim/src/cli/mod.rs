@@ -5,4 +5,5 @@ pub mod critical;
 pub mod energy;
 pub mod field;
 pub mod run;
+pub mod serve;
 pub mod threshold;

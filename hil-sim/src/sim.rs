@@ -1,0 +1,301 @@
+//! The simulated rig: the firmware core (the same crate a board runs), the
+//! R-L coil plant of each axis and, when the scene has one, the robot world,
+//! advanced together one control tick at a time.
+//!
+//! Time is the device's tick count; nothing here reads a clock, so the same
+//! inputs give the same outputs whether the rig runs in real time behind a
+//! pseudo-terminal or as fast as it can in a test.
+
+use helmsman_firmware::{CoilParams, Config, Device, Identity};
+use helmsman_protocol::{Info, State, MAX_FRAME_LEN};
+
+use crate::coil::{self, AxisPlant};
+use crate::robot::world::{Sample, World};
+use crate::scene::{self, Scene};
+
+/// Program capacity of the simulated device, in segments.
+pub const CAPACITY: usize = 1024;
+
+/// Simulated time between two recorded samples, s.
+pub const SAMPLE_PERIOD_S: f64 = 0.01;
+
+/// What the simulated device calls itself in `Info`.
+pub const IDENTITY: Identity = Identity {
+    firmware: "helmsman-sim",
+    version: env!("CARGO_PKG_VERSION"),
+    capabilities: Info::CAP_SIMULATED
+        | Info::CAP_CURRENT_SENSE
+        | Info::CAP_TELEMETRY
+        | Info::CAP_START_AT_TICK,
+};
+
+/// One recorded instant of the rig.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record {
+    /// Device tick.
+    pub tick: u64,
+    /// Field setpoint per axis after limits and slew, mT.
+    pub setpoint_mt: [f32; 3],
+    /// Coil current per axis, A.
+    pub current_a: [f64; 3],
+    /// Field at the workspace centre from those currents, mT.
+    pub field_mt: [f64; 3],
+    /// The device's state.
+    pub state: State,
+    /// The world, if the scene has a robot or objects.
+    pub world: Option<Sample>,
+}
+
+/// The firmware configuration of a device driving `rig`: its calibration
+/// (mT per A), R, L and supply per axis, with the firmware's default limits,
+/// slew, watchdog and thermal model.
+pub fn device_config(rig: &coil::Rig) -> Config {
+    let mut config = Config::default();
+    let k = rig.mt_per_a();
+    for (i, pair) in rig.axes().iter().enumerate() {
+        let limit = config.limits_mt[i];
+        let mt_per_a = k[i] as f32;
+        config.coils[i] = CoilParams {
+            mt_per_a,
+            r_ohm: pair.r_ohm as f32,
+            l_h: pair.l_h as f32,
+            v_max: pair.v_supply_v as f32,
+            // Trip at 120 % of the current of the axis limit, as the
+            // firmware's reference configuration does.
+            i_max: 1.2 * limit / mt_per_a,
+            ..CoilParams::REFERENCE
+        };
+    }
+    config
+}
+
+/// The whole simulated rig.
+pub struct Simulator {
+    device: Device<CAPACITY>,
+    rig: coil::Rig,
+    plants: [AxisPlant; 3],
+    field_model: coil::FieldModel,
+    world: Option<World>,
+    tick: u64,
+    dt_s: f64,
+    sample_every: u64,
+    records: Vec<Record>,
+}
+
+impl Simulator {
+    /// A rig running `scene` (the default coil rig; a robot world when the
+    /// scene has modules or objects). Output is zero at power-on.
+    pub fn new(scene: &Scene) -> Result<Simulator, scene::SceneError> {
+        let rig = coil::Rig::default();
+        let config = device_config(&rig);
+        let world = World::from_scene(scene)?;
+        let has_world =
+            !world.modules.is_empty() || world.cylinder.is_some() || world.wall.is_some();
+        let field_model = match scene.field_model {
+            scene::FieldModel::Uniform => coil::FieldModel::Uniform,
+            scene::FieldModel::Exact => coil::FieldModel::Exact,
+        };
+        let dt_s = 1.0 / f64::from(config.tick_hz);
+        Ok(Simulator {
+            device: Device::new(config, IDENTITY),
+            plants: rig.plants(),
+            rig,
+            field_model,
+            world: has_world.then_some(world),
+            tick: 0,
+            dt_s,
+            sample_every: ((SAMPLE_PERIOD_S / dt_s).round() as u64).max(1),
+            records: Vec::new(),
+        })
+    }
+
+    /// The device tick now.
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    /// Control ticks per second.
+    pub fn tick_hz(&self) -> u32 {
+        self.device.config().tick_hz
+    }
+
+    /// The firmware core.
+    pub fn device(&self) -> &Device<CAPACITY> {
+        &self.device
+    }
+
+    /// The robot world, if the scene has one.
+    pub fn world(&self) -> Option<&World> {
+        self.world.as_ref()
+    }
+
+    /// Bytes from the host, received at the current tick.
+    pub fn receive(&mut self, bytes: &[u8]) {
+        self.device.receive(self.tick, bytes);
+    }
+
+    /// The next frame the device sends to the host, if any.
+    pub fn pop_tx(&mut self, out: &mut [u8; MAX_FRAME_LEN]) -> Option<usize> {
+        self.device.pop_tx(out)
+    }
+
+    /// Advances `ticks` control ticks. Stops early with the world's error if
+    /// its integrator refuses a step (the rig itself never fails).
+    pub fn advance(&mut self, ticks: u64) -> Result<(), crate::robot::world::StepError> {
+        for _ in 0..ticks {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Advances until the device is idle or faulted with zero output (a
+    /// program has ended and ramped down), or `max_ticks` have passed;
+    /// returns whether it settled.
+    pub fn run_until_idle(
+        &mut self,
+        max_ticks: u64,
+    ) -> Result<bool, crate::robot::world::StepError> {
+        for _ in 0..max_ticks {
+            self.step()?;
+            if matches!(self.device.state(), State::Idle | State::Faulted) {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
+
+    fn step(&mut self) -> Result<(), crate::robot::world::StepError> {
+        let measured = self.plants.each_ref().map(|p| p.current() as f32);
+        let out = self.device.tick(self.tick, measured);
+        for (plant, v) in self.plants.iter_mut().zip(out.voltage_v) {
+            plant.step(f64::from(v), self.dt_s);
+        }
+        let currents = self.plants.each_ref().map(AxisPlant::current);
+        if let Some(world) = self.world.as_mut() {
+            let (rig, model) = (&self.rig, self.field_model);
+            world.step(self.dt_s, &|p| rig.field_t(currents, p, model))?;
+        }
+        self.tick += 1;
+        if self.tick % self.sample_every == 0 {
+            let b = self
+                .rig
+                .field_t(currents, [0.0; 3], coil::FieldModel::Uniform);
+            self.records.push(Record {
+                tick: self.tick,
+                setpoint_mt: out.setpoint_mt,
+                current_a: currents,
+                field_mt: b.map(|t| t * 1e3),
+                state: self.device.state(),
+                world: self.world.as_ref().map(World::sample),
+            });
+        }
+        Ok(())
+    }
+
+    /// Every recorded sample so far, one per [`SAMPLE_PERIOD_S`].
+    pub fn records(&self) -> &[Record] {
+        &self.records
+    }
+}
+
+/// Why [`Simulator::start_program`] could not start a program.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StartError {
+    /// The device refused a request; `request` names which.
+    #[error("the device refused {request}: {reason:?}")]
+    Refused {
+        /// The request that was refused.
+        request: &'static str,
+        /// The device's reason.
+        reason: helmsman_protocol::NackReason,
+    },
+    /// The device did not answer a request with `Ack` or `Nack`.
+    #[error("the device gave no reply to {0}")]
+    NoReply(&'static str),
+}
+
+impl Simulator {
+    /// Uploads `segments` as program 1 and starts it, through the device's
+    /// own protocol engine (frames in, replies out), exactly as a host over
+    /// a serial port would.
+    pub fn start_program(
+        &mut self,
+        segments: &[helmsman_protocol::Segment],
+    ) -> Result<(), StartError> {
+        use helmsman_protocol::segment::program_checksum;
+        use helmsman_protocol::{HostMessage, Start};
+        const ID: u32 = 1;
+        let mut seq = 0u16;
+        let mut request = |sim: &mut Simulator, name: &'static str, m: HostMessage| {
+            seq = seq.wrapping_add(1);
+            sim.request(seq, name, &m)
+        };
+        let count = u16::try_from(segments.len()).unwrap_or(u16::MAX);
+        request(
+            self,
+            "ProgramBegin",
+            HostMessage::ProgramBegin {
+                id: ID,
+                segments: count,
+                checksum: program_checksum(segments),
+            },
+        )?;
+        for (index, segment) in segments.iter().enumerate() {
+            let index = u16::try_from(index).unwrap_or(u16::MAX);
+            request(
+                self,
+                "ProgramSegment",
+                HostMessage::ProgramSegment {
+                    index,
+                    segment: *segment,
+                },
+            )?;
+        }
+        request(self, "ProgramCommit", HostMessage::ProgramCommit { id: ID })?;
+        request(
+            self,
+            "Run",
+            HostMessage::Run {
+                id: ID,
+                start: Start::Now,
+            },
+        )
+    }
+
+    /// Sends one request and waits (up to a few ticks) for its reply.
+    fn request(
+        &mut self,
+        seq: u16,
+        name: &'static str,
+        message: &helmsman_protocol::HostMessage,
+    ) -> Result<(), StartError> {
+        use helmsman_protocol::frame::{self, Decoder};
+        use helmsman_protocol::DeviceMessage;
+        let mut wire = [0u8; MAX_FRAME_LEN];
+        let n = frame::encode(seq, message, &mut wire).map_err(|_| StartError::NoReply(name))?;
+        self.receive(&wire[..n]);
+        let mut decoder = Decoder::new();
+        for _ in 0..10 {
+            while let Some(n) = self.pop_tx(&mut wire) {
+                for &b in &wire[..n] {
+                    if let Some(Ok(f)) = decoder.push::<DeviceMessage>(b) {
+                        match f.message {
+                            DeviceMessage::Ack if f.seq == seq => return Ok(()),
+                            DeviceMessage::Nack(reason) if f.seq == seq => {
+                                return Err(StartError::Refused {
+                                    request: name,
+                                    reason,
+                                })
+                            }
+                            _ => {}
+                        }
+                    }
+                }
+            }
+            // Replies are produced when the device handles the frame; one
+            // tick is enough on this firmware, a few are allowed.
+            let _ = self.step();
+        }
+        Err(StartError::NoReply(name))
+    }
+}
