@@ -1,0 +1,59 @@
+//! The classical explicit Runge–Kutta method of order 4.
+
+use super::{check_finite, check_step, linalg::spectral_radius, Error, Method, System};
+
+/// Largest accepted |λ| dt for [`Rk4`], λ the Jacobian's eigenvalue of
+/// largest modulus. RK4's stability region reaches 2.785 on the negative real
+/// axis and 2.828 on the imaginary axis; 2.5 stays inside both with margin
+/// for the estimate of λ and for λ changing within the step.
+pub const RK4_STABILITY_LIMIT: f64 = 2.5;
+
+/// Classical RK4 with a fixed step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Rk4;
+
+impl Method for Rk4 {
+    fn name(&self) -> &'static str {
+        "rk4"
+    }
+
+    fn order(&self) -> u32 {
+        4
+    }
+
+    /// [`RK4_STABILITY_LIMIT`] / ρ(J(t, x)).
+    fn max_step<const N: usize, S: System<N>>(&self, sys: &S, t: f64, x: &[f64; N]) -> f64 {
+        let rho = spectral_radius(&sys.jacobian(t, x));
+        if rho == 0.0 {
+            f64::INFINITY
+        } else {
+            RK4_STABILITY_LIMIT / rho
+        }
+    }
+
+    fn step<const N: usize, S: System<N>>(
+        &self,
+        sys: &S,
+        t: f64,
+        x: &[f64; N],
+        dt: f64,
+    ) -> Result<[f64; N], Error> {
+        check_step(self.name(), dt, self.max_step(sys, t, x))?;
+        let add = |a: &[f64; N], k: &[f64; N], h: f64| {
+            let mut o = *a;
+            for i in 0..N {
+                o[i] += h * k[i];
+            }
+            o
+        };
+        let k1 = sys.derivative(t, x);
+        let k2 = sys.derivative(t + 0.5 * dt, &add(x, &k1, 0.5 * dt));
+        let k3 = sys.derivative(t + 0.5 * dt, &add(x, &k2, 0.5 * dt));
+        let k4 = sys.derivative(t + dt, &add(x, &k3, dt));
+        let mut out = *x;
+        for i in 0..N {
+            out[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        check_finite(out, t + dt)
+    }
+}
