@@ -172,7 +172,12 @@ impl Pair {
 
     /// Corners of one rectangular coil centred at `c`, ordered so that the
     /// current circulates counter-clockwise about the normal.
-    fn rectangle_corners(&self, c: [f64; 3], width_m: f64, height_m: f64) -> [[f64; 3]; 4] {
+    pub(crate) fn rectangle_corners(
+        &self,
+        c: [f64; 3],
+        width_m: f64,
+        height_m: f64,
+    ) -> [[f64; 3]; 4] {
         let u = scale(self.width_dir(), 0.5 * width_m);
         let v = scale(self.height_dir(), 0.5 * height_m);
         let at = |su: f64, sv: f64| add(c, add(scale(u, su), scale(v, sv)));

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use super::pair::{Pair, PairError, Shape};
 use super::plant::AxisPlant;
-use super::vec3::{add, scale};
+use super::vec3::{add, norm, scale, sub};
 use super::winding::Winding;
 
 /// How the field at a point is computed.
@@ -48,20 +48,52 @@ impl core::str::FromStr for FieldModel {
 /// The study's workspace, m: 120 x 80 x 40 mm centred on the rig's centre.
 pub const WORKSPACE_M: [f64; 3] = [0.120, 0.080, 0.040];
 
-/// The copper of every default coil: 1.6 mm bare wire (about AWG 14),
-/// heavy-build enamel and layer packing give a 1.75 mm pitch.
-const DEFAULT_WIRE_M: f64 = 1.6e-3;
-/// Turn pitch of the default windings, m.
-const DEFAULT_PITCH_M: f64 = 1.75e-3;
-/// Supply of each default axis driver, V (a common 48 V bench supply).
-const DEFAULT_SUPPLY_V: f64 = 48.0;
+/// Supply of each default axis driver, V: a 60 V bus, the common rating of
+/// 30 A PWM servo drives, leaves at least 40 % headroom over the voltage
+/// that holds any axis at its field limit.
+const DEFAULT_SUPPLY_V: f64 = 60.0;
 
-/// The default rig's pairs: axis, mean radius (m) and turns per coil.
-/// `docs/rig.md` gives the reasoning behind each number.
-const DEFAULT_PAIRS: [(Axis, f64, u32); 3] = [
-    (Axis::X, 0.165, 355),
-    (Axis::Y, 0.120, 245),
-    (Axis::Z, 0.210, 285),
+/// One default pair: axis, mean radius (m) and winding. `docs/rig.md` gives
+/// the reasoning behind each number.
+struct Design {
+    axis: Axis,
+    radius_m: f64,
+    winding: Winding,
+}
+
+/// The default rig, innermost pair first (y, x, z). Radii step by 60-65 mm
+/// so that the windings' square sections clear each other (checked by a test).
+const DEFAULT_DESIGN: [Design; 3] = [
+    Design {
+        axis: Axis::X,
+        radius_m: 0.195,
+        // 3.15 mm copper (IEC 60317 size), 15 x 15 turns.
+        winding: Winding {
+            turns: 225,
+            copper_diameter_m: 3.15e-3,
+            pitch_m: 3.35e-3,
+        },
+    },
+    Design {
+        axis: Axis::Y,
+        radius_m: 0.135,
+        // 2.5 mm copper, 14 x 14 turns.
+        winding: Winding {
+            turns: 196,
+            copper_diameter_m: 2.5e-3,
+            pitch_m: 2.7e-3,
+        },
+    },
+    Design {
+        axis: Axis::Z,
+        radius_m: 0.260,
+        // 3.15 mm copper, 14 x 14 turns.
+        winding: Winding {
+            turns: 196,
+            copper_diameter_m: 3.15e-3,
+            pitch_m: 3.35e-3,
+        },
+    },
 ];
 
 /// Three coil pairs, one per axis. The default is three nested circular
@@ -76,22 +108,18 @@ pub struct Rig {
 impl Default for Rig {
     /// The default rig of `docs/rig.md`: nested circular Helmholtz pairs
     /// sized for the 120 x 80 x 40 mm workspace and the 30/25/15 mT limits,
-    /// with `R` and `L` derived from their windings.
+    /// with `R` and `L` derived from their windings ([`Winding`]).
     fn default() -> Self {
-        let axes = DEFAULT_PAIRS.map(|(axis, radius_m, turns)| {
-            let winding = Winding {
-                turns,
-                copper_diameter_m: DEFAULT_WIRE_M,
-                pitch_m: DEFAULT_PITCH_M,
-            };
+        let axes = DEFAULT_DESIGN.each_ref().map(|d| {
+            let r = d.radius_m;
             Pair {
-                axis,
-                shape: Shape::Circular { radius_m },
-                spacing_m: radius_m,
-                turns,
+                axis: d.axis,
+                shape: Shape::Circular { radius_m: r },
+                spacing_m: r,
+                turns: d.winding.turns,
                 center_m: [0.0; 3],
-                r_ohm: winding.pair_resistance_ohm(radius_m),
-                l_h: winding.pair_inductance_h(radius_m, radius_m),
+                r_ohm: d.winding.pair_resistance_ohm(r),
+                l_h: d.winding.pair_inductance_h(r, r),
                 v_supply_v: DEFAULT_SUPPLY_V,
             }
         });
@@ -152,8 +180,34 @@ impl Rig {
         )
     }
 
+    /// Worst relative deviation `|B(p) - B(c)| / |B(c)|` of one axis' exact
+    /// field from its value at the rig centre `c`, over a grid of
+    /// `samples`³ points filling the box of full extents `box_m` centred on
+    /// `c` (`samples ≥ 2` includes the corners).
+    pub fn worst_deviation(&self, axis: Axis, box_m: [f64; 3], samples: usize) -> f64 {
+        let pair = self.pair(axis);
+        let c = pair.center_m;
+        let b0 = pair.field_t(1.0, c);
+        let n0 = norm(b0);
+        let samples = samples.max(2);
+        let at = |k: usize, i: usize| c[k] + box_m[k] * (i as f64 / (samples - 1) as f64 - 0.5);
+        let mut worst = 0.0f64;
+        for i in 0..samples {
+            for j in 0..samples {
+                for l in 0..samples {
+                    let b = pair.field_t(1.0, [at(0, i), at(1, j), at(2, l)]);
+                    worst = worst.max(norm(sub(b, b0)) / n0);
+                }
+            }
+        }
+        worst
+    }
+
     /// A fresh R-L plant per axis, in the order x, y, z.
     pub fn plants(&self) -> [AxisPlant; 3] {
         self.axes.each_ref().map(Pair::plant)
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -63,21 +63,21 @@ impl Winding {
     pub fn pair_inductance_h(&self, radius_m: f64, spacing_m: f64) -> f64 {
         let n = f64::from(self.turns);
         2.0 * self.coil_self_inductance_h(radius_m)
-            + 2.0 * n * n * coaxial_mutual_inductance_h(radius_m, spacing_m)
+            + 2.0 * n * n * coaxial_mutual_inductance_h(radius_m, radius_m, spacing_m)
     }
 }
 
-/// Mutual inductance of two coaxial circular filaments of equal radius
-/// `radius_m` at axial distance `distance_m` (Maxwell), H:
-/// `M = μ0 a [(2/k - k) K(k) - (2/k) E(k)]`, `k² = 4a² / (4a² + d²)`.
-pub fn coaxial_mutual_inductance_h(radius_m: f64, distance_m: f64) -> f64 {
-    let a = radius_m;
-    let k2 = 4.0 * a * a / (4.0 * a * a + distance_m * distance_m);
+/// Mutual inductance of two coaxial circular filaments of radii `a_m` and
+/// `b_m` at axial distance `distance_m` (Maxwell), H:
+/// `M = μ0 √(ab) [(2/k - k) K(k) - (2/k) E(k)]`, `k² = 4ab / ((a + b)² + d²)`.
+pub fn coaxial_mutual_inductance_h(a_m: f64, b_m: f64, distance_m: f64) -> f64 {
+    let (a, b) = (a_m, b_m);
+    let k2 = 4.0 * a * b / ((a + b) * (a + b) + distance_m * distance_m);
     let k = k2.sqrt();
     let kc = (1.0 - k2).sqrt();
     let big_k = cel(kc, 1.0, 1.0, 1.0);
     let big_e = cel(kc, 1.0, 1.0, kc * kc);
-    MU0 * a * ((2.0 / k - k) * big_k - 2.0 / k * big_e)
+    MU0 * (a * b).sqrt() * ((2.0 / k - k) * big_k - 2.0 / k * big_e)
 }
 
 #[cfg(test)]
@@ -98,8 +98,47 @@ mod tests {
             })
             .sum();
         let want = MU0 * a * a / 2.0 * s * h;
-        let got = coaxial_mutual_inductance_h(a, d);
+        let got = coaxial_mutual_inductance_h(a, a, d);
         assert!((got - want).abs() < 1e-12 * want, "{got} vs {want}");
+    }
+
+    #[test]
+    fn self_inductance_against_a_sum_over_filaments() {
+        // Split the square section into m x m cells, each a filament carrying
+        // n/m² turns: L = Σ M_ij, with the cells' own terms from the same
+        // formula (exact enough for cells of side c/m). Maxwell's one-term
+        // formula for the whole section must agree to about 1 %.
+        let w = Winding {
+            turns: 196,
+            copper_diameter_m: 2.5e-3,
+            pitch_m: 2.7e-3,
+        };
+        let a = 0.135;
+        let c = w.section_side_m();
+        let m = 12;
+        let h = c / m as f64;
+        let cell = |i: usize| (i as f64 + 0.5) * h - c / 2.0;
+        let mut sum = 0.0;
+        for i1 in 0..m {
+            for j1 in 0..m {
+                for i2 in 0..m {
+                    for j2 in 0..m {
+                        let (r1, z1) = (a + cell(i1), cell(j1));
+                        let (r2, z2) = (a + cell(i2), cell(j2));
+                        sum += if (i1, j1) == (i2, j2) {
+                            MU0 * r1 * ((8.0 * r1 / (SQUARE_GMD * h)).ln() - 2.0)
+                        } else {
+                            coaxial_mutual_inductance_h(r1, r2, z1 - z2)
+                        };
+                    }
+                }
+            }
+        }
+        let n = f64::from(w.turns);
+        let per_turn2 = (n / (m * m) as f64).powi(2);
+        let want = sum * per_turn2;
+        let got = w.coil_self_inductance_h(a);
+        assert!((got - want).abs() < 0.015 * want, "{got} vs {want}");
     }
 
     #[test]
