@@ -235,6 +235,8 @@ impl Client {
     }
 
     /// A receiver of telemetry, faults and the link's end, from now on.
+    /// [`Event::Closed`] is sent once, when the link goes: a receiver taken
+    /// after that sees nothing, so check [`Client::link_error`] too.
     pub fn events(&self) -> broadcast::Receiver<Event> {
         self.shared.events.subscribe()
     }

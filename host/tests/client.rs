@@ -1,0 +1,253 @@
+//! The client against the real device core in memory: replies, refusals,
+//! retransmission, runs checked against the preview, stop, silence,
+//! disconnect, and another protocol version.
+
+mod support;
+
+use std::time::Duration;
+
+use helmsman_host::client::{Client, Error, LinkError, Options};
+use helmsman_host::gait;
+use helmsman_host::preview;
+use helmsman_host::run::{run_program, Outcome, RunError, RunOptions};
+use helmsman_protocol::{
+    frame, Axis, DeviceMessage, HostMessage, NackReason, State, Waveform, MAX_FRAME_LEN,
+};
+use support::{memory_device, Knobs};
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+
+fn fast() -> Options {
+    Options {
+        timeout: Duration::from_millis(150),
+        retries: 3,
+        heartbeat: None,
+        silence: Duration::from_millis(600),
+    }
+}
+
+#[tokio::test]
+async fn hello_gives_the_device_info() {
+    let client = Client::connect(memory_device(Knobs::default()), fast())
+        .await
+        .unwrap();
+    let info = client.info();
+    assert_eq!(info.firmware.as_str(), "helmsman-test");
+    assert_eq!(info.tick_hz, support::TICK_HZ);
+    assert_eq!(info.limits_mt, [30.0, 25.0, 15.0]);
+    assert!(client.ping().await.is_ok());
+    assert_eq!(client.status().await.unwrap().state, State::Idle);
+}
+
+#[tokio::test]
+async fn fields_just_under_the_limits_are_accepted_and_just_over_refused_with_the_limit() {
+    let client = Client::connect(memory_device(Knobs::default()), fast())
+        .await
+        .unwrap();
+    for (axis, ok, over, limit) in [
+        (Axis::X, 29.9, 30.1, 30.0),
+        (Axis::Y, 24.9, 25.1, 25.0),
+        (Axis::Z, 14.9, 15.1, 15.0),
+    ] {
+        let mut mt = [0.0; 3];
+        mt[axis.index()] = ok;
+        client.set_fields(mt).await.unwrap();
+        mt[axis.index()] = over;
+        match client.set_fields(mt).await {
+            Err(Error::Rejected(NackReason::LimitExceeded {
+                axis: a, limit_mt, ..
+            })) => {
+                assert_eq!((a, limit_mt), (axis, limit));
+            }
+            other => panic!("{axis}: {other:?}"),
+        }
+        // Sent anyway, bypassing the host's check, the device refuses too.
+        let mut axes = [Waveform::ZERO; 3];
+        axes[axis.index()] = Waveform::constant(over);
+        match client.command(HostMessage::SetWaveforms { axes }).await {
+            Err(Error::Refused(NackReason::LimitExceeded { axis: a, .. })) => assert_eq!(a, axis),
+            other => panic!("{axis}: {other:?}"),
+        }
+    }
+    client.stop().await.unwrap();
+}
+
+#[tokio::test]
+async fn lost_frames_are_retransmitted_and_executed_once() {
+    let knobs = Knobs {
+        drop_once: vec!["Hello", "ProgramCommit"],
+        ..Knobs::default()
+    };
+    let seen = knobs.seen.clone();
+    let client = Client::connect(memory_device(knobs), fast()).await.unwrap();
+    let p = gait::parse_str("[[step]]\nduration = \"0.1 s\"\ny = \"5 mT\"\n", "t").unwrap();
+    client.upload(7, &p.segments).await.unwrap();
+    let seen = seen.lock().unwrap().clone();
+    let commits = seen.iter().filter(|k| *k == "ProgramCommit").count();
+    assert_eq!(commits, 1, "{seen:?}");
+    assert!(seen.contains(&"Hello".to_owned()));
+}
+
+#[tokio::test]
+async fn a_run_records_exactly_the_previewed_setpoints() {
+    let text = r#"
+[[step]]
+duration = "0.3 s"
+y = { from = "0 mT", to = "20 mT" }
+[[step]]
+duration = "0.4 s"
+y = { square = "10 mT", frequency = "5 Hz" }
+z = { square = "10 mT", frequency = "5 Hz", phase = "180 deg" }
+"#;
+    let program = gait::parse_str(text, "t").unwrap();
+    let client = Client::connect(memory_device(Knobs::default()), fast())
+        .await
+        .unwrap();
+    let rate = 250u16;
+    let options = RunOptions {
+        telemetry_hz: rate,
+        ..RunOptions::default()
+    };
+    let report = run_program(&client, &program, &options, &mut (), std::future::pending())
+        .await
+        .unwrap();
+    assert_eq!(report.outcome, Outcome::Completed);
+    let rows = preview::preview(&program, support::config(), None).unwrap();
+    let mut compared = 0;
+    for s in &report.samples {
+        let k = s.telemetry.tick as i64 - report.start_tick as i64;
+        if k < 0 {
+            assert_eq!(s.telemetry.setpoint_mt, [0.0; 3]);
+            continue;
+        }
+        if let Some(row) = rows.get(k as usize) {
+            assert_eq!(s.telemetry.setpoint_mt, row.setpoint_mt, "tick {k}");
+            compared += 1;
+        }
+    }
+    // Every sample of the 0.7 s program (plus ramp-down) at the asked rate
+    // was compared, give or take the ones the device reported lost.
+    let expected = rows.len() as f64 * rate as f64 / support::TICK_HZ as f64;
+    assert!(
+        compared as f64 + report.lost_samples as f64 >= 0.9 * expected,
+        "{compared} compared, {} lost, {expected} expected",
+        report.lost_samples
+    );
+    assert_eq!(report.samples.last().unwrap().telemetry.state, State::Idle);
+}
+
+#[tokio::test]
+async fn a_stop_ramps_down_before_the_run_returns() {
+    let program =
+        gait::parse_str("[[step]]\nduration = \"5 s\"\nx = \"20 mT\"\n", "t").unwrap();
+    let client = Client::connect(memory_device(Knobs::default()), fast())
+        .await
+        .unwrap();
+    let stop = tokio::time::sleep(Duration::from_millis(400));
+    let report = run_program(&client, &program, &RunOptions::default(), &mut (), stop)
+        .await
+        .unwrap();
+    assert_eq!(report.outcome, Outcome::Stopped);
+    let last = report.samples.last().unwrap();
+    assert_eq!(last.telemetry.state, State::Idle);
+    assert_eq!(last.telemetry.setpoint_mt, [0.0; 3]);
+    assert!(report.samples.iter().any(|s| s.telemetry.setpoint_mt[0] > 10.0));
+    let status = client.status().await.unwrap();
+    assert_eq!(status.state, State::Idle);
+}
+
+#[tokio::test]
+async fn a_device_that_goes_silent_mid_run_fails_the_link() {
+    let knobs = Knobs {
+        silent_after: Some(Duration::from_millis(500)),
+        ..Knobs::default()
+    };
+    let program =
+        gait::parse_str("[[step]]\nduration = \"5 s\"\nx = \"5 mT\"\n", "t").unwrap();
+    let client = Client::connect(memory_device(knobs), fast()).await.unwrap();
+    let err = run_program(&client, &program, &RunOptions::default(), &mut (), std::future::pending())
+        .await
+        .unwrap_err();
+    match err {
+        RunError::Client(Error::Link(LinkError::Silent(_) | LinkError::Timeout { .. })) => {}
+        other => panic!("{other:?}"),
+    }
+}
+
+#[tokio::test]
+async fn a_closed_stream_is_a_disconnect() {
+    let (near, far) = tokio::io::duplex(4096);
+    let device = tokio::spawn(async move {
+        // Answer Hello like a device, then hang up.
+        let (mut rd, mut wr) = tokio::io::split(far);
+        let mut d = frame::Decoder::new();
+        let mut buf = [0u8; 256];
+        loop {
+            let n = rd.read(&mut buf).await.unwrap();
+            for &b in &buf[..n] {
+                if let Some(Ok(f)) = d.push::<HostMessage>(b) {
+                    let info = helmsman_firmware::Device::<4>::new(
+                        support::config(),
+                        helmsman_firmware::Identity {
+                            firmware: "x",
+                            version: "0",
+                            capabilities: 0,
+                        },
+                    )
+                    .info();
+                    let mut wire = [0u8; MAX_FRAME_LEN];
+                    let n = frame::encode(f.seq, &DeviceMessage::Info(info), &mut wire).unwrap();
+                    wr.write_all(&wire[..n]).await.unwrap();
+                    return;
+                }
+            }
+        }
+    });
+    let client = Client::connect(near, fast()).await.unwrap();
+    device.await.unwrap();
+    match client.closed().await {
+        LinkError::Disconnected(_) => {}
+        other => panic!("{other:?}"),
+    }
+    assert!(client.link_error().is_some());
+    // A receiver taken after the end sees nothing more, and says so.
+    let mut events = client.events();
+    assert!(events.try_recv().is_err());
+    assert!(matches!(client.ping().await, Err(Error::Link(LinkError::Disconnected(_)))));
+}
+
+#[tokio::test]
+async fn a_device_of_another_protocol_version_is_named() {
+    let (near, far) = tokio::io::duplex(4096);
+    tokio::spawn(async move {
+        let (mut rd, mut wr) = tokio::io::split(far);
+        let mut d = frame::Decoder::new();
+        let mut buf = [0u8; 256];
+        while let Ok(n @ 1..) = rd.read(&mut buf).await {
+            for &b in &buf[..n] {
+                if let Some(Ok(f)) = d.push::<HostMessage>(b) {
+                    let mut wire = [0u8; MAX_FRAME_LEN];
+                    let reply = DeviceMessage::Nack(NackReason::VersionMismatch { device: 2 });
+                    let n = frame::encode_versioned(2, f.seq, &reply, &mut wire).unwrap();
+                    wr.write_all(&wire[..n]).await.unwrap();
+                }
+            }
+        }
+    });
+    match Client::connect(near, fast()).await {
+        Err(Error::VersionMismatch { device: 2, host: 1 }) => {}
+        other => panic!("{:?}", other.map(|_| ())),
+    }
+}
+
+#[tokio::test]
+async fn no_answer_at_all_is_a_timeout_after_retries() {
+    let (near, _far) = tokio::io::duplex(4096);
+    match Client::connect(near, fast()).await {
+        Err(Error::Link(LinkError::Timeout {
+            request: "Hello",
+            attempts: 4,
+            ..
+        })) => {}
+        other => panic!("{:?}", other.map(|_| ())),
+    }
+}
