@@ -276,8 +276,8 @@ fn default_rig_uniformity_over_the_workspace() {
         "{full:?}"
     );
     assert!(central.iter().all(|&d| d < 0.004), "{central:?}");
-    // The y pair, innermost and smallest, is the least uniform: it is the
-    // one whose field a robot at the workspace's x ends sees reduced.
+    // The y pair, innermost and smallest, is the least uniform: the
+    // workspace's x ends lie 0.44 of its radius off its axis.
     assert!(full[1] > full[0] && full[1] > full[2]);
 }
 
