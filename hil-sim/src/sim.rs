@@ -19,6 +19,10 @@ pub const CAPACITY: usize = 1024;
 /// Simulated time between two recorded samples, s.
 pub const SAMPLE_PERIOD_S: f64 = 0.01;
 
+/// Heartbeat period of [`Simulator::drive`], s (well inside the device's
+/// 500 ms watchdog).
+pub const HEARTBEAT_PERIOD_S: f64 = 0.1;
+
 /// What the simulated device calls itself in `Info`.
 pub const IDENTITY: Identity = Identity {
     firmware: "helmsman-sim",
@@ -80,6 +84,9 @@ pub struct Simulator {
     dt_s: f64,
     sample_every: u64,
     records: Vec<Record>,
+    /// Sequence numbers of [`Simulator::drive`]'s heartbeats, kept apart
+    /// from [`Simulator::start_program`]'s (which count up from 1).
+    heartbeat_seq: u16,
 }
 
 impl Simulator {
@@ -106,6 +113,7 @@ impl Simulator {
             dt_s,
             sample_every: ((SAMPLE_PERIOD_S / dt_s).round() as u64).max(1),
             records: Vec::new(),
+            heartbeat_seq: 0x8000,
         })
     }
 
@@ -148,15 +156,37 @@ impl Simulator {
         Ok(())
     }
 
-    /// Advances until the device is idle or faulted with zero output (a
-    /// program has ended and ramped down), or `max_ticks` have passed;
-    /// returns whether it settled.
+    /// Advances `ticks` control ticks as a quiet host would keep the link:
+    /// a `Heartbeat` every [`HEARTBEAT_PERIOD_S`] of simulated time, and
+    /// every frame the device sends read and dropped. Offline runs use this
+    /// so that the device's link watchdog sees a live host.
+    pub fn drive(&mut self, ticks: u64) -> Result<(), crate::robot::world::StepError> {
+        use helmsman_protocol::{frame, HostMessage};
+        let every = ((HEARTBEAT_PERIOD_S * f64::from(self.tick_hz())) as u64).max(1);
+        let mut wire = [0u8; MAX_FRAME_LEN];
+        for _ in 0..ticks {
+            if self.tick % every == 0 {
+                self.heartbeat_seq = self.heartbeat_seq.wrapping_add(1);
+                if let Ok(n) = frame::encode(self.heartbeat_seq, &HostMessage::Heartbeat, &mut wire)
+                {
+                    self.receive(&wire[..n]);
+                }
+            }
+            self.step()?;
+            while self.pop_tx(&mut wire).is_some() {}
+        }
+        Ok(())
+    }
+
+    /// Drives the rig (see [`Simulator::drive`]) until the device is idle or
+    /// faulted (a program has ended and ramped down), or `max_ticks` have
+    /// passed; returns whether it settled.
     pub fn run_until_idle(
         &mut self,
         max_ticks: u64,
     ) -> Result<bool, crate::robot::world::StepError> {
         for _ in 0..max_ticks {
-            self.step()?;
+            self.drive(1)?;
             if matches!(self.device.state(), State::Idle | State::Faulted) {
                 return Ok(true);
             }

@@ -1,10 +1,66 @@
-//! `hil-sim run` (not written yet).
+//! `hil-sim run`: a scene and a gait script, offline, as fast as it goes.
+//!
+//! The script goes through the same path as over a serial port: it is
+//! uploaded to the firmware core frame by frame and run by it; only the
+//! wall clock is missing.
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+
+use crate::sim::Simulator;
 
 /// Arguments of `hil-sim run`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Scene: a built-in name or a TOML file.
+    #[arg(long)]
+    pub scene: String,
+    /// Gait script (TOML, see docs/gait-scripts.md).
+    #[arg(long)]
+    pub gait: PathBuf,
+    /// Where to write coils.csv, trajectory.csv and trajectory.png
+    /// (default: out/run-SCENE).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Simulated time after the program's end to keep running, s.
+    #[arg(long, default_value_t = 0.5)]
+    pub settle_s: f64,
+}
 
 /// Runs `hil-sim run`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`hil-sim run` is not available yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let scene = crate::scenes::load(&args.scene)?;
+    let program =
+        helmsman_host::gait::parse_file(&args.gait).map_err(|e| anyhow::anyhow!("{e}"))?;
+    if !(args.settle_s.is_finite() && (0.0..=3600.0).contains(&args.settle_s)) {
+        anyhow::bail!(
+            "--settle-s must be between 0 and 3600 s, got {}",
+            args.settle_s
+        );
+    }
+    let mut sim = Simulator::new(&scene)?;
+    sim.start_program(&program.segments)
+        .with_context(|| format!("cannot start {}", args.gait.display()))?;
+    let hz = f64::from(sim.tick_hz());
+    // The program's own length, plus the ramp-down, plus a margin.
+    let budget = ((program.duration_s() + 10.0) * hz) as u64;
+    let settled = sim.run_until_idle(budget)?;
+    if !settled {
+        anyhow::bail!(
+            "the program did not end within {:.1} s of simulated time",
+            budget as f64 / hz
+        );
+    }
+    sim.drive((args.settle_s * hz) as u64)?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from(format!("out/run-{}", scene.name)));
+    for p in crate::output::write(&out, sim.records(), sim.tick_hz())? {
+        println!("wrote {}", p.display());
+    }
+    if let Some(fault) = sim.device().fault() {
+        println!("device fault: {:?} at tick {}", fault.fault, fault.tick);
+    }
+    Ok(())
 }
