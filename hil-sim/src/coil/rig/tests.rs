@@ -429,3 +429,28 @@ fn fields_at_the_limits_are_finite_everywhere_near_the_rig() {
         assert!((b[k] * 1e3 - f64::from(FIELD_LIMIT_MT[k])).abs() < 1e-9);
     }
 }
+
+#[test]
+fn filament_stands_for_the_winding_section_to_about_a_tenth_of_a_percent() {
+    // Spread each coil's turns over its square section (10 x 10 filaments)
+    // and compare the centre field with the single-filament model.
+    use crate::coil::circular::field_rz;
+    for d in &DEFAULT_DESIGN {
+        let (a, c, m) = (d.radius_m, d.winding.section_side_m(), 10);
+        let h = c / m as f64;
+        let mut spread = 0.0;
+        for i in 0..m {
+            for j in 0..m {
+                let r = a + (i as f64 + 0.5) * h - c / 2.0;
+                let dz = (j as f64 + 0.5) * h - c / 2.0;
+                for s in [1.0, -1.0] {
+                    spread += field_rz(r, 1.0, 0.0, s * (a / 2.0 + dz)).1;
+                }
+            }
+        }
+        spread /= (m * m) as f64;
+        let filament = 2.0 * field_rz(a, 1.0, 0.0, a / 2.0).1;
+        let shift = spread / filament - 1.0;
+        assert!(shift.abs() < 2e-3 && shift != 0.0, "{}: {shift}", d.axis);
+    }
+}
