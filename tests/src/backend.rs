@@ -128,9 +128,17 @@ impl Qemu {
     }
 }
 
-/// The arguments that boot `image` with the protocol on a pty: `-icount
-/// shift=auto` keeps the 10 kHz SysTick near real time, semihosting lets a
-/// panicking image end QEMU with a failure status.
+/// The arguments that boot `image` with the protocol on a pty.
+///
+/// `-icount shift=2` makes guest time count instructions (4 ns each), so
+/// every 10 kHz tick has the same budget of 25 000 instructions whatever
+/// the host's load; the core needs at most about 10 000 (soft float), so
+/// the guest idles in every tick and QEMU serves the pty. With
+/// `shift=auto` a loaded host shrinks the budget until the guest never
+/// idles, input stops being delivered and the link watchdog trips. On a
+/// busy host guest time runs slower than the wall clock, never faster;
+/// the suite measures in device ticks. Semihosting lets a panicking image
+/// end QEMU with a failure status.
 pub fn qemu_args(image: &Path) -> Vec<String> {
     [
         "-cpu",
@@ -142,7 +150,7 @@ pub fn qemu_args(image: &Path) -> Vec<String> {
         "-monitor",
         "none",
         "-icount",
-        "shift=auto",
+        "shift=2",
         "-semihosting-config",
         "enable=on,target=native",
         "-serial",

@@ -93,7 +93,10 @@ impl Client {
                 Ok(DeviceMessage::Info(info)) => {
                     // Replies to earlier, unanswered hellos may still be on
                     // their way: they are dropped by seq, so are not errors.
+                    // Nor is the tail of a frame the device was sending
+                    // when the port was opened.
                     self.stale = 0;
+                    self.damaged = 0;
                     return Ok(info);
                 }
                 Ok(other) => bail!("device answered Hello with {other:?}"),

@@ -1,0 +1,54 @@
+//! The control tick: SysTick at [`TICK_HZ`] from the core clock.
+//!
+//! The interrupt only counts; the main loop runs the core once per counted
+//! tick, catching up if it fell behind, so the device tick stays in step
+//! with the timer even when a long message delays one step.
+
+use core::sync::atomic::{AtomicU32, Ordering};
+
+use cortex_m::peripheral::syst::SystClkSource;
+use cortex_m::peripheral::SYST;
+use cortex_m_rt::exception;
+
+/// Core clock of QEMU's lm3s6965evb after reset.
+pub const CORE_HZ: u32 = 12_500_000;
+
+/// Control ticks per second.
+pub const TICK_HZ: u32 = 10_000;
+
+static COUNT: AtomicU32 = AtomicU32::new(0);
+
+/// Starts SysTick.
+pub fn start(mut syst: SYST) {
+    syst.set_clock_source(SystClkSource::Core);
+    syst.set_reload(CORE_HZ / TICK_HZ - 1);
+    syst.clear_current();
+    syst.enable_interrupt();
+    syst.enable_counter();
+}
+
+/// Widens the 32-bit interrupt count into a 64-bit tick.
+pub struct Clock {
+    seen: u32,
+    now: u64,
+}
+
+impl Clock {
+    /// A clock at tick 0.
+    pub const fn new() -> Self {
+        Clock { seen: 0, now: 0 }
+    }
+
+    /// Ticks counted by the interrupt so far.
+    pub fn now(&mut self) -> u64 {
+        let count = COUNT.load(Ordering::Relaxed);
+        self.now += u64::from(count.wrapping_sub(self.seen));
+        self.seen = count;
+        self.now
+    }
+}
+
+#[exception]
+fn SysTick() {
+    COUNT.fetch_add(1, Ordering::Relaxed);
+}
