@@ -168,7 +168,7 @@ mod tests {
     #[test]
     fn known_values() {
         // K(1/2) = Γ(1/4)² / (4 √π)
-        let gamma_quarter = 3.625_609_908_221_908_3_f64;
+        let gamma_quarter = 3.625_609_908_221_908_f64;
         let k_half = gamma_quarter * gamma_quarter / (4.0 * PI.sqrt());
         let kc = 0.5f64.sqrt();
         assert!((cel(kc, 1.0, 1.0, 1.0) - k_half).abs() < 1e-14);
