@@ -89,11 +89,8 @@ impl ModelArgs {
             "--nu must lie in (-1, 0.5), got {}",
             p.nu
         );
-        // Keep the derived dynamics consistent with the new stiffness.
-        Ok(UnitParams::with_damping_ratio(
-            p,
-            crate::robot::unit::params::DEFAULT_DAMPING_RATIO,
-        ))
+        // Keep the derived dynamics consistent with the new geometry.
+        Ok(p.with_derived_dynamics())
     }
 }
 

@@ -90,9 +90,17 @@ impl UnitParams {
             inertia: 0.0,
             contact_stiffness: 0.0,
         };
-        p.inertia = ROBOT_MASS_KG * p.lx_m * p.lx_m / 6.0;
-        p.contact_stiffness = DEFAULT_CONTACT_FACTOR * energy::d2energy(&p, 0.0);
-        p.with_damping_ratio(DEFAULT_DAMPING_RATIO)
+        p.with_derived_dynamics()
+    }
+
+    /// Recomputes the inertia (for [`ROBOT_MASS_KG`]), the end-stop
+    /// stiffness ([`DEFAULT_CONTACT_FACTOR`]) and the damping
+    /// ([`DEFAULT_DAMPING_RATIO`]) from the geometry and modulus, as
+    /// [`Default`] derives them. Call it after changing Lx, E or the hinges.
+    pub fn with_derived_dynamics(mut self) -> Self {
+        self.inertia = ROBOT_MASS_KG * self.lx_m * self.lx_m / 6.0;
+        self.contact_stiffness = DEFAULT_CONTACT_FACTOR * energy::d2energy(&self, 0.0);
+        self.with_damping_ratio(DEFAULT_DAMPING_RATIO)
     }
 
     /// Sets the damping so that small motions about State \[0\] have damping

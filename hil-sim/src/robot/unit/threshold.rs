@@ -106,3 +106,50 @@ pub fn step(unit: &Unit, dir: [f64; 2]) -> Result<Thresholds, NoThreshold> {
         back_t: k,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn xs_along_x_mirrors_ys_along_y() {
+        let ys = quasi_static(&Unit::ys(), [0.0, 1.0]).unwrap();
+        let xs = quasi_static(&Unit::xs(), [1.0, 0.0]).unwrap();
+        assert!((ys.forward_t - xs.forward_t).abs() < 1e-12);
+        assert!((ys.back_t - xs.back_t).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_field_that_does_not_drive_the_angle_has_no_threshold() {
+        assert_eq!(
+            quasi_static(&Unit::xs(), [0.0, 1.0]),
+            Err(NoThreshold::NotDriven)
+        );
+        // Along −Y the YS unit is pushed shut, never open.
+        assert_eq!(
+            quasi_static(&Unit::ys(), [0.0, -1.0]),
+            Err(NoThreshold::NotDriven)
+        );
+    }
+
+    #[test]
+    fn forward_fold_is_an_equilibrium_that_merges() {
+        // At the forward field the closed-side equilibrium and the barrier
+        // of G meet: just below it G' has a root before the zero-field
+        // barrier, just above it G' < 0 all the way there.
+        let u = Unit::ys();
+        let f = quasi_static(&u, [0.0, 1.0]).unwrap().forward_t;
+        let b = u.barrier().unwrap();
+        let slope = |bf: f64, t: f64| u.denergy(t) - u.magnetic_force(t, [0.0, bf]);
+        let grid = |bf: f64| (1..=2000).map(move |i| slope(bf, b * i as f64 / 2000.0));
+        assert!(grid(f * (1.0 - 1e-4)).any(|g| g > 0.0));
+        assert!(grid(f * (1.0 + 1e-4)).all(|g| g < 0.0));
+    }
+
+    #[test]
+    fn monostable_unit_has_no_threshold() {
+        let mut u = Unit::ys();
+        u.params.lt_m = 1.5e-3;
+        assert_eq!(quasi_static(&u, [0.0, 1.0]), Err(NoThreshold::NotBistable));
+    }
+}
