@@ -62,7 +62,12 @@ fn envelope(points: &[Point], axis: usize) -> Vec<(f64, f64)> {
 
 /// Plots `points` to `path` with `title`; `limits_mt` draws each axis's
 /// limit as dashed lines.
-pub fn fields(path: &Path, title: &str, points: &[Point], limits_mt: [f32; 3]) -> Result<(), PlotError> {
+pub fn fields(
+    path: &Path,
+    title: &str,
+    points: &[Point],
+    limits_mt: [f32; 3],
+) -> Result<(), PlotError> {
     if points.is_empty() {
         return Err(PlotError::Empty);
     }
@@ -102,7 +107,11 @@ fn draw<DB: DrawingBackend>(
     let panels = root.split_evenly((3, 1));
     let t0 = points.first().map_or(0.0, |p| p.0);
     let t1 = points.last().map_or(1.0, |p| p.0).max(t0 + 1e-3);
-    let colours = [RGBColor(200, 40, 40), RGBColor(30, 130, 40), RGBColor(40, 70, 200)];
+    let colours = [
+        RGBColor(200, 40, 40),
+        RGBColor(30, 130, 40),
+        RGBColor(40, 70, 200),
+    ];
     for (axis, panel) in panels.iter().enumerate() {
         let limit = limits_mt[axis] as f64;
         let series = envelope(points, axis);

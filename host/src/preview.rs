@@ -79,7 +79,9 @@ pub fn preview(
     let keep = |tick: u64| match rate_hz {
         Some(rate) if rate > 0.0 && rate < tick_hz => {
             // A row whenever the down-sampled clock advances.
-            tick == 0 || (tick as f64 * rate / tick_hz).floor() > ((tick - 1) as f64 * rate / tick_hz).floor()
+            tick == 0
+                || (tick as f64 * rate / tick_hz).floor()
+                    > ((tick - 1) as f64 * rate / tick_hz).floor()
         }
         _ => true,
     };

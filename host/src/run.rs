@@ -119,7 +119,9 @@ pub async fn run_program(
     let status = client.status().await?;
     if status.state == State::Faulted {
         if let Some(f) = status.fault {
-            return Err(Error::Refused(helmsman_protocol::NackReason::Faulted { fault: f.fault }).into());
+            return Err(
+                Error::Refused(helmsman_protocol::NackReason::Faulted { fault: f.fault }).into(),
+            );
         }
     }
     client.upload(options.program_id, &program.segments).await?;
@@ -236,8 +238,7 @@ pub async fn run_program(
 }
 
 /// The CSV header of a telemetry recording.
-pub const TELEMETRY_CSV_HEADER: &str =
-    "t_s,tick,state,segment,bx_mt,by_mt,bz_mt,ix_a,iy_a,iz_a";
+pub const TELEMETRY_CSV_HEADER: &str = "t_s,tick,state,segment,bx_mt,by_mt,bz_mt,ix_a,iy_a,iz_a";
 
 /// Writes `samples` as CSV (header [`TELEMETRY_CSV_HEADER`]).
 pub fn write_telemetry_csv(path: &Path, samples: &[Sample]) -> std::io::Result<()> {

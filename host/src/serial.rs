@@ -99,9 +99,7 @@ fn open_error(path: &str, e: serialport::Error) -> OpenError {
             OpenError::Busy(path.to_owned())
         }
         K::Io(std::io::ErrorKind::NotFound) => OpenError::NotFound(path.to_owned()),
-        K::Io(std::io::ErrorKind::PermissionDenied) => {
-            OpenError::PermissionDenied(path.to_owned())
-        }
+        K::Io(std::io::ErrorKind::PermissionDenied) => OpenError::PermissionDenied(path.to_owned()),
         K::NoDevice if !std::path::Path::new(path).exists() => OpenError::NotFound(path.to_owned()),
         K::NoDevice => OpenError::Busy(path.to_owned()),
         _ => OpenError::Other {

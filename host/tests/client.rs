@@ -137,8 +137,7 @@ z = { square = "10 mT", frequency = "5 Hz", phase = "180 deg" }
 
 #[tokio::test]
 async fn a_stop_ramps_down_before_the_run_returns() {
-    let program =
-        gait::parse_str("[[step]]\nduration = \"5 s\"\nx = \"20 mT\"\n", "t").unwrap();
+    let program = gait::parse_str("[[step]]\nduration = \"5 s\"\nx = \"20 mT\"\n", "t").unwrap();
     let client = Client::connect(memory_device(Knobs::default()), fast())
         .await
         .unwrap();
@@ -150,7 +149,10 @@ async fn a_stop_ramps_down_before_the_run_returns() {
     let last = report.samples.last().unwrap();
     assert_eq!(last.telemetry.state, State::Idle);
     assert_eq!(last.telemetry.setpoint_mt, [0.0; 3]);
-    assert!(report.samples.iter().any(|s| s.telemetry.setpoint_mt[0] > 10.0));
+    assert!(report
+        .samples
+        .iter()
+        .any(|s| s.telemetry.setpoint_mt[0] > 10.0));
     let status = client.status().await.unwrap();
     assert_eq!(status.state, State::Idle);
 }
@@ -161,12 +163,17 @@ async fn a_device_that_goes_silent_mid_run_fails_the_link() {
         silent_after: Some(Duration::from_millis(500)),
         ..Knobs::default()
     };
-    let program =
-        gait::parse_str("[[step]]\nduration = \"5 s\"\nx = \"5 mT\"\n", "t").unwrap();
+    let program = gait::parse_str("[[step]]\nduration = \"5 s\"\nx = \"5 mT\"\n", "t").unwrap();
     let client = Client::connect(memory_device(knobs), fast()).await.unwrap();
-    let err = run_program(&client, &program, &RunOptions::default(), &mut (), std::future::pending())
-        .await
-        .unwrap_err();
+    let err = run_program(
+        &client,
+        &program,
+        &RunOptions::default(),
+        &mut (),
+        std::future::pending(),
+    )
+    .await
+    .unwrap_err();
     match err {
         RunError::Client(Error::Link(LinkError::Silent(_) | LinkError::Timeout { .. })) => {}
         other => panic!("{other:?}"),
@@ -212,7 +219,10 @@ async fn a_closed_stream_is_a_disconnect() {
     // A receiver taken after the end sees nothing more, and says so.
     let mut events = client.events();
     assert!(events.try_recv().is_err());
-    assert!(matches!(client.ping().await, Err(Error::Link(LinkError::Disconnected(_)))));
+    assert!(matches!(
+        client.ping().await,
+        Err(Error::Link(LinkError::Disconnected(_)))
+    ));
 }
 
 #[tokio::test]

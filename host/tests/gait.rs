@@ -71,7 +71,10 @@ y = { square = "10 mT", frequency = "2 Hz" }
 z = "5 mT"
 "#;
     let p = parse_str(text, "t.toml").unwrap();
-    assert_eq!(p.segments[0].axes, [Waveform::ZERO, Waveform::constant(24.0), Waveform::ZERO]);
+    assert_eq!(
+        p.segments[0].axes,
+        [Waveform::ZERO, Waveform::constant(24.0), Waveform::ZERO]
+    );
     // Heading -90 deg: body Y lies along global +x.
     assert_eq!(p.segments[1].axes[0], Waveform::square(10.0, 2.0, 0.0));
     assert_eq!(p.segments[1].axes[1], Waveform::ZERO);
@@ -85,20 +88,34 @@ fn limit_violations_point_at_the_value_and_name_the_limit() {
     let d = &e.diagnostics[0];
     assert_eq!((d.location.line, d.location.column), (3, 5));
     assert_eq!(d.limit.as_deref(), Some("FIELD_LIMIT_MT[x] = 30 mT"));
-    assert!(e.to_string().starts_with("t.toml:3:5: field limit exceeded on x"), "{e}");
+    assert!(
+        e.to_string()
+            .starts_with("t.toml:3:5: field limit exceeded on x"),
+        "{e}"
+    );
 
     // A sine's peak is amplitude plus offset.
     let e = errors("[[step]]\nduration = \"1 s\"\nz = { sine = \"10 mT\", offset = \"5.5 mT\", frequency = \"1 Hz\" }\n");
-    assert_eq!(e.diagnostics[0].limit.as_deref(), Some("FIELD_LIMIT_MT[z] = 15 mT"));
+    assert_eq!(
+        e.diagnostics[0].limit.as_deref(),
+        Some("FIELD_LIMIT_MT[z] = 15 mT")
+    );
 
     // In the body frame the error points at the body axis that lands on the global one.
-    let e = errors("heading = \"90 deg\"\n[[step]]\nduration = \"1 s\"\nframe = \"body\"\nx = \"25.5 mT\"\n");
+    let e = errors(
+        "heading = \"90 deg\"\n[[step]]\nduration = \"1 s\"\nframe = \"body\"\nx = \"25.5 mT\"\n",
+    );
     let d = &e.diagnostics[0];
     assert_eq!(d.location.line, 5);
     assert_eq!(d.limit.as_deref(), Some("FIELD_LIMIT_MT[y] = 25 mT"));
 
-    let e = errors("[[step]]\nduration = \"1 s\"\nx = { square = \"1 mT\", frequency = \"2 kHz\" }\n");
-    assert!(e.diagnostics[0].limit.as_deref().unwrap().contains("MAX_FREQUENCY_HZ"));
+    let e =
+        errors("[[step]]\nduration = \"1 s\"\nx = { square = \"1 mT\", frequency = \"2 kHz\" }\n");
+    assert!(e.diagnostics[0]
+        .limit
+        .as_deref()
+        .unwrap()
+        .contains("MAX_FREQUENCY_HZ"));
 }
 
 #[test]
@@ -142,27 +159,49 @@ fn ramp_and_waveform_tables_are_checked() {
     .unwrap();
     let w = p.segments[0].axes[1];
     assert_eq!(w.shape, Shape::Ramp);
-    assert_eq!((w.offset_mt, w.amplitude_mt, w.frequency_hz), (0.0, -24.0, 2.0));
+    assert_eq!(
+        (w.offset_mt, w.amplitude_mt, w.frequency_hz),
+        (0.0, -24.0, 2.0)
+    );
     assert_eq!(p.segments[0].axes[0].shape, Shape::Square { duty: 0.25 });
 
     let e = errors("[[step]]\nduration = \"1 s\"\nx = { square = \"5 mT\" }\n");
     assert!(e.to_string().contains("needs a `frequency`"), "{e}");
     let e = errors("[[step]]\nduration = \"1 s\"\nx = { from = \"0 mT\", to = \"1 mT\", phase = \"90 deg\" }\n");
-    assert!(e.to_string().contains("`phase` does not apply to a ramp"), "{e}");
+    assert!(
+        e.to_string().contains("`phase` does not apply to a ramp"),
+        "{e}"
+    );
     let e = errors("[[step]]\nduration = \"1 s\"\nx = { sine = \"1 mT\", square = \"1 mT\", frequency = \"1 Hz\" }\n");
     assert!(e.to_string().contains("exactly one"), "{e}");
     let e = errors("[[step]]\nx = \"1 mT\"\n");
     assert!(e.to_string().contains("no `duration`"), "{e}");
     let e = errors("[[step]]\nduration = \"1 s\"\nrepeat = 0\n");
-    assert!(e.diagnostics[0].limit.as_deref().unwrap().starts_with("MAX_REPEAT"), "{e}");
+    assert!(
+        e.diagnostics[0]
+            .limit
+            .as_deref()
+            .unwrap()
+            .starts_with("MAX_REPEAT"),
+        "{e}"
+    );
 }
 
 #[test]
 fn every_axis_over_its_limit_is_reported() {
-    let e = errors("[[step]]\nduration = \"1 s\"\nx = \"30.1 mT\"\ny = \"25.1 mT\"\nz = \"15.1 mT\"\n");
-    let limits: Vec<&str> = e.diagnostics.iter().map(|d| d.limit.as_deref().unwrap()).collect();
+    let e =
+        errors("[[step]]\nduration = \"1 s\"\nx = \"30.1 mT\"\ny = \"25.1 mT\"\nz = \"15.1 mT\"\n");
+    let limits: Vec<&str> = e
+        .diagnostics
+        .iter()
+        .map(|d| d.limit.as_deref().unwrap())
+        .collect();
     assert_eq!(
         limits,
-        ["FIELD_LIMIT_MT[x] = 30 mT", "FIELD_LIMIT_MT[y] = 25 mT", "FIELD_LIMIT_MT[z] = 15 mT"]
+        [
+            "FIELD_LIMIT_MT[x] = 30 mT",
+            "FIELD_LIMIT_MT[y] = 25 mT",
+            "FIELD_LIMIT_MT[z] = 15 mT"
+        ]
     );
 }

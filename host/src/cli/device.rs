@@ -33,7 +33,9 @@ pub fn ports(json: bool) -> Result<Code, Failure> {
     if json {
         println!("{:#}", serde_json::json!(list));
     } else if list.is_empty() {
-        println!("no serial ports found (pseudo-terminals are not listed; pass their path to --port)");
+        println!(
+            "no serial ports found (pseudo-terminals are not listed; pass their path to --port)"
+        );
     } else {
         for p in list {
             let mut line = format!("{}  {}", p.path, p.kind);
@@ -98,7 +100,10 @@ pub async fn info(args: &PortArgs, json: bool) -> Result<Code, Failure> {
         println!("tick rate         {} Hz", i.tick_hz);
         println!("program capacity  {} segments", i.program_capacity);
         println!("watchdog          {} ms", i.watchdog_ms);
-        println!("capabilities      {}", capabilities(i.capabilities).join(", "));
+        println!(
+            "capabilities      {}",
+            capabilities(i.capabilities).join(", ")
+        );
     }
     Ok(Code::Ok)
 }
@@ -149,7 +154,10 @@ async fn wait_idle(client: &Client, port: &str, timeout: Duration) -> Result<Sta
         if tokio::time::Instant::now() > deadline {
             return Err(Failure::new(
                 Code::Fault,
-                format!("the device is still {:?} after {timeout:?}; check the rig", s.state),
+                format!(
+                    "the device is still {:?} after {timeout:?}; check the rig",
+                    s.state
+                ),
             ));
         }
         tokio::time::sleep(Duration::from_millis(20)).await;
@@ -180,9 +188,16 @@ async fn pressed(mut rx: watch::Receiver<u32>, times: u32) {
     }
 }
 
-pub async fn set(args: &PortArgs, mt: [Option<f32>; 3], hold: Option<Duration>) -> Result<Code, Failure> {
+pub async fn set(
+    args: &PortArgs,
+    mt: [Option<f32>; 3],
+    hold: Option<Duration>,
+) -> Result<Code, Failure> {
     if mt.iter().all(Option::is_none) {
-        return Err(Failure::new(Code::Usage, "give at least one of --x, --y, --z (in mT)"));
+        return Err(Failure::new(
+            Code::Usage,
+            "give at least one of --x, --y, --z (in mT)",
+        ));
     }
     let fields = mt.map(|v| v.unwrap_or(0.0));
     let client = connect(args).await?;
@@ -306,7 +321,14 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
         telemetry_hz: out.telemetry_hz,
         ..RunOptions::default()
     };
-    let result = run::run_program(&client, program, &options, &mut progress, pressed(ctrl_c, 1)).await;
+    let result = run::run_program(
+        &client,
+        program,
+        &options,
+        &mut progress,
+        pressed(ctrl_c, 1),
+    )
+    .await;
     progress.bar.finish_and_clear();
     estop.abort();
     let report = result.map_err(|e| match e {
@@ -339,7 +361,10 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
         Outcome::Stopped => (Code::Interrupted, "stopped; fields ramped down".to_owned()),
         Outcome::Faulted(f) => (
             Code::Fault,
-            format!("fault: {} (output is zero; `helmsman clear` to resume)", explain::fault(&f.fault)),
+            format!(
+                "fault: {} (output is zero; `helmsman clear` to resume)",
+                explain::fault(&f.fault)
+            ),
         ),
     };
     if out.json {
@@ -361,7 +386,10 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
     }
     match code {
         Code::Ok => Ok(code),
-        Code::Interrupted => Err(Failure::new(code, "interrupted: the run was stopped and the fields ramped down")),
+        Code::Interrupted => Err(Failure::new(
+            code,
+            "interrupted: the run was stopped and the fields ramped down",
+        )),
         _ => Err(Failure::new(code, outcome)),
     }
 }

@@ -89,6 +89,9 @@ enum Command {
         /// Write to this file instead of standard output.
         #[arg(long, short)]
         output: Option<PathBuf>,
+        /// Control tick rate of the device to preview (default: the firmware's).
+        #[arg(long)]
+        tick_hz: Option<u32>,
     },
     /// Plot the three axes of a script over time (SVG or PNG by extension).
     Plot {
@@ -208,8 +211,9 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
             csv: _,
             rate,
             output,
-        } => script::preview(&script, rate, output.as_deref()),
-        Command::Plot { script, output } => script::plot(&script, &output),
+            tick_hz,
+        } => script::preview(&script, rate, output.as_deref(), tick_hz),
+        Command::Plot { script, output } => script::plot(&script, &output, None),
         Command::Run {
             script,
             port,
@@ -231,7 +235,13 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
             )
             .await
         }
-        Command::Set { port, x, y, z, hold } => {
+        Command::Set {
+            port,
+            x,
+            y,
+            z,
+            hold,
+        } => {
             let hold = hold
                 .map(|h| {
                     helmsman_host::gait::units::parse(&h, helmsman_host::gait::units::Kind::Time)

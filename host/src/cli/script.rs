@@ -58,20 +58,37 @@ pub fn check(path: &Path, json: bool) -> Result<Code, Failure> {
     }
 }
 
-fn rows(program: &Program, rate: Option<f64>) -> Result<Vec<preview::Row>, Failure> {
-    preview::preview(program, preview::config(None), rate)
+fn rows(
+    program: &Program,
+    rate: Option<f64>,
+    tick_hz: Option<u32>,
+) -> Result<Vec<preview::Row>, Failure> {
+    let mut config = preview::config(None);
+    if let Some(t) = tick_hz {
+        config.tick_hz = t;
+    }
+    preview::preview(program, config.sanitized(), rate)
         .map_err(|e| Failure::new(Code::Refused, e.to_string()))
 }
 
-pub fn preview(path: &Path, rate: Option<f64>, output: Option<&Path>) -> Result<Code, Failure> {
+pub fn preview(
+    path: &Path,
+    rate: Option<f64>,
+    output: Option<&Path>,
+    tick_hz: Option<u32>,
+) -> Result<Code, Failure> {
     if let Some(r) = rate {
         if !(r.is_finite() && r > 0.0) {
-            return Err(Failure::new(Code::Usage, "--rate must be a positive number of Hz"));
+            return Err(Failure::new(
+                Code::Usage,
+                "--rate must be a positive number of Hz",
+            ));
         }
     }
     let program = load(path)?;
-    let rows = rows(&program, rate)?;
-    let io = |e: std::io::Error| Failure::new(Code::Usage, format!("cannot write the preview: {e}"));
+    let rows = rows(&program, rate, tick_hz)?;
+    let io =
+        |e: std::io::Error| Failure::new(Code::Usage, format!("cannot write the preview: {e}"));
     let quiet_pipe = |r: std::io::Result<()>| match r {
         // A reader that stops early (`| head`) is not a failure.
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
@@ -92,9 +109,9 @@ pub fn preview(path: &Path, rate: Option<f64>, output: Option<&Path>) -> Result<
     Ok(Code::Ok)
 }
 
-pub fn plot(path: &Path, output: &Path) -> Result<Code, Failure> {
+pub fn plot(path: &Path, output: &Path, tick_hz: Option<u32>) -> Result<Code, Failure> {
     let program = load(path)?;
-    let rows = rows(&program, None)?;
+    let rows = rows(&program, None, tick_hz)?;
     let points: Vec<plot::Point> = rows.iter().map(|r| (r.t_s, r.setpoint_mt)).collect();
     plot::fields(
         output,

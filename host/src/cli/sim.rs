@@ -21,15 +21,17 @@ pub async fn demo(name: &str, out: Option<PathBuf>) -> Result<Code, Failure> {
         let names: Vec<&str> = DEMOS.iter().map(|d| d.name).collect();
         return Err(Failure::new(
             Code::Usage,
-            format!("no demonstration \"{name}\"; choose one of: {}", names.join(", ")),
+            format!(
+                "no demonstration \"{name}\"; choose one of: {}",
+                names.join(", ")
+            ),
         ));
     };
     let program = gait::parse_str(d.script, &format!("examples/{}.toml", d.name))
         .map_err(|e| Failure::new(Code::Usage, e.to_string()))?;
     let dir = out.unwrap_or_else(|| PathBuf::from(format!("out/demo-{}", d.name)));
-    std::fs::create_dir_all(&dir).map_err(|e| {
-        Failure::new(Code::Usage, format!("cannot create {}: {e}", dir.display()))
-    })?;
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| Failure::new(Code::Usage, format!("cannot create {}: {e}", dir.display())))?;
     let exe = demo::find_simulator()
         .ok_or_else(|| Failure::new(Code::Simulator, demo::SimError::NotFound.to_string()))?;
     let sim = Simulator::start(&exe, d.name, &dir)
@@ -66,7 +68,11 @@ pub async fn demo(name: &str, out: Option<PathBuf>) -> Result<Code, Failure> {
     for f in ["trajectory.csv", "trajectory.png"] {
         let p = dir.join(f);
         if p.exists() {
-            println!("{:<11} {}", format!("{}:", f.trim_end_matches(".csv").trim_end_matches(".png")), p.display());
+            println!(
+                "{:<11} {}",
+                format!("{}:", f.trim_end_matches(".csv").trim_end_matches(".png")),
+                p.display()
+            );
         }
     }
     Ok(code)

@@ -159,7 +159,11 @@ pub fn is_disconnect(e: &std::io::Error) -> bool {
     use std::io::ErrorKind as K;
     matches!(
         e.kind(),
-        K::BrokenPipe | K::UnexpectedEof | K::ConnectionReset | K::ConnectionAborted | K::NotConnected
+        K::BrokenPipe
+            | K::UnexpectedEof
+            | K::ConnectionReset
+            | K::ConnectionAborted
+            | K::NotConnected
     ) || e.raw_os_error() == Some(5)
 }
 
@@ -288,7 +292,9 @@ impl Client {
         for axis in helmsman_protocol::Axis::ALL {
             let i = axis.index();
             let limit = self.info.limits_mt[i].min(helmsman_protocol::limits::FIELD_LIMIT_MT[i]);
-            axes[i].check_against(axis, limit).map_err(Error::Rejected)?;
+            axes[i]
+                .check_against(axis, limit)
+                .map_err(Error::Rejected)?;
             if let Some(slope) = axes[i].max_slope_mt_per_s() {
                 let max = self.info.slew_mt_per_s[i];
                 if max > 0.0 && slope > max {
@@ -442,14 +448,10 @@ async fn request_on(
     let name = request_name(&message);
     let seq = shared.next_seq.fetch_add(1, Ordering::Relaxed);
     let mut wire = [0u8; MAX_FRAME_LEN];
-    let n = frame::encode(seq, &message, &mut wire)
-        .map_err(|e| LinkError::Encode(format!("{e:?}")))?;
+    let n =
+        frame::encode(seq, &message, &mut wire).map_err(|e| LinkError::Encode(format!("{e:?}")))?;
     let (tx, mut rx) = oneshot::channel();
-    shared
-        .pending
-        .lock()
-        .expect("pending lock")
-        .insert(seq, tx);
+    shared.pending.lock().expect("pending lock").insert(seq, tx);
     let started = Instant::now();
     let timeout = shared.options.timeout;
     for _attempt in 0..=retries {

@@ -127,7 +127,9 @@ pub fn compile(text: &str, origin: &str) -> Result<Program, GaitError> {
                     }
                     let seg_repeat = repeat_of(&mut ctx, seg, seg_span.clone());
                     let label = seg.label.clone().or_else(|| Some(name.get_ref().clone()));
-                    if let Some(c) = segment(&mut ctx, seg, seg_span, heading, seg_repeat.value, label) {
+                    if let Some(c) =
+                        segment(&mut ctx, seg, seg_span, heading, seg_repeat.value, label)
+                    {
                         body.push(c);
                     }
                 }
@@ -175,7 +177,8 @@ pub fn compile(text: &str, origin: &str) -> Result<Program, GaitError> {
     }
 
     if !ctx.errors.is_empty() {
-        ctx.errors.sort_by_key(|d| (d.location.line, d.location.column));
+        ctx.errors
+            .sort_by_key(|d| (d.location.line, d.location.column));
         return Err(GaitError {
             diagnostics: ctx.errors,
         });
@@ -275,9 +278,9 @@ fn segment(
             Ok((x, y)) => {
                 let body_spans = [spans[0].clone(), spans[1].clone()];
                 for (g, global_span) in spans.iter_mut().take(2).enumerate() {
-                    if let Some(b) = (0..2).find(|&b| {
-                        specs[b].is_some() && frame::contributes(heading, b, g)
-                    }) {
+                    if let Some(b) =
+                        (0..2).find(|&b| specs[b].is_some() && frame::contributes(heading, b, g))
+                    {
                         *global_span = body_spans[b].clone();
                     }
                 }
@@ -316,7 +319,9 @@ fn segment(
     };
     // Each axis on its own first, so that every axis over its limit is
     // reported, not only the first.
-    let per_axis = Axis::ALL.iter().filter_map(|&a| axes[a.index()].check(a).err());
+    let per_axis = Axis::ALL
+        .iter()
+        .filter_map(|&a| axes[a.index()].check(a).err());
     let mut reasons: Vec<NackReason> = per_axis.collect();
     if reasons.is_empty() {
         reasons.extend(segment.check().err());

@@ -50,7 +50,7 @@ pub fn mix(a: &Waveform, ka: f64, b: &Waveform, kb: f64) -> Option<Waveform> {
             let same = a.shape == b.shape
                 && a.frequency_hz == b.frequency_hz
                 && a.phase_deg == b.phase_deg;
-            same.then(|| Waveform {
+            same.then_some(Waveform {
                 amplitude_mt: (a.amplitude_mt as f64 * ka + b.amplitude_mt as f64 * kb) as f32,
                 offset_mt: (a.offset_mt as f64 * ka + b.offset_mt as f64 * kb) as f32,
                 ..*a

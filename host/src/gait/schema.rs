@@ -69,7 +69,7 @@ pub enum AxisSpec {
     /// `x = "24 mT"`.
     Constant(String),
     /// `x = { square = "10 mT", frequency = "2 Hz" }` and the like.
-    Table(AxisTable),
+    Table(Box<AxisTable>),
 }
 
 /// The table form of an axis's waveform. Exactly one of `constant`,
@@ -130,7 +130,7 @@ impl<'de> Deserialize<'de> for AxisSpec {
                 // Going through the map access keeps toml's own deserializer
                 // underneath, so the spans of the table's values survive.
                 AxisTable::deserialize(de::value::MapAccessDeserializer::new(map))
-                    .map(AxisSpec::Table)
+                    .map(|t| AxisSpec::Table(Box::new(t)))
             }
         }
 

@@ -51,7 +51,10 @@ pub struct Knobs {
 
 fn kind(m: &HostMessage) -> String {
     let s = format!("{m:?}");
-    s.split([' ', '{', '(']).next().unwrap_or_default().to_owned()
+    s.split([' ', '{', '('])
+        .next()
+        .unwrap_or_default()
+        .to_owned()
 }
 
 /// Splits host bytes into frames, drops the ones the knobs say, and feeds
