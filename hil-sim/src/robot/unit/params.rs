@@ -74,7 +74,7 @@ impl UnitParams {
     /// The study's geometry and magnets with modulus `e_pa`; damping,
     /// inertia and end stops derived from them as for [`Default`].
     pub fn with_modulus(e_pa: f64) -> Self {
-        let mut p = UnitParams {
+        let p = UnitParams {
             le_m: 15e-3,
             lx_m: 14.6e-3,
             lc_m: 0.5e-3,
