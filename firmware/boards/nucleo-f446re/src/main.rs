@@ -1,0 +1,191 @@
+//! helmsman firmware for the NUCLEO-F446RE.
+//!
+//! Thin binding of the device core to the board: 180 MHz from the
+//! ST-LINK's 8 MHz clock, TIM2 as the 10 kHz control tick, the protocol on
+//! USART2 (the ST-LINK virtual COM port), TIM1's three PWM channels with
+//! three direction pins driving one H-bridge per coil pair, ADC1 sensing
+//! the coil currents, and the independent watchdog armed. Pin map and
+//! wiring: README.md beside this crate.
+#![no_std]
+#![no_main]
+
+mod link;
+mod sense;
+mod tick;
+
+use cortex_m_rt::entry;
+use helmsman_firmware::{Config, CurrentSense, Device, HBridge, Identity, OutputStage};
+use helmsman_protocol::Info;
+use stm32f4xx_hal::gpio::{Output, PushPull, PC7};
+use stm32f4xx_hal::pac;
+use stm32f4xx_hal::prelude::*;
+use stm32f4xx_hal::rcc::Config as RccConfig;
+use stm32f4xx_hal::watchdog::IndependentWatchdog;
+
+/// Segments in one program: two banks of 80-byte segments, 23 KiB at 128.
+/// Building the device passes through about three copies on the stack, so
+/// 128 leaves half of the 128 KiB of RAM free at the worst moment.
+const PROGRAM_CAPACITY: usize = 128;
+
+/// PWM frequency of the H-bridges: above hearing, and slow enough for the
+/// bridges' switching losses. The coil's L/R of 14 ms smooths it to a
+/// ripple of tens of mA.
+const PWM_HZ: u32 = 20_000;
+
+/// Bridge supply, V: the reference rig's 48 V (`CoilParams::v_max`).
+const SUPPLY_V: f32 = 48.0;
+
+/// Independent-watchdog timeout, ms. The main loop feeds it once per pass
+/// (every tick at most); if the firmware hangs, the chip resets, the PWM
+/// and enable pins float, and the pull-downs on the drivers' inputs turn
+/// the bridges off.
+const IWDG_MS: u32 = 20;
+
+/// Bytes handed to the core per call: small, so that no burst of input
+/// delays a tick by much.
+const RX_CHUNK: usize = 32;
+
+#[entry]
+fn main() -> ! {
+    let Some(dp) = pac::Peripherals::take() else {
+        panic!("peripherals taken twice");
+    };
+    // The ST-LINK feeds the F446 an 8 MHz clock (MCO, HSE bypass).
+    let mut rcc = dp.RCC.freeze(
+        RccConfig::hse(8.MHz())
+            .bypass_hse_oscillator()
+            .sysclk(180.MHz()),
+    );
+    let mut watchdog = IndependentWatchdog::new(dp.IWDG);
+    watchdog.start(IWDG_MS.millis());
+
+    let gpioa = dp.GPIOA.split(&mut rcc);
+    let gpiob = dp.GPIOB.split(&mut rcc);
+    let gpioc = dp.GPIOC.split(&mut rcc);
+
+    // Drivers off until everything is set up.
+    let mut enable: PC7<Output<PushPull>> = gpioc.pc7.into_push_pull_output();
+    enable.set_low();
+
+    // TIM1 CH1..3 on PA8 (D7), PA9 (D8), PA10 (D2); directions on PB4 (D5),
+    // PB5 (D4), PB10 (D6).
+    let (_pwm, (ch1, ch2, ch3, ..)) = dp.TIM1.pwm_hz(PWM_HZ.Hz(), &mut rcc);
+    let (mut ch1, mut ch2, mut ch3) = (
+        ch1.with(gpioa.pa8),
+        ch2.with(gpioa.pa9),
+        ch3.with(gpioa.pa10),
+    );
+    ch1.enable();
+    ch2.enable();
+    ch3.enable();
+    let mut x = HBridge::new(ch1, gpiob.pb4.into_push_pull_output(), SUPPLY_V);
+    let mut y = HBridge::new(ch2, gpiob.pb5.into_push_pull_output(), SUPPLY_V);
+    let mut z = HBridge::new(ch3, gpiob.pb10.into_push_pull_output(), SUPPLY_V);
+
+    let mut sense = sense::Sense::new(
+        dp.ADC1,
+        (
+            gpioa.pa0.into_analog(),
+            gpioa.pa1.into_analog(),
+            gpioa.pa4.into_analog(),
+        ),
+        &mut rcc,
+    );
+
+    let device = make_device();
+    let mut link = link::Link::new(dp.USART2, (gpioa.pa2, gpioa.pa3), &mut rcc);
+    let mut status_led = gpioa.pa5.into_push_pull_output();
+
+    apply(&mut x, &mut y, &mut z, [0.0; 3]);
+    enable.set_high();
+    tick::start(dp.TIM2, &mut rcc);
+
+    let mut clock = tick::Clock::new();
+    let mut done: u64 = 0;
+    let mut rx = [0u8; RX_CHUNK];
+    loop {
+        watchdog.feed();
+
+        // At most one tick per pass, the line served after each.
+        if done < clock.now() {
+            done += 1;
+            let Ok(measured) = sense.read();
+            let out = device.tick(done, measured);
+            apply(&mut x, &mut y, &mut z, out.voltage_v);
+            // LD2 lit while any field is commanded.
+            if out.setpoint_mt == [0.0; 3] {
+                status_led.set_low();
+            } else {
+                status_led.set_high();
+            }
+        }
+
+        let n = link.take(&mut rx);
+        if n > 0 {
+            device.receive(done, &rx[..n]);
+        }
+        while link.pump(|frame| device.pop_tx(frame)) {}
+
+        if done == clock.now() {
+            // TIM2 or USART2 wakes the core.
+            cortex_m::asm::wfi();
+        }
+    }
+}
+
+/// Applies the three voltages. GPIO and PWM writes on this chip cannot
+/// fail (their error type is `Infallible`), so nothing is lost here.
+fn apply(
+    x: &mut impl OutputStage,
+    y: &mut impl OutputStage,
+    z: &mut impl OutputStage,
+    v: [f32; 3],
+) {
+    let _ = x.apply(v[0]);
+    let _ = y.apply(v[1]);
+    let _ = z.apply(v[2]);
+}
+
+/// The device core, in a static (`.bss`) so that the size report shows it.
+/// Not inlined, so that the copies made while building it live in this
+/// function's stack frame, which is gone once it returns.
+#[inline(never)]
+fn make_device() -> &'static mut Device<PROGRAM_CAPACITY> {
+    let config = Config {
+        tick_hz: tick::TICK_HZ,
+        current_sense: true,
+        ..Config::default()
+    };
+    let identity = Identity {
+        firmware: "helmsman-nucleo-f446re",
+        version: env!("CARGO_PKG_VERSION"),
+        capabilities: Info::CAP_CURRENT_SENSE | Info::CAP_TELEMETRY | Info::CAP_START_AT_TICK,
+    };
+    match cortex_m::singleton!(: Device<PROGRAM_CAPACITY> = Device::new(config, identity)) {
+        Some(device) => device,
+        None => panic!("device created twice"),
+    }
+}
+
+/// On a panic the interrupts stop and the watchdog is no longer fed: the
+/// chip resets within [`IWDG_MS`], and the pull-downs hold the drivers off.
+/// The PWM compare registers are zeroed first so that the bridges stop at
+/// once, not after the timeout.
+#[panic_handler]
+fn panic(_info: &core::panic::PanicInfo) -> ! {
+    cortex_m::interrupt::disable();
+    // SAFETY: nothing else runs any more; writing the compare registers
+    // and the enable pin's reset bit cannot break an invariant of code
+    // that will never run again.
+    #[allow(unsafe_code)]
+    unsafe {
+        let tim1 = &*pac::TIM1::ptr();
+        tim1.ccr(0).write(|w| w.bits(0));
+        tim1.ccr(1).write(|w| w.bits(0));
+        tim1.ccr(2).write(|w| w.bits(0));
+        (*pac::GPIOC::ptr()).bsrr().write(|w| w.br7().set_bit());
+    }
+    loop {
+        cortex_m::asm::nop();
+    }
+}
