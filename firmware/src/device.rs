@@ -44,7 +44,6 @@ enum Mode {
 /// The last frame executed, for answering a repeat without executing it.
 struct Executed {
     seq: u16,
-    message: HostMessage,
     reply: DeviceMessage,
 }
 
@@ -212,13 +211,13 @@ impl<const N: usize> Device<N> {
 
     /// Executes one frame, or answers a repeat of the last one again.
     ///
-    /// A repeat is a frame with the same sequence number *and* the same
-    /// message as the last executed one: a retransmission. A different
-    /// message under a reused sequence number (a host that restarted its
-    /// counter) is a new command.
+    /// A frame with the sequence number of the last executed one is a
+    /// retransmission (the protocol's rule, `docs/protocol.md` §2): its
+    /// previous reply is sent again and nothing is executed, whatever the
+    /// frame holds. The host uses a new number for every new request.
     fn execute(&mut self, now: u64, seq: u16, message: HostMessage) {
         if let Some(last) = &self.last {
-            if last.seq == seq && last.message == message {
+            if last.seq == seq {
                 let reply = last.reply.clone();
                 self.outbox.reply(seq, reply);
                 return;
@@ -231,11 +230,7 @@ impl<const N: usize> Device<N> {
         } else {
             self.outbox.reply(seq, reply.clone());
         }
-        self.last = Some(Executed {
-            seq,
-            message,
-            reply,
-        });
+        self.last = Some(Executed { seq, reply });
     }
 
     fn refuse_if_faulted(&self) -> Result<(), NackReason> {

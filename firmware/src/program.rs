@@ -131,9 +131,10 @@ impl<const N: usize> ProgramStore<N> {
     }
 
     /// `ProgramCommit`: requires every segment and the announced checksum.
-    /// On success the upload becomes the committed program; on a checksum
-    /// mismatch the upload is discarded. A commit before every segment has
-    /// arrived is refused and the upload kept, so the missing ones can follow.
+    /// On success the upload becomes the committed program; a commit that
+    /// fails (a missing segment, a checksum mismatch) discards the upload,
+    /// as the protocol specifies. A commit for another id than the upload's
+    /// is refused and leaves the upload alone.
     pub fn commit(&mut self, id: u32) -> Result<(), NackReason> {
         let up = match self.upload {
             Some(up) if up.id == id => up,
@@ -141,6 +142,7 @@ impl<const N: usize> ProgramStore<N> {
         };
         let count = up.count as usize;
         if let Some(missing) = self.received.iter().take(count).position(|r| !r) {
+            self.upload = None;
             return Err(NackReason::IncompleteProgram {
                 missing: missing as u16,
             });
@@ -212,6 +214,10 @@ mod tests {
             p.commit(2),
             Err(NackReason::IncompleteProgram { missing: 0 })
         );
+        // The incomplete upload is gone; start again.
+        assert_eq!(p.segment(&c, 0, &b[0]), Err(NackReason::BadSequence));
+        p.begin(2, 2, program_checksum(&b)).unwrap();
+        p.segment(&c, 1, &b[1]).unwrap();
         // Out of limits: refused, not stored.
         assert!(matches!(
             p.segment(&c, 0, &seg(40.0)),

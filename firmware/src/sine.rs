@@ -9,7 +9,7 @@
 //! The budget is half an LSB of a 16-bit DAC over full scale, 7.6e-6 of full
 //! scale ([`ERROR_BUDGET`]); it is applied to the unit sine, which is the
 //! strict reading (full scale of a bipolar DAC spans twice the amplitude).
-//! [`DEFAULT`] is the fastest method that meets it on the Cortex-M build.
+//! [`DEFAULT`] is the fastest method measured that meets it with margin.
 
 /// Worst-case error allowed for the default method, as a fraction of the
 /// amplitude: half an LSB of a 16-bit DAC (`0.5 / 65536`).
@@ -72,8 +72,8 @@ impl Method {
 
 /// The method the waveform engine uses. Chosen from the measurements in
 /// `BENCHMARKS.md`: the degree-7 polynomial meets the error budget with a
-/// margin of ten, needs no table in flash and is the cheapest method that
-/// meets the budget on the Cortex-M4F.
+/// margin of ten (the 1024-entry table only by 1.6), costs no more than the
+/// table on the host and needs no table in flash.
 pub const DEFAULT: Method = Method::Poly7;
 
 /// `sin(2 pi phase / 2^32)` by the [`DEFAULT`] method.

@@ -169,11 +169,14 @@ fn a_repeated_frame_is_answered_again_but_not_executed_twice() {
     assert!(f.iter().all(|f| f.seq == seq && f.message == D::Ack));
     // Executing it again would have been refused as busy, as a new frame is.
     assert_eq!(rig.ask(&run), D::Nack(NackReason::Busy));
-    // Same seq, different message: a new command, executed.
-    rig.send_seq(seq, &H::Stop);
-    assert_eq!(rig.drain()[0].message, D::Ack);
+    // The rule is the sequence number alone: a different message under
+    // the last executed number is taken for a retransmission too.
+    let busy_seq = rig.seq;
+    rig.send_seq(busy_seq, &H::Stop);
+    assert_eq!(rig.drain()[0].message, D::Nack(NackReason::Busy));
     rig.tick();
-    assert_eq!(rig.dev.status().state, State::Idle);
+    assert_eq!(rig.dev.status().state, State::Running);
+    assert_eq!(rig.ask(&H::Stop), D::Ack);
 }
 
 #[test]
@@ -249,7 +252,24 @@ fn missing_or_corrupt_programs_never_run() {
         }),
         D::Nack(NackReason::NoProgram { id: 3 })
     );
+    // The failed commit discarded the upload.
+    assert_eq!(
+        rig.ask(&H::ProgramSegment {
+            index: 0,
+            segment: p[0]
+        }),
+        D::Nack(NackReason::BadSequence)
+    );
     // Corrupt: a segment other than the one the checksum covers.
+    rig.ask(&H::ProgramBegin {
+        id: 3,
+        segments: 2,
+        checksum: program_checksum(&p),
+    });
+    rig.ask(&H::ProgramSegment {
+        index: 1,
+        segment: p[1],
+    });
     rig.ask(&H::ProgramSegment {
         index: 0,
         segment: seg(1_000, Waveform::constant(1.5)),
