@@ -1,1 +1,578 @@
-//! Scene files: which models a demonstration needs (not written yet).
+//! Scene files: which models a demonstration needs.
+//!
+//! A scene is a TOML file (the repository's `hil-sim/scenes/` holds one per
+//! demonstration of the source study plus a coil-only scene). It names the
+//! models to build, the field model, the fidelity of the unit dynamics, the
+//! integrator and the time step, and gives the parameters of every model it
+//! builds. Every parameter has a documented default, so a scene states only
+//! what differs; unknown keys are refused so that a typo cannot silently fall
+//! back to a default.
+//!
+//! ```toml
+//! name = "crawl"
+//! models = ["robot", "friction"]
+//! field_model = "uniform"
+//!
+//! [[robot]]
+//! preset = "ys"
+//! ```
+//!
+//! Units follow the study: mm, mT, g, degrees, MPa; seconds for time.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::integrate::Integrator;
+
+/// A sub-model a scene may build. Only the listed ones exist in the world.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Model {
+    /// One or two kirigami modules with their tilt-angle dynamics, planar
+    /// pose and rigid-body rotation (needs at least one `[[robot]]`).
+    Robot,
+    /// Ground contact with Coulomb friction on the feet: crawling in State [0].
+    Friction,
+    /// A water region with drag and paddles under the left disks.
+    Water,
+    /// A compliant channel wall that the unit's side beams push (stent).
+    Wall,
+    /// A cylinder on the ground that the snapping unit pushes.
+    Cylinder,
+}
+
+/// Which field the world is told about at each robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FieldModel {
+    /// The centre value of the coil pairs, the same everywhere.
+    #[default]
+    Uniform,
+    /// The exact map of the coil geometry, evaluated at each robot's position.
+    Exact,
+}
+
+/// How the unit's tilt angle is advanced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Fidelity {
+    /// Inertia and damping of the tilt angle, integrated in time (the
+    /// snap-through is a fast transient).
+    #[default]
+    Dynamic,
+    /// The tilt angle follows the local energy minimum it is in; a snap is
+    /// a jump to the other minimum when the current one disappears.
+    QuasiStatic,
+}
+
+/// Magnetisation preset of a module.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Preset {
+    /// Symmetric about body Y: facets 1..4 along +X, -X, +X, -X; switched by body By.
+    #[default]
+    Ys,
+    /// Symmetric about body X: facets 1..4 along -Y, +Y, -Y, +Y; switched by body Bx.
+    Xs,
+}
+
+/// A stable state of the unit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum StableState {
+    /// State [0], closed (`theta_a = 0`).
+    #[default]
+    #[serde(rename = "0")]
+    Closed,
+    /// State [1], open (the second energy minimum).
+    #[serde(rename = "1")]
+    Open,
+}
+
+/// Overrides of the kirigami unit's parameters (study units). Unset values
+/// keep the unit model's defaults (the study's values, calibrated E).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UnitOverrides {
+    /// Beam length Le, mm.
+    pub le_mm: Option<f64>,
+    /// Facet side Lx, mm.
+    pub lx_mm: Option<f64>,
+    /// Hinge (slit) length Lc, mm.
+    pub lc_mm: Option<f64>,
+    /// Hinge width Lt, mm.
+    pub lt_mm: Option<f64>,
+    /// Unit height H, mm.
+    pub h_mm: Option<f64>,
+    /// Side beam width, mm.
+    pub beam_width_mm: Option<f64>,
+    /// Young's modulus, MPa.
+    pub e_mpa: Option<f64>,
+    /// Poisson's ratio.
+    pub nu: Option<f64>,
+    /// Disk magnetisation, A/m.
+    pub m_a_per_m: Option<f64>,
+    /// Disk volume, cm^3.
+    pub v_cm3: Option<f64>,
+}
+
+/// One kirigami module.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// A label used in samples and plots (defaults to the preset name).
+    #[serde(default)]
+    pub label: Option<String>,
+    /// Magnetisation preset.
+    #[serde(default)]
+    pub preset: Preset,
+    /// Magnetisation angle of disks 1..4 at `theta_a = 0`, degrees from body
+    /// X; replaces the preset when given.
+    #[serde(default)]
+    pub disk_angles_deg: Option<[f64; 4]>,
+    /// Initial position of the module's centre, mm (global x, y).
+    #[serde(default)]
+    pub position_mm: [f64; 2],
+    /// Initial heading psi (body X from global x, counter-clockwise), degrees.
+    #[serde(default)]
+    pub heading_deg: f64,
+    /// Initial stable state.
+    #[serde(default)]
+    pub state: StableState,
+    /// Held in place: the pose does not change (the modules of the logic
+    /// demonstration show their states on a fixed mount).
+    #[serde(default)]
+    pub pinned: bool,
+    /// Mass of the module, g (the study's robot: 0.5 g).
+    #[serde(default = "defaults::robot_mass_g")]
+    pub mass_g: f64,
+    /// Unit parameter overrides.
+    #[serde(default)]
+    pub unit: UnitOverrides,
+}
+
+/// Ground friction and foot geometry.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FrictionSpec {
+    /// Coulomb friction coefficient of the feet on the ground.
+    pub mu: f64,
+    /// Slip velocity of the regularised Coulomb law, mm/s: below it friction
+    /// grows linearly with velocity (stick), above it saturates (slip).
+    pub slip_velocity_mm_s: f64,
+}
+
+impl Default for FrictionSpec {
+    fn default() -> Self {
+        FrictionSpec {
+            mu: 0.4,
+            slip_velocity_mm_s: 0.05,
+        }
+    }
+}
+
+/// Rigid-body rotation of a module on its support.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RotationSpec {
+    /// Rotational drag, N m s per rad: the turn rate is torque over drag.
+    pub drag_nms: f64,
+}
+
+impl Default for RotationSpec {
+    fn default() -> Self {
+        RotationSpec { drag_nms: 2.0e-4 }
+    }
+}
+
+/// A rectangular water region with drag and paddles.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WaterSpec {
+    /// Global x range of the water, mm.
+    pub x_mm: [f64; 2],
+    /// Global y range of the water, mm.
+    pub y_mm: [f64; 2],
+    /// Water density, kg/m^3.
+    pub density_kg_m3: f64,
+    /// Drag coefficient of the body moving in its plane.
+    pub body_drag_coefficient: f64,
+    /// Frontal area of the body for in-plane drag, mm^2.
+    pub body_area_mm2: f64,
+    /// Area of one paddle, mm^2.
+    pub paddle_area_mm2: f64,
+    /// Drag coefficient of a paddle moving flat-on.
+    pub paddle_drag_coefficient: f64,
+    /// Distance of each paddle from the body's X axis (|Y| of the left disks), mm.
+    pub paddle_arm_mm: f64,
+}
+
+impl Default for WaterSpec {
+    fn default() -> Self {
+        WaterSpec {
+            x_mm: [-60.0, 60.0],
+            y_mm: [-40.0, 40.0],
+            density_kg_m3: 1000.0,
+            body_drag_coefficient: 1.2,
+            body_area_mm2: 25.0 * 4.0,
+            paddle_area_mm2: 10.0 * 10.0,
+            paddle_drag_coefficient: 1.2,
+            paddle_arm_mm: 7.3,
+        }
+    }
+}
+
+/// A compliant channel wall on both sides of body X.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WallSpec {
+    /// Inner width of the unloaded channel, mm.
+    pub rest_width_mm: f64,
+    /// Width of the robot across the channel in State [0], mm (a snug fit
+    /// when equal to the rest width).
+    pub robot_width_mm: f64,
+    /// Stiffness of the wall against widening, N/m (both sides in series).
+    pub stiffness_n_per_m: f64,
+    /// Friction coefficient between the beams and the wall.
+    pub mu: f64,
+    /// Global y range of the channel, mm (the channel runs along global y).
+    pub y_mm: [f64; 2],
+}
+
+impl Default for WallSpec {
+    fn default() -> Self {
+        WallSpec {
+            rest_width_mm: 31.0,
+            robot_width_mm: 31.0,
+            stiffness_n_per_m: 5.0,
+            mu: 0.4,
+            y_mm: [10.0, 60.0],
+        }
+    }
+}
+
+/// A cylinder lying on the ground, axis along global x, in front of the robot.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CylinderSpec {
+    /// Mass, g (the study: 3.5 g).
+    pub mass_g: f64,
+    /// Length, mm (the study: 25 mm).
+    pub length_mm: f64,
+    /// Diameter, mm.
+    pub diameter_mm: f64,
+    /// Gap between the robot's front row and the cylinder, mm (0: touching).
+    pub gap_mm: f64,
+    /// Sliding (or effective rolling) friction coefficient on the ground.
+    pub mu: f64,
+}
+
+impl Default for CylinderSpec {
+    fn default() -> Self {
+        CylinderSpec {
+            mass_g: 3.5,
+            length_mm: 25.0,
+            diameter_mm: 10.0,
+            gap_mm: 0.0,
+            mu: 0.4,
+        }
+    }
+}
+
+/// A scene: the models a demonstration needs and their parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Scene name (the demonstration's name: `crawl`, `l-path`, ...).
+    pub name: String,
+    /// What the scene shows, for people.
+    #[serde(default)]
+    pub description: String,
+    /// The sub-models to build.
+    #[serde(default)]
+    pub models: Vec<Model>,
+    /// Field model the runtime evaluates at each robot.
+    #[serde(default)]
+    pub field_model: FieldModel,
+    /// How the tilt angle is advanced.
+    #[serde(default)]
+    pub fidelity: Fidelity,
+    /// Integrator of the tilt-angle dynamics (`{ method = "rk4" }` or
+    /// `{ method = "sdirk2", max_dt = .. }`; default the stiff-stable SDIRK2).
+    #[serde(default)]
+    pub integrator: Integrator,
+    /// World time step, s.
+    #[serde(default = "defaults::dt_s")]
+    pub dt_s: f64,
+    /// The modules (at most two).
+    #[serde(default)]
+    pub robot: Vec<RobotSpec>,
+    /// Ground friction (model `friction`).
+    #[serde(default)]
+    pub friction: FrictionSpec,
+    /// Rigid-body rotation of the modules (model `robot`).
+    #[serde(default)]
+    pub rotation: RotationSpec,
+    /// Water region (model `water`).
+    #[serde(default)]
+    pub water: WaterSpec,
+    /// Channel wall (model `wall`).
+    #[serde(default)]
+    pub wall: WallSpec,
+    /// Pushed cylinder (model `cylinder`).
+    #[serde(default)]
+    pub cylinder: CylinderSpec,
+}
+
+/// Why a scene could not be read or built.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("cannot read scene {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The TOML does not describe a scene (syntax, unknown key, wrong type).
+    #[error("invalid scene: {0}")]
+    Parse(#[from] toml::de::Error),
+    /// The scene is well-formed but inconsistent.
+    #[error("invalid scene `{scene}`: {reason}")]
+    Invalid {
+        /// Scene name.
+        scene: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+impl Scene {
+    /// Parses and validates a scene from TOML text.
+    pub fn from_toml(text: &str) -> Result<Scene, SceneError> {
+        let scene: Scene = toml::from_str(text)?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Reads, parses and validates a scene file.
+    pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Scene::from_toml(&text)
+    }
+
+    /// The scene with no robot: the default rig alone.
+    pub fn coil_only() -> Scene {
+        Scene {
+            name: "coil-only".into(),
+            description: "The default rig with no robot.".into(),
+            models: Vec::new(),
+            field_model: FieldModel::Uniform,
+            fidelity: Fidelity::default(),
+            integrator: Integrator::default(),
+            dt_s: defaults::dt_s(),
+            robot: Vec::new(),
+            friction: FrictionSpec::default(),
+            rotation: RotationSpec::default(),
+            water: WaterSpec::default(),
+            wall: WallSpec::default(),
+            cylinder: CylinderSpec::default(),
+        }
+    }
+
+    /// Whether the scene builds `model`.
+    pub fn has(&self, model: Model) -> bool {
+        self.models.contains(&model)
+    }
+
+    /// Checks the scene for consistency: models that need a robot have one,
+    /// at most two modules, positive step and physical parameters.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        let bad = |reason: String| {
+            Err(SceneError::Invalid {
+                scene: self.name.clone(),
+                reason,
+            })
+        };
+        if !(self.dt_s.is_finite() && self.dt_s > 0.0) {
+            return bad(format!("dt_s must be positive, got {}", self.dt_s));
+        }
+        let needs_robot = [Model::Friction, Model::Water, Model::Wall, Model::Cylinder];
+        if !self.has(Model::Robot) {
+            if !self.robot.is_empty() {
+                return bad("[[robot]] given but model `robot` not listed".into());
+            }
+            if let Some(m) = needs_robot.iter().find(|m| self.has(**m)) {
+                return bad(format!("model `{m:?}` needs model `robot`"));
+            }
+        } else if self.robot.is_empty() || self.robot.len() > 2 {
+            return bad(format!(
+                "model `robot` needs one or two [[robot]] modules, got {}",
+                self.robot.len()
+            ));
+        }
+        for (i, r) in self.robot.iter().enumerate() {
+            if !(r.mass_g.is_finite() && r.mass_g > 0.0) {
+                return bad(format!("robot {i}: mass_g must be positive"));
+            }
+            let finite = r.position_mm.iter().all(|v| v.is_finite()) && r.heading_deg.is_finite();
+            if !finite {
+                return bad(format!("robot {i}: position and heading must be finite"));
+            }
+        }
+        let positive = [
+            (
+                "friction.slip_velocity_mm_s",
+                self.friction.slip_velocity_mm_s,
+            ),
+            ("rotation.drag_nms", self.rotation.drag_nms),
+            ("water.density_kg_m3", self.water.density_kg_m3),
+            ("wall.rest_width_mm", self.wall.rest_width_mm),
+            ("wall.robot_width_mm", self.wall.robot_width_mm),
+            ("cylinder.mass_g", self.cylinder.mass_g),
+            ("cylinder.length_mm", self.cylinder.length_mm),
+            ("cylinder.diameter_mm", self.cylinder.diameter_mm),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("{name} must be positive, got {v}"));
+            }
+        }
+        let non_negative = [
+            ("friction.mu", self.friction.mu),
+            (
+                "water.body_drag_coefficient",
+                self.water.body_drag_coefficient,
+            ),
+            ("water.body_area_mm2", self.water.body_area_mm2),
+            ("water.paddle_area_mm2", self.water.paddle_area_mm2),
+            (
+                "water.paddle_drag_coefficient",
+                self.water.paddle_drag_coefficient,
+            ),
+            ("water.paddle_arm_mm", self.water.paddle_arm_mm),
+            ("wall.stiffness_n_per_m", self.wall.stiffness_n_per_m),
+            ("wall.mu", self.wall.mu),
+            ("cylinder.gap_mm", self.cylinder.gap_mm),
+            ("cylinder.mu", self.cylinder.mu),
+        ];
+        for (name, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(format!("{name} must be zero or positive, got {v}"));
+            }
+        }
+        let ordered = [
+            ("water.x_mm", self.water.x_mm),
+            ("water.y_mm", self.water.y_mm),
+            ("wall.y_mm", self.wall.y_mm),
+        ];
+        for (name, [a, b]) in ordered {
+            if !(a.is_finite() && b.is_finite() && a < b) {
+                return bad(format!(
+                    "{name} must be an increasing range, got [{a}, {b}]"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Default values that serde needs as functions.
+mod defaults {
+    /// The study's robot: 0.5 g.
+    pub fn robot_mass_g() -> f64 {
+        0.5
+    }
+
+    /// A tenth of a millisecond: resolves the snap-through and the 2 Hz gaits.
+    pub fn dt_s() -> f64 {
+        1.0e-4
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn minimal_scene_takes_defaults() {
+        let s = Scene::from_toml(
+            "name = \"crawl\"\nmodels = [\"robot\", \"friction\"]\n[[robot]]\npreset = \"ys\"\n",
+        )
+        .unwrap();
+        assert_eq!(s.robot.len(), 1);
+        assert_eq!(s.robot[0].state, StableState::Closed);
+        assert_eq!(s.field_model, FieldModel::Uniform);
+        assert_eq!(s.friction, FrictionSpec::default());
+        assert!(s.has(Model::Friction) && !s.has(Model::Water));
+    }
+
+    #[test]
+    fn unknown_keys_and_inconsistent_scenes_are_refused() {
+        assert!(matches!(
+            Scene::from_toml("name = \"x\"\nmodles = []\n"),
+            Err(SceneError::Parse(_))
+        ));
+        assert!(matches!(
+            Scene::from_toml("name = \"x\"\nmodels = [\"friction\"]\n"),
+            Err(SceneError::Invalid { .. })
+        ));
+        assert!(matches!(
+            Scene::from_toml("name = \"x\"\nmodels = [\"robot\"]\n"),
+            Err(SceneError::Invalid { .. })
+        ));
+        assert!(matches!(
+            Scene::from_toml("name = \"x\"\ndt_s = 0.0\n"),
+            Err(SceneError::Invalid { .. })
+        ));
+        let three = "name = \"x\"\nmodels = [\"robot\"]\n[[robot]]\n[[robot]]\n[[robot]]\n";
+        assert!(matches!(
+            Scene::from_toml(three),
+            Err(SceneError::Invalid { .. })
+        ));
+    }
+
+    #[test]
+    fn stable_state_reads_as_the_studys_brackets() {
+        let s = Scene::from_toml(
+            "name = \"r\"\nmodels = [\"robot\"]\n[[robot]]\nstate = \"1\"\nheading_deg = 90\n",
+        )
+        .unwrap();
+        assert_eq!(s.robot[0].state, StableState::Open);
+        assert_eq!(s.robot[0].heading_deg, 90.0);
+    }
+
+    #[test]
+    fn every_shipped_scene_parses() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+        let mut names = Vec::new();
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().and_then(|e| e.to_str()) == Some("toml") {
+                let scene = Scene::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
+                let stem = path.file_stem().unwrap().to_str().unwrap().to_string();
+                assert_eq!(scene.name, stem, "{}", path.display());
+                names.push(stem);
+            }
+        }
+        names.sort();
+        for want in [
+            "coil-only",
+            "crawl",
+            "l-path",
+            "logic",
+            "push",
+            "rotate",
+            "stent",
+            "swim",
+            "switching",
+        ] {
+            assert!(names.iter().any(|n| n == want), "missing scene {want}");
+        }
+    }
+}

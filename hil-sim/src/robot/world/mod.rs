@@ -1,1 +1,574 @@
-//! The robot in a scene: pose, locomotion and the objects it acts on (not written yet).
+//! The robot in a scene: planar pose, locomotion and the objects it acts on.
+//!
+//! A [`World`] is built from a [`Scene`] and holds only the models the scene
+//! lists: one or two kirigami modules (each a [`Unit`] with its tilt-angle
+//! dynamics, a planar [`Pose`] and rigid-body rotation), ground friction
+//! ([`feet`]: crawling in State \[0\]), a water region ([`swim`]), a compliant
+//! channel wall ([`wall`]) and a pushed cylinder ([`push`]).
+//!
+//! The caller owns the field: [`World::step`] takes a function from a global
+//! position (m) to the global field (T) there, so the same world runs under
+//! the uniform centre field or under the exact map of the coils.
+//! [`World::field_at`] lists the points where the field is needed. The world
+//! turns the global field into each module's body frame with its heading.
+//!
+//! Per step and module: the field at the module's centre is held over the
+//! step; the tilt angle is advanced (the unit's dynamics plus the wall's
+//! force, with snaps located as events); then the body translates (feet on
+//! the ground, paddles in water, or the coupled push model) and turns under
+//! the in-plane torque `m_net × B`. docs/robot-model.md states every
+//! modelling choice.
+
+pub mod feet;
+pub mod pose;
+pub mod push;
+pub mod sample;
+pub mod swim;
+pub mod tilt;
+pub mod wall;
+
+use crate::integrate::Integrator;
+use crate::robot::unit::{Magnetisation, Phase, PhaseTracker, Snap, Unit, UnitParams, UnitState};
+use crate::scene::{Fidelity, Model, Preset, RobotSpec, Scene, SceneError, StableState};
+
+pub use pose::Pose;
+pub use sample::{ModuleSample, Sample};
+
+use feet::{Friction, Support};
+use push::{Cylinder, PushOde};
+use swim::Water;
+use tilt::TiltOde;
+use wall::Wall;
+
+/// Largest step [`World::step`] accepts (s); longer steps are refused rather
+/// than silently split into an unbounded number of sub-steps.
+pub const MAX_STEP_S: f64 = 1.0;
+
+/// Stiffness of the elastic contact between the front row and the cylinder
+/// (N/m): stiff against the forces involved (tens of mN give a few µm of
+/// overlap), soft enough for the implicit integrator at the scene's step.
+pub const CYLINDER_CONTACT_STIFFNESS: f64 = 2000.0;
+
+/// Why a step failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StepError {
+    /// The step is not a positive finite number.
+    #[error("step {0} s is not a positive finite number")]
+    InvalidStep(f64),
+    /// The step is longer than [`MAX_STEP_S`].
+    #[error("step {dt} s is longer than the largest accepted step {max} s")]
+    StepTooLarge {
+        /// The step asked for (s).
+        dt: f64,
+        /// The largest accepted (s).
+        max: f64,
+    },
+    /// The field function returned a non-finite value.
+    #[error("field at {at:?} m is not finite: {b:?} T")]
+    NonFiniteField {
+        /// Where (m).
+        at: [f64; 3],
+        /// What it returned (T).
+        b: [f64; 3],
+    },
+    /// The integrator refused or failed the step.
+    #[error("module {module}: {source}")]
+    Integrator {
+        /// Index of the module.
+        module: usize,
+        /// The integrator's error.
+        source: crate::integrate::Error,
+    },
+    /// The state became non-finite.
+    #[error("module {0}: state is not finite")]
+    NonFinite(usize),
+}
+
+/// One kirigami module in the world.
+#[derive(Debug, Clone)]
+pub struct Module {
+    /// Label (from the scene, or the preset name).
+    pub label: String,
+    /// The unit: parameters and magnetisation.
+    pub unit: Unit,
+    /// Tilt angle and rate.
+    pub tilt: UnitState,
+    /// Phase classification with hysteresis.
+    pub tracker: PhaseTracker,
+    /// Planar pose.
+    pub pose: Pose,
+    /// Global in-plane velocity (m/s), used in water (the body has inertia
+    /// there); zero on the ground.
+    pub velocity: [f64; 2],
+    /// Mass (kg).
+    pub mass: f64,
+    /// Held in place: the pose never changes.
+    pub pinned: bool,
+    /// Every snap and when it happened (s).
+    pub snaps: Vec<(f64, Snap)>,
+    /// Global field at the module during the last step (T).
+    pub field: [f64; 3],
+    /// Whether the module was in the water during the last step.
+    pub in_water: bool,
+}
+
+impl Module {
+    /// Builds a module from its scene entry.
+    pub fn from_spec(spec: &RobotSpec) -> Result<Module, String> {
+        let params = unit_params(spec)?;
+        let magnetisation = match (spec.disk_angles_deg, spec.preset) {
+            (Some(deg), _) => Magnetisation::from_deg(deg),
+            (None, Preset::Ys) => Magnetisation::ys(),
+            (None, Preset::Xs) => Magnetisation::xs(),
+        };
+        let unit = Unit {
+            params,
+            magnetisation,
+        };
+        let theta = match spec.state {
+            StableState::Closed => 0.0,
+            StableState::Open => unit
+                .open_angle()
+                .ok_or("State [1] requested but the unit has no interior second minimum")?,
+        };
+        let label = spec.label.clone().unwrap_or_else(|| match spec.preset {
+            Preset::Ys => "ys".into(),
+            Preset::Xs => "xs".into(),
+        });
+        Ok(Module {
+            label,
+            tracker: PhaseTracker::new(&unit, theta),
+            unit,
+            tilt: UnitState::at_rest(theta),
+            pose: Pose {
+                x: spec.position_mm[0] * 1e-3,
+                y: spec.position_mm[1] * 1e-3,
+                psi: spec.heading_deg.to_radians(),
+            },
+            velocity: [0.0; 2],
+            mass: spec.mass_g * 1e-3,
+            pinned: spec.pinned,
+            snaps: Vec::new(),
+            field: [0.0; 3],
+            in_water: false,
+        })
+    }
+
+    /// Weight (N).
+    pub fn weight(&self) -> f64 {
+        self.mass * push::G
+    }
+
+    /// Spacing of the two rows of facets along body Y (m): one facet side.
+    pub fn row_spacing(&self) -> f64 {
+        self.unit.params.lx_m
+    }
+
+    /// The phase (State \[0\] or \[1\]).
+    pub fn phase(&self) -> Phase {
+        self.tracker.phase
+    }
+
+    /// Body-frame torque `m_net × B` (N m) for a body-frame field `b` (T).
+    pub fn torque(&self, b: [f64; 3]) -> [f64; 3] {
+        let m = self.unit.net_moment(self.tilt.theta_a);
+        [m[1] * b[2], -m[0] * b[2], m[0] * b[1] - m[1] * b[0]]
+    }
+}
+
+/// The unit parameters of a module: the unit model's defaults with the
+/// scene's overrides (study units converted to SI). Damping keeps its ratio
+/// and the stops their factor when the stiffness changes.
+fn unit_params(spec: &RobotSpec) -> Result<UnitParams, String> {
+    let o = &spec.unit;
+    let mut p = UnitParams::with_modulus(o.e_mpa.map_or(UnitParams::default().e_pa, |e| e * 1e6));
+    let set = |v: Option<f64>, scale: f64, field: &mut f64| {
+        if let Some(v) = v {
+            *field = v * scale;
+        }
+    };
+    set(o.le_mm, 1e-3, &mut p.le_m);
+    set(o.lx_mm, 1e-3, &mut p.lx_m);
+    set(o.lc_mm, 1e-3, &mut p.lc_m);
+    set(o.lt_mm, 1e-3, &mut p.lt_m);
+    set(o.h_mm, 1e-3, &mut p.h_m);
+    set(o.beam_width_mm, 1e-3, &mut p.beam_width_m);
+    set(o.nu, 1.0, &mut p.nu);
+    set(o.m_a_per_m, 1.0, &mut p.m_a_per_m);
+    set(o.v_cm3, 1e-6, &mut p.v_m3);
+    let all = [
+        p.le_m,
+        p.lx_m,
+        p.lc_m,
+        p.lt_m,
+        p.h_m,
+        p.beam_width_m,
+        p.e_pa,
+        p.m_a_per_m,
+        p.v_m3,
+    ];
+    if all.iter().any(|v| !(v.is_finite() && *v > 0.0)) || !(0.0..0.5).contains(&p.nu) {
+        return Err("unit parameters must be positive and 0 <= nu < 0.5".into());
+    }
+    // Stops and damping as the unit model derives them, with the inertia of
+    // this module's own mass (four facets spinning about their centres).
+    let mut p = p.with_derived_dynamics();
+    p.inertia = spec.mass_g * 1e-3 * p.lx_m * p.lx_m / 6.0;
+    Ok(p.with_damping_ratio(crate::robot::unit::params::DEFAULT_DAMPING_RATIO))
+}
+
+/// The simulated scene: modules and the objects around them.
+#[derive(Debug, Clone)]
+pub struct World {
+    /// Scene name.
+    pub name: String,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Internal step (s): [`World::step`] splits longer steps into these.
+    pub dt: f64,
+    /// Tilt-angle integrator.
+    pub integrator: Integrator,
+    /// How the tilt angle is advanced.
+    pub fidelity: Fidelity,
+    /// The modules (none in a coil-only scene).
+    pub modules: Vec<Module>,
+    /// Ground friction, if modelled (else a module on land does not translate).
+    pub friction: Option<Friction>,
+    /// Rotational drag of every module (N m s/rad).
+    pub rotation_drag: f64,
+    /// The water region, if modelled.
+    pub water: Option<Water>,
+    /// The channel wall, if modelled.
+    pub wall: Option<Wall>,
+    /// The cylinder and its state `[y_rear, v_rear, y_cyl, v_cyl]` along
+    /// module 0's initial body Y, if modelled.
+    pub cylinder: Option<(Cylinder, [f64; 4])>,
+    /// Global field at the centre of the workspace during the last step (T),
+    /// recorded for scenes without a robot.
+    pub field_centre: [f64; 3],
+    /// The module-0 frame the cylinder is measured in: its initial pose.
+    push_frame: Pose,
+}
+
+impl World {
+    /// Builds the models `scene` lists, and nothing else.
+    pub fn from_scene(scene: &Scene) -> Result<World, SceneError> {
+        scene.validate()?;
+        let invalid = |reason: String| SceneError::Invalid {
+            scene: scene.name.clone(),
+            reason,
+        };
+        let modules = if scene.has(Model::Robot) {
+            scene
+                .robot
+                .iter()
+                .enumerate()
+                .map(|(i, r)| Module::from_spec(r).map_err(|e| invalid(format!("robot {i}: {e}"))))
+                .collect::<Result<Vec<_>, _>>()?
+        } else {
+            Vec::new()
+        };
+        let friction =
+            (scene.has(Model::Friction) || scene.has(Model::Cylinder)).then_some(Friction {
+                mu: scene.friction.mu,
+                v_slip: scene.friction.slip_velocity_mm_s * 1e-3,
+            });
+        let water = scene.has(Model::Water).then(|| {
+            let w = &scene.water;
+            Water {
+                x_range: w.x_mm.map(|v| v * 1e-3),
+                y_range: w.y_mm.map(|v| v * 1e-3),
+                density: w.density_kg_m3,
+                body_cd: w.body_drag_coefficient,
+                body_area: w.body_area_mm2 * 1e-6,
+                paddle_cd: w.paddle_drag_coefficient,
+                paddle_area: w.paddle_area_mm2 * 1e-6,
+                paddle_arm: w.paddle_arm_mm * 1e-3,
+            }
+        });
+        let wall = scene.has(Model::Wall).then(|| {
+            let w = &scene.wall;
+            Wall {
+                rest_width: w.rest_width_mm * 1e-3,
+                robot_width: w.robot_width_mm * 1e-3,
+                stiffness: w.stiffness_n_per_m,
+                mu: w.mu,
+                y_range: w.y_mm.map(|v| v * 1e-3),
+            }
+        });
+        let push_frame = modules.first().map_or(Pose::default(), |m| m.pose);
+        let cylinder = if scene.has(Model::Cylinder) {
+            if scene.fidelity != Fidelity::Dynamic {
+                return Err(invalid("model `cylinder` needs fidelity `dynamic`".into()));
+            }
+            let c = &scene.cylinder;
+            let m0 = &modules[0];
+            let half = 0.5 * m0.row_spacing();
+            let front = half + m0.unit.extension(m0.tilt.theta_a);
+            Some((
+                Cylinder {
+                    mass: c.mass_g * 1e-3,
+                    mu: c.mu,
+                    contact_stiffness: CYLINDER_CONTACT_STIFFNESS,
+                    gap: c.gap_mm * 1e-3,
+                },
+                [-half, 0.0, front + c.gap_mm * 1e-3, 0.0],
+            ))
+        } else {
+            None
+        };
+        Ok(World {
+            name: scene.name.clone(),
+            time: 0.0,
+            dt: scene.dt_s,
+            integrator: scene.integrator,
+            fidelity: scene.fidelity,
+            modules,
+            friction,
+            rotation_drag: scene.rotation.drag_nms,
+            water,
+            wall,
+            cylinder,
+            field_centre: [0.0; 3],
+            push_frame,
+        })
+    }
+
+    /// The global points (m) where the field is needed: each module's
+    /// centre, or the workspace centre when there is no module.
+    pub fn field_at(&self) -> Vec<[f64; 3]> {
+        if self.modules.is_empty() {
+            vec![[0.0; 3]]
+        } else {
+            self.modules
+                .iter()
+                .map(|m| m.pose.point([0.0, 0.0]))
+                .collect()
+        }
+    }
+
+    /// Advances by `dt` (s) under the global field `field(position)` (T at a
+    /// global position in m). Steps longer than the scene's `dt_s` are split
+    /// into equal sub-steps no longer than it; the field is evaluated at the
+    /// start of each sub-step.
+    pub fn step(&mut self, dt: f64, field: &dyn Fn([f64; 3]) -> [f64; 3]) -> Result<(), StepError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(StepError::InvalidStep(dt));
+        }
+        if dt > MAX_STEP_S {
+            return Err(StepError::StepTooLarge {
+                dt,
+                max: MAX_STEP_S,
+            });
+        }
+        let n = (dt / self.dt).ceil().max(1.0) as usize;
+        let h = dt / n as f64;
+        for _ in 0..n {
+            self.substep(h, field)?;
+        }
+        Ok(())
+    }
+
+    /// One sub-step of `h` (s).
+    fn substep(&mut self, h: f64, field: &dyn Fn([f64; 3]) -> [f64; 3]) -> Result<(), StepError> {
+        let at = [0.0; 3];
+        let b = field(at);
+        if !b.iter().all(|v| v.is_finite()) {
+            return Err(StepError::NonFiniteField { at, b });
+        }
+        self.field_centre = b;
+        for i in 0..self.modules.len() {
+            let at = self.modules[i].pose.point([0.0, 0.0]);
+            let b = field(at);
+            if !b.iter().all(|v| v.is_finite()) {
+                return Err(StepError::NonFiniteField { at, b });
+            }
+            self.modules[i].field = b;
+            self.advance_module(i, h, b)?;
+            let m = &self.modules[i];
+            let finite = [m.tilt.theta_a, m.tilt.omega, m.pose.x, m.pose.y, m.pose.psi]
+                .iter()
+                .all(|v| v.is_finite());
+            if !finite {
+                return Err(StepError::NonFinite(i));
+            }
+        }
+        self.time += h;
+        Ok(())
+    }
+
+    /// Advances module `i` by `h` under the global field `b_global`.
+    fn advance_module(&mut self, i: usize, h: f64, b_global: [f64; 3]) -> Result<(), StepError> {
+        let t = self.time;
+        let integ = |source| StepError::Integrator { module: i, source };
+        let b = self.modules[i].pose.to_body(b_global);
+        let in_water = {
+            let m = &self.modules[i];
+            self.water.is_some_and(|w| w.contains(m.pose.x, m.pose.y))
+        };
+        let in_channel = {
+            let m = &self.modules[i];
+            self.wall.filter(|w| w.contains(m.pose.y))
+        };
+        self.modules[i].in_water = in_water;
+        let theta_old = self.modules[i].tilt.theta_a;
+
+        // Tilt angle, and with a cylinder the coupled push along body Y.
+        let mut push_shift = None;
+        if let (0, Some((cyl, state))) = (i, self.cylinder.as_mut()) {
+            let m = &mut self.modules[0];
+            let friction = self.friction.unwrap_or(Friction {
+                mu: 0.0,
+                v_slip: 1e-3,
+            });
+            let load = feet::support(m.weight(), m.torque(b)[0], m.row_spacing());
+            let ode = PushOde {
+                unit: &m.unit,
+                b_body: [b[0], b[1]],
+                robot_mass: m.mass,
+                load,
+                friction,
+                cylinder: cyl,
+            };
+            let x0 = [
+                m.tilt.theta_a,
+                m.tilt.omega,
+                state[0],
+                state[1],
+                state[2],
+                state[3],
+            ];
+            let (spacing, unit) = (m.row_spacing(), m.unit);
+            let centre = |x: &[f64; 6]| x[2] + 0.5 * (spacing + unit.extension(x[0]));
+            let c0 = centre(&x0);
+            let x1 =
+                crate::integrate::Method::step(&self.integrator, &ode, t, &x0, h).map_err(integ)?;
+            m.tilt = UnitState {
+                theta_a: x1[0],
+                omega: x1[1],
+            };
+            if let Some(snap) = m.tracker.update(x1[0]) {
+                m.snaps.push((t + h, snap));
+            }
+            *state = [x1[2], x1[3], x1[4], x1[5]];
+            push_shift = Some(centre(&x1) - c0);
+        } else {
+            let m = &mut self.modules[i];
+            let ode = TiltOde {
+                unit: &m.unit,
+                b_body: [b[0], b[1]],
+                wall: in_channel.as_ref(),
+            };
+            let snaps = match self.fidelity {
+                Fidelity::Dynamic => {
+                    tilt::integrate(&ode, &self.integrator, &mut m.tracker, &mut m.tilt, t, h)
+                        .map_err(integ)?
+                }
+                Fidelity::QuasiStatic => tilt::relax(&ode, &mut m.tracker, &mut m.tilt, t + h),
+            };
+            m.snaps.extend(snaps);
+        }
+
+        let m = &mut self.modules[i];
+        if m.pinned {
+            return Ok(());
+        }
+
+        // Translation.
+        let tau = m.torque(b);
+        let mut yaw_extra = 0.0;
+        let mut yaw_hold = 0.0;
+        if let Some(d) = push_shift {
+            m.pose.translate_body([0.0, d]);
+            m.velocity = [0.0; 2];
+        } else if in_water {
+            let w = self.water.expect("in_water implies a water model");
+            let load = feet::support(m.weight(), tau[0], m.row_spacing());
+            let immersion = swim::immersion(m.weight(), load);
+            let v_body = m.pose.to_body([m.velocity[0], m.velocity[1], 0.0]);
+            let omega = yaw_rate(m, b, self.rotation_drag, 0.0, 0.0);
+            let (thrust, torque) = w.paddle_force([v_body[0], v_body[1]], omega, immersion);
+            let drag = w.body_drag([v_body[0], v_body[1]]);
+            let f = m.pose.to_global([drag[0] + thrust, drag[1], 0.0]);
+            m.velocity[0] += h * f[0] / m.mass;
+            m.velocity[1] += h * f[1] / m.mass;
+            m.pose.x += h * m.velocity[0];
+            m.pose.y += h * m.velocity[1];
+            yaw_extra = torque;
+        } else if let Some(fr) = self.friction {
+            m.velocity = [0.0; 2];
+            let load: Support = feet::support(m.weight(), tau[0], m.row_spacing());
+            let ext_rate = (m.unit.extension(m.tilt.theta_a) - m.unit.extension(theta_old)) / h;
+            let mut extra = Vec::new();
+            if let Some(w) = in_channel {
+                let f = w.force(m.unit.beam_deflection(m.tilt.theta_a));
+                // Both walls press on the beams and hold them by friction.
+                extra.push(2.0 * w.mu * f);
+                yaw_hold += 2.0 * w.mu * f * 0.5 * w.robot_width;
+            }
+            let (vf, vr) = feet::row_velocities(&fr, load, ext_rate, 0.0, &extra);
+
+            m.pose.translate_body([0.0, 0.5 * (vf + vr) * h]);
+            // Turning on the ground needs the Coulomb torque of the rows,
+            // each at half a facet from the centre.
+            yaw_hold += fr.mu * m.weight() * 0.5 * m.row_spacing();
+        }
+
+        // Rotation: overdamped, midpoint rule.
+        let drag = self.rotation_drag;
+        let psi0 = m.pose.psi;
+        let r1 = yaw_rate(m, b, drag, yaw_extra, yaw_hold);
+        m.pose.psi = psi0 + 0.5 * h * r1;
+        let b_mid = m.pose.to_body(b_global);
+        let r2 = yaw_rate(m, b_mid, drag, yaw_extra, yaw_hold);
+        m.pose.psi = psi0 + h * r2;
+        Ok(())
+    }
+
+    /// The state of the world now.
+    pub fn sample(&self) -> Sample {
+        let modules = self
+            .modules
+            .iter()
+            .map(|m| ModuleSample {
+                label: m.label.clone(),
+                x_m: m.pose.x,
+                y_m: m.pose.y,
+                psi_rad: m.pose.psi,
+                theta_a_rad: m.tilt.theta_a,
+                state: m.phase().digit(),
+                extension_m: m.unit.extension(m.tilt.theta_a),
+                in_water: m.in_water,
+                b_body_t: m.pose.to_body(m.field),
+                b_t: m.field,
+            })
+            .collect();
+        let wall_width_m = self.wall.map(|w| {
+            self.modules
+                .iter()
+                .filter(|m| w.contains(m.pose.y))
+                .map(|m| w.width(m.unit.beam_deflection(m.tilt.theta_a)))
+                .fold(w.rest_width, f64::max)
+        });
+        let cylinder_m = self.cylinder.map(|(_, s)| {
+            let p = self.push_frame.point([0.0, s[2]]);
+            [p[0], p[1]]
+        });
+        Sample {
+            t_s: self.time,
+            b_t: self.modules.first().map_or(self.field_centre, |m| m.field),
+            modules,
+            wall_width_m,
+            cylinder_m,
+        }
+    }
+}
+
+/// The turn rate (rad/s) of an overdamped module: the in-plane magnetic
+/// torque plus `extra`, less a Coulomb holding torque `hold`, over the drag.
+fn yaw_rate(m: &Module, b_body: [f64; 3], drag: f64, extra: f64, hold: f64) -> f64 {
+    let tau = m.torque(b_body)[2] + extra;
+    let net = (tau.abs() - hold).max(0.0);
+    tau.signum() * net / drag
+}

@@ -1,0 +1,195 @@
+//! Ground contact of a module: how the out-of-plane torque shares the weight
+//! between the two rows of facets, and how Coulomb friction on the rows turns
+//! the unit's extension into crawling.
+//!
+//! Reduced model (project convention, docs/robot-model.md "Crawling"):
+//!
+//! * The unit's two rows of facets are its feet: the front row (facets 1 and
+//!   4, body +Y) and the rear row (facets 2 and 3, body −Y), `spacing` apart.
+//!   The unit's extension (study eq. 1, `2 Lx sin θa`) lies along body Y and
+//!   moves the rows apart.
+//! * The out-of-plane torque of the field on the disks, `τ = m_net × B`, has a
+//!   body-X component `m_net,Y Bz` (the in-plane moments of an opened YS unit
+//!   point along +Y). It tips the sheet about body X: moment balance of the
+//!   sheet on the ground gives `N_front = W/2 − τ_X / spacing`, clamped to
+//!   `[0, W]` (a row with no load has lifted off).
+//! * Each row slides under a regularised Coulomb law
+//!   `f = −μ N tanh(v / v_slip)`, and the sheet is massless in its plane: the
+//!   friction forces and any external force balance at every instant.
+//!
+//! Nothing here names a direction: the displacement follows from the sign of
+//! `τ_X` while the unit opens and closes, and the symmetry of the model makes
+//! a single-axis drive give zero net motion.
+
+/// Normal loads on the two rows (N).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Support {
+    /// Load on the front row (body +Y side).
+    pub front: f64,
+    /// Load on the rear row (body −Y side).
+    pub rear: f64,
+}
+
+/// Shares `weight` (N) between the rows under an out-of-plane torque about
+/// body X `tau_x` (N m; positive lifts the front), rows `spacing` (m) apart.
+pub fn support(weight: f64, tau_x: f64, spacing: f64) -> Support {
+    let front = (0.5 * weight - tau_x / spacing).clamp(0.0, weight);
+    Support {
+        front,
+        rear: weight - front,
+    }
+}
+
+/// The regularised Coulomb law of the feet.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction {
+    /// Friction coefficient.
+    pub mu: f64,
+    /// Velocity (m/s) below which friction grows linearly (stick) and above
+    /// which it saturates at `μ N` (slip).
+    pub v_slip: f64,
+}
+
+/// One sliding contact in the force balance: capacity `μ N` (N) and its
+/// velocity `a v + b` as a function of the unknown `v`.
+#[derive(Debug, Clone, Copy)]
+pub struct Contact {
+    /// Saturated friction force `μ N` (N).
+    pub capacity: f64,
+    /// Coefficient of the unknown velocity.
+    pub a: f64,
+    /// Velocity offset (m/s).
+    pub b: f64,
+}
+
+/// Speed (m/s) at which a residual viscous drag on the sheet equals the
+/// largest friction capacity. The drag keeps the massless balance solvable
+/// when the external force exceeds what friction can hold (the sheet then
+/// slides at a finite speed); it is far above every speed of the robot, so
+/// it does not change the stick–slip balance otherwise.
+const RESIDUAL_SPEED: f64 = 1e3;
+
+/// Smallest capacity (N) the residual drag is scaled on, so that a sheet with
+/// no load at all still has a finite, solvable balance.
+const MIN_CAPACITY: f64 = 1e-6;
+
+/// Solves `Σ capacity_k tanh((a_k v + b_k)/v_slip) + c v = force` for `v`
+/// (every `a_k > 0`, so the left side increases with `v`).
+///
+/// `force` is the external force on the sheet along the same axis (N).
+pub fn balance(friction: &Friction, contacts: &[Contact], force: f64) -> f64 {
+    let cap: f64 = contacts.iter().map(|c| c.capacity).fold(0.0, f64::max);
+    let c_lin = cap.max(MIN_CAPACITY) / RESIDUAL_SPEED;
+    let g = |v: f64| -> f64 {
+        contacts
+            .iter()
+            .map(|k| k.capacity * ((k.a * v + k.b) / friction.v_slip).tanh())
+            .sum::<f64>()
+            + c_lin * v
+            - force
+    };
+    // Bracket: beyond every offset and past what the residual drag needs.
+    let span = contacts
+        .iter()
+        .map(|k| (k.b / k.a).abs())
+        .fold(0.0, f64::max)
+        + (force.abs() + contacts.iter().map(|k| k.capacity).sum::<f64>()) / c_lin
+        + friction.v_slip;
+    let (mut lo, mut hi) = (-span, span);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if g(mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+        if hi - lo <= 1e-12 * friction.v_slip {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Velocities (m/s, along body Y) of the front and rear rows when the unit
+/// extends at `ext_rate` (m/s), with an external force `force_y` (N) on the
+/// sheet and `extra` contact capacities (N) that move with the centre (a wall).
+pub fn row_velocities(
+    friction: &Friction,
+    load: Support,
+    ext_rate: f64,
+    force_y: f64,
+    extra: &[f64],
+) -> (f64, f64) {
+    // Unknown: the centre's velocity u; the rows move at u ± ext_rate / 2.
+    // Solving for the centre keeps the residual drag symmetric between the
+    // rows, so equal loads give exactly zero centre motion.
+    let half = 0.5 * ext_rate;
+    let mut contacts = vec![
+        Contact {
+            capacity: friction.mu * load.front,
+            a: 1.0,
+            b: half,
+        },
+        Contact {
+            capacity: friction.mu * load.rear,
+            a: 1.0,
+            b: -half,
+        },
+    ];
+    contacts.extend(extra.iter().map(|&capacity| Contact {
+        capacity,
+        a: 1.0,
+        b: 0.0,
+    }));
+    let centre = balance(friction, &contacts, force_y);
+    (centre + half, centre - half)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const F: Friction = Friction {
+        mu: 0.4,
+        v_slip: 5e-5,
+    };
+
+    #[test]
+    fn torque_shifts_the_load_and_lifts_a_row() {
+        let w = 4.9e-3;
+        let level = support(w, 0.0, 0.0146);
+        assert_eq!(level.front, level.rear);
+        let tipped = support(w, 1e-5, 0.0146);
+        assert!(tipped.front < tipped.rear && tipped.front > 0.0);
+        let lifted = support(w, 1e-3, 0.0146);
+        assert_eq!((lifted.front, lifted.rear), (0.0, w));
+        let other = support(w, -1e-3, 0.0146);
+        assert_eq!((other.front, other.rear), (w, 0.0));
+    }
+
+    #[test]
+    fn the_lighter_row_slides_and_the_heavier_holds() {
+        let ext = 1e-2;
+        let (vf, vr) = row_velocities(&F, support(1.0, 0.0, 1.0), ext, 0.0, &[]);
+        // Equal loads: symmetric, the centre stays.
+        assert!((vf + vr).abs() < 1e-9, "{vf} {vr}");
+        let (vf, vr) = row_velocities(&F, support(1.0, 0.2, 1.0), ext, 0.0, &[]);
+        // Front lighter (0.3 N vs 0.7 N): it does most of the sliding.
+        assert!(vf > 0.9 * ext && vr.abs() < 0.1 * ext, "{vf} {vr}");
+        let (vf, vr) = row_velocities(&F, support(1.0, -0.2, 1.0), -ext, 0.0, &[]);
+        assert!(vf.abs() < 0.1 * ext && vr > 0.9 * ext, "{vf} {vr}");
+    }
+
+    #[test]
+    fn a_force_beyond_friction_slides_the_sheet() {
+        let c = [Contact {
+            capacity: 0.4,
+            a: 1.0,
+            b: 0.0,
+        }];
+        assert!(balance(&F, &c, 0.2).abs() < F.v_slip);
+        let v = balance(&F, &c, 0.5);
+        assert!(v > 10.0 * F.v_slip && v.is_finite());
+        assert!(balance(&F, &[], 0.0).abs() < 1e-12);
+    }
+}
