@@ -265,6 +265,9 @@ pub struct CylinderSpec {
     pub gap_mm: f64,
     /// Sliding (or effective rolling) friction coefficient on the ground.
     pub mu: f64,
+    /// Whether a fixed stop sits behind the robot's rear row (the robot
+    /// braced against a wall), so the snap cannot push the robot back.
+    pub backstop: bool,
 }
 
 impl Default for CylinderSpec {
@@ -275,6 +278,7 @@ impl Default for CylinderSpec {
             diameter_mm: 10.0,
             gap_mm: 0.0,
             mu: 0.4,
+            backstop: false,
         }
     }
 }

@@ -312,6 +312,7 @@ impl World {
                     mu: c.mu,
                     contact_stiffness: CYLINDER_CONTACT_STIFFNESS,
                     gap: c.gap_mm * 1e-3,
+                    backstop: c.backstop.then_some(-half),
                 },
                 [-half, 0.0, front + c.gap_mm * 1e-3, 0.0],
             ))
@@ -482,7 +483,9 @@ impl World {
         if let Some(d) = push_shift {
             m.pose.translate_body([0.0, d]);
             m.velocity = [0.0; 2];
-        } else if in_water {
+        } else if in_water && m.phase() == Phase::Open {
+            // Swimming needs the open unit's moment; the closed unit rests
+            // on the bottom and crawls as on land.
             let w = self.water.expect("in_water implies a water model");
             let load = feet::support(m.weight(), tau[0], m.row_spacing());
             let immersion = swim::immersion(m.weight(), load);

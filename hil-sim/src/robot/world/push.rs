@@ -18,6 +18,8 @@
 //!
 //! with `Q_unit` everything the unit's own dynamics puts on θa (elastic,
 //! stops, damping, field), `F_c = k_c max(0, overlap)` the contact force.
+//! An optional backstop (the robot braced against a wall) adds the same kind
+//! of contact force on the rear row.
 
 use crate::integrate::System;
 use crate::robot::unit::dynamics::stop_torque;
@@ -39,6 +41,9 @@ pub struct Cylinder {
     pub contact_stiffness: f64,
     /// Initial gap to the front row (m).
     pub gap: f64,
+    /// Position (m, along body Y) of a fixed stop behind the rear row, if
+    /// any; it pushes back with the same contact stiffness.
+    pub backstop: Option<f64>,
 }
 
 /// The coupled robot–cylinder system along body Y. State
@@ -84,7 +89,11 @@ impl System<6> for PushOde<'_> {
         let v_f = v_r + d1 * omega;
         let fr = &self.friction;
         let f_front = -fr.mu * self.load.front * (v_f / fr.v_slip).tanh();
-        let f_rear = -fr.mu * self.load.rear * (v_r / fr.v_slip).tanh();
+        let cyl = self.cylinder;
+        let f_stop = cyl
+            .backstop
+            .map_or(0.0, |y0| cyl.contact_stiffness * (y0 - x[2]).max(0.0));
+        let f_rear = -fr.mu * self.load.rear * (v_r / fr.v_slip).tanh() + f_stop;
         let f_c = self.contact_force(x);
         let q_unit = -unit.denergy(theta) + stop_torque(unit, theta) - p.damping * omega
             + unit.magnetic_force(theta, self.b_body);
@@ -97,7 +106,6 @@ impl System<6> for PushOde<'_> {
         let det = a11 * a22 - a12 * a12;
         let alpha = (r1 * a22 - a12 * r2) / det;
         let acc_r = (a11 * r2 - a12 * r1) / det;
-        let cyl = self.cylinder;
         let f_cyl = -cyl.mu * cyl.mass * G * (v_c / fr.v_slip).tanh();
         let acc_c = (f_c + f_cyl) / cyl.mass;
         [omega, alpha, v_r, acc_r, v_c, acc_c]

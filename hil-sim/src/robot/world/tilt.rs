@@ -3,7 +3,7 @@
 //! adds (a wall), either integrated in time or, at quasi-static fidelity,
 //! relaxed to the local energy minimum.
 
-use crate::integrate::{advance, Error, Integrator, System};
+use crate::integrate::{advance, Error, Integrator, Method, Rk4, System};
 use crate::robot::unit::dynamics::{acceleration, acceleration_jacobian, stop_torque};
 use crate::robot::unit::{PhaseTracker, Snap, Unit, UnitState};
 
@@ -77,7 +77,16 @@ pub fn integrate(
     // tracker switches level after each snap, so this terminates.
     while end - now > 1e-12 * dt {
         let g = tracker.event();
-        let a = advance(method, ode, now, &x, end - now, &[&g])?;
+        let a = match advance(method, ode, now, &x, end - now, &[&g]) {
+            // SDIRK2's Newton iteration can cycle when the solution sits on
+            // the kink of the closed end stop (θa = 0 at rest under a
+            // rounding-level force). RK4 is exact enough there; it is used
+            // only when its own stability check accepts the step.
+            Err(Error::NewtonFailed { .. }) if Rk4.max_step(ode, now, &x) >= end - now => {
+                advance(&Rk4, ode, now, &x, end - now, &[&g])?
+            }
+            other => other?,
+        };
         now = a.t;
         x = a.x;
         if let Some(snap) = tracker.update(x[0]) {

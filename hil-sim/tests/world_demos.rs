@@ -1,0 +1,513 @@
+//! The study's demonstrations (physics.md §3) reproduced at the world level:
+//! the shipped scene files, driven by the study's field sequences written as
+//! functions of time, with the uniform field the robot's position does not
+//! change. Where the model does not reproduce an observation, the test says
+//! so and asserts what the model does instead (docs/robot-model.md explains).
+//!
+//! Amplitudes the study does not state (the crawl and rotation gaits) are
+//! named constants here; they are gait choices within the coil limits, not
+//! model parameters.
+
+use std::path::Path;
+
+use helmsman_sim::robot::world::{StepError, World};
+use helmsman_sim::scene::Scene;
+
+/// Square-wave amplitude of the crawl gaits (mT): within the z limit of 15 mT.
+const CRAWL_MT: f64 = 10.0;
+/// Crawl frequency (Hz), as the study states.
+const CRAWL_HZ: f64 = 2.0;
+/// Switching field of the demonstrations (mT), as the study states.
+const SWITCH_MT: f64 = 24.0;
+/// Step the tests hand to the world (s); the world sub-steps at the scene's `dt_s`.
+const DT: f64 = 1e-3;
+
+fn scene(name: &str) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(format!("{name}.toml"));
+    Scene::from_file(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn world(name: &str) -> World {
+    World::from_scene(&scene(name)).unwrap()
+}
+
+/// The protocol's square wave (50 % duty): `+amp` for the first half of
+/// each period from `phase_deg`, `-amp` for the second.
+fn square(t: f64, amp: f64, f: f64, phase_deg: f64) -> f64 {
+    if (f * t + phase_deg / 360.0).rem_euclid(1.0) < 0.5 {
+        amp
+    } else {
+        -amp
+    }
+}
+
+/// A linear ramp from 0 to `to` over `duration`, then held.
+fn ramp(t: f64, to: f64, duration: f64) -> f64 {
+    to * (t / duration).min(1.0)
+}
+
+/// Runs `world` for `duration` s under the uniform field `f(t)` (mT, global,
+/// `t` from the start of this call), calling `watch` after every step.
+fn run_watch(
+    world: &mut World,
+    duration: f64,
+    f: impl Fn(f64) -> [f64; 3],
+    mut watch: impl FnMut(&World),
+) {
+    let t0 = world.time;
+    let n = (duration / DT).round() as usize;
+    for k in 0..n {
+        let b = f(k as f64 * DT).map(|v| v * 1e-3);
+        world.step(DT, &|_| b).unwrap();
+        watch(world);
+    }
+    assert!((world.time - t0 - duration).abs() < 1e-6);
+}
+
+fn run(world: &mut World, duration: f64, f: impl Fn(f64) -> [f64; 3]) {
+    run_watch(world, duration, f, |_| {});
+}
+
+fn state(world: &World, i: usize) -> u8 {
+    world.sample().modules[i].state
+}
+
+/// Body-Y displacement of module 0 over `duration` s of a By + Bz crawl gait.
+fn crawl_by_bz(by: f64, bz: f64, phase_deg: f64, duration: f64) -> f64 {
+    let mut w = world("crawl");
+    run(&mut w, duration, |t| {
+        [
+            0.0,
+            square(t, by, CRAWL_HZ, 0.0),
+            square(t, bz, CRAWL_HZ, phase_deg),
+        ]
+    });
+    let m = &w.sample().modules[0];
+    assert!(
+        m.x_m.abs() < 1e-9,
+        "no drift across the crawl axis: {}",
+        m.x_m
+    );
+    m.y_m
+}
+
+#[test]
+fn demo1_switching_ys_by_ramps_and_holding_at_zero() {
+    let mut w = world("switching");
+    assert_eq!(state(&w, 0), 0);
+    // +By 0 -> 30 mT over 0.75 s switches [0] -> [1].
+    run(&mut w, 1.0, |t| [0.0, ramp(t, 30.0, 0.75), 0.0]);
+    assert_eq!(state(&w, 0), 1);
+    // It stays in [1] at zero field.
+    run(&mut w, 1.0, |_| [0.0; 3]);
+    assert_eq!(state(&w, 0), 1);
+    // 0 -> -30 mT switches it back.
+    run(&mut w, 1.0, |t| [0.0, ramp(t, -30.0, 0.75), 0.0]);
+    assert_eq!(state(&w, 0), 0);
+    run(&mut w, 0.5, |_| [0.0; 3]);
+    assert_eq!(state(&w, 0), 0);
+    let snaps = &w.modules[0].snaps;
+    assert_eq!(snaps.len(), 2, "{snaps:?}");
+    // The forward snap happens during the ramp, below the ramp's 30 mT.
+    assert!(snaps[0].0 < 0.75, "{snaps:?}");
+    // A centred robot under By alone does not move or turn.
+    let m = &w.sample().modules[0];
+    assert!(
+        m.x_m.hypot(m.y_m) < 1e-12 && m.psi_rad.abs() < 1e-9,
+        "{m:?}"
+    );
+}
+
+#[test]
+fn demo1_xs_switches_under_bx_and_not_under_by() {
+    let mut s = scene("switching");
+    s.robot[0].preset = helmsman_sim::scene::Preset::Xs;
+    let mut w = World::from_scene(&s).unwrap();
+    run(&mut w, 1.0, |t| [0.0, ramp(t, 30.0, 0.75), 0.0]);
+    assert_eq!(state(&w, 0), 0, "By is along the XS magnetisation");
+    run(&mut w, 1.0, |t| [ramp(t, 30.0, 0.75), 0.0, 0.0]);
+    assert_eq!(state(&w, 0), 1);
+    run(&mut w, 0.5, |_| [0.0; 3]);
+    assert_eq!(state(&w, 0), 1);
+    run(&mut w, 1.0, |t| [ramp(t, -30.0, 0.75), 0.0, 0.0]);
+    assert_eq!(state(&w, 0), 0);
+}
+
+#[test]
+fn demo1_rotation_fields_do_not_switch() {
+    // The 10 mT fields used to rotate the robot leave State [0] alone.
+    for b in [[0.0, 10.0, 0.0], [0.0, -10.0, 0.0], [10.0, 0.0, 0.0]] {
+        let mut w = world("switching");
+        run(&mut w, 0.5, |_| b);
+        assert_eq!(state(&w, 0), 0, "{b:?}");
+    }
+}
+
+#[test]
+fn demo2_crawl_direction_flips_with_phase() {
+    let forward = crawl_by_bz(CRAWL_MT, CRAWL_MT, 0.0, 4.0);
+    let backward = crawl_by_bz(CRAWL_MT, CRAWL_MT, 180.0, 4.0);
+    // Phase 0 toward +Y, phase pi toward -Y, by a useful distance.
+    assert!(forward > 5e-3, "phase 0: {forward}");
+    assert!(backward < -5e-3, "phase pi: {backward}");
+    // The model's mirror symmetry makes the two equal and opposite.
+    assert!(
+        (forward + backward).abs() < 1e-3 * forward,
+        "{forward} {backward}"
+    );
+}
+
+#[test]
+fn demo2_single_axis_drive_goes_nowhere() {
+    let reference = crawl_by_bz(CRAWL_MT, CRAWL_MT, 0.0, 4.0);
+    let by_only = crawl_by_bz(CRAWL_MT, 0.0, 0.0, 4.0);
+    let bz_only = crawl_by_bz(0.0, CRAWL_MT, 0.0, 4.0);
+    assert!(by_only.abs() < 1e-3 * reference, "By alone: {by_only}");
+    assert!(bz_only.abs() < 1e-3 * reference, "Bz alone: {bz_only}");
+}
+
+#[test]
+fn demo3_full_turn_in_state_1() {
+    let mut w = world("rotate");
+    assert_eq!(state(&w, 0), 1);
+    let mut psi = Vec::new();
+    // The study's sequence, and +By to close the turn (10 mT each).
+    for b in [
+        [-10.0, 0.0, 0.0],
+        [0.0, -10.0, 0.0],
+        [10.0, 0.0, 0.0],
+        [0.0, 10.0, 0.0],
+    ] {
+        run(&mut w, 1.0, |_| b);
+        psi.push(w.sample().modules[0].psi_rad.to_degrees());
+        assert_eq!(state(&w, 0), 1, "stays open while turning");
+    }
+    // Counter-clockwise quarter turns, continuously: 90, 180, 270, 360.
+    for (k, p) in psi.iter().enumerate() {
+        let want = 90.0 * (k + 1) as f64;
+        assert!((p - want).abs() < 2.0, "{psi:?}");
+    }
+    // Rigid rotation: the centre stays put.
+    let m = &w.sample().modules[0];
+    assert!(m.x_m.hypot(m.y_m) < 1e-4);
+}
+
+#[test]
+fn demo3_no_rotation_in_state_0() {
+    // State [0] has no net moment: the same fields do not turn it.
+    let mut w = world("crawl");
+    run(&mut w, 1.0, |_| [-10.0, 0.0, 0.0]);
+    assert!(w.sample().modules[0].psi_rad.abs() < 1e-9);
+}
+
+#[test]
+fn demo4_l_path() {
+    let mut w = world("l-path");
+    let start = w.sample().modules[0].clone();
+    // Crawl down: By + Bz, phase pi.
+    run(&mut w, 2.0, |t| {
+        [
+            0.0,
+            square(t, CRAWL_MT, CRAWL_HZ, 0.0),
+            square(t, CRAWL_MT, CRAWL_HZ, 180.0),
+        ]
+    });
+    let corner = w.sample().modules[0].clone();
+    assert!(corner.y_m < start.y_m - 10e-3, "down: {corner:?}");
+    assert!((corner.x_m - start.x_m).abs() < 1e-6);
+    // Switch to [1] at the corner, turn with +Bx, switch back with -Bx.
+    run(&mut w, 0.5, |_| [0.0, SWITCH_MT, 0.0]);
+    assert_eq!(state(&w, 0), 1);
+    run(&mut w, 1.0, |_| [10.0, 0.0, 0.0]);
+    let turned = w.sample().modules[0].clone();
+    assert!(
+        (turned.psi_rad.to_degrees() + 90.0).abs() < 2.0,
+        "90 degrees clockwise: {}",
+        turned.psi_rad.to_degrees()
+    );
+    // Body Y now lies along global +x.
+    let body_y = w.modules[0].pose.to_global([0.0, 1.0, 0.0]);
+    assert!((body_y[0] - 1.0).abs() < 1e-3, "{body_y:?}");
+    run(&mut w, 0.5, |_| [-SWITCH_MT, 0.0, 0.0]);
+    assert_eq!(state(&w, 0), 0);
+    // Crawl left with Bx + Bz (phase pi): the same gait in the body frame.
+    let before = w.sample().modules[0].clone();
+    run(&mut w, 2.0, |t| {
+        [
+            square(t, CRAWL_MT, CRAWL_HZ, 0.0),
+            0.0,
+            square(t, CRAWL_MT, CRAWL_HZ, 180.0),
+        ]
+    });
+    let end = w.sample().modules[0].clone();
+    assert!(end.x_m < before.x_m - 10e-3, "left: {end:?}");
+    // The second leg is as long as the first (same gait and duration) and
+    // nearly perpendicular to it.
+    let leg1 = start.y_m - corner.y_m;
+    let leg2 = before.x_m - end.x_m;
+    assert!((leg1 - leg2).abs() < 0.05 * leg1, "{leg1} {leg2}");
+    assert!((end.y_m - before.y_m).abs() < 0.05 * leg2);
+}
+
+#[test]
+fn demo5_swimming_direction_by_phase_and_speed() {
+    // Crawl from land into the water with Bx + Bz (body Y along global x).
+    let mut w = world("swim");
+    assert!(!w.sample().modules[0].in_water);
+    run(&mut w, 6.0, |t| {
+        [
+            square(t, CRAWL_MT, CRAWL_HZ, 0.0),
+            0.0,
+            square(t, CRAWL_MT, CRAWL_HZ, 0.0),
+        ]
+    });
+    // The closed unit rests on the bottom and keeps crawling in the water.
+    let entered = w.sample().modules[0].clone();
+    assert!(entered.in_water && entered.x_m > 10e-3, "{entered:?}");
+    // The study switches with a positive Bz in the water. Bz puts no
+    // in-plane torque on the disks in this model, so it cannot switch the
+    // unit (docs/robot-model.md "Swimming"): the test records that...
+    run(&mut w, 0.5, |_| [0.0, 0.0, 15.0]);
+    assert_eq!(state(&w, 0), 0, "Bz does not switch the modelled unit");
+    // ...and switches with the in-plane field along body Y instead.
+    run(&mut w, 0.5, |_| [SWITCH_MT, 0.0, 0.0]);
+    assert_eq!(state(&w, 0), 1);
+    let base = w.clone();
+    let swim = |phase: f64| {
+        let mut w = base.clone();
+        let y0 = w.sample().modules[0].y_m;
+        run(&mut w, 1.0, |t| {
+            [
+                3.0,
+                square(t, 3.0, SWIM_HZ, 0.0),
+                square(t, 5.0, SWIM_HZ, phase),
+            ]
+        });
+        assert_eq!(state(&w, 0), 1);
+        w.sample().modules[0].y_m - y0
+    };
+    let forward = swim(0.0);
+    let backward = swim(180.0);
+    assert!(forward > 2e-3, "phase 0 toward +y: {forward}");
+    assert!(backward < -2e-3, "phase pi toward -y: {backward}");
+    // Measured: 25 mm in 135 ms (185 mm/s). The reduced paddle model swims
+    // an order of magnitude slower; the test records the miss rather than
+    // tuning drag to meet it (docs/robot-model.md "Swimming").
+    let measured = 25e-3 / 0.135;
+    let speed = forward / 1.0;
+    eprintln!("swim: {speed} m/s (phase pi {backward} m/s); measured {measured} m/s");
+    assert!(
+        speed < 0.5 * measured,
+        "model {speed} m/s vs {measured} m/s"
+    );
+}
+
+/// Square-wave frequency of the swimming gait (Hz). The study does not state
+/// it; 5 Hz is within the coils' bandwidth.
+const SWIM_HZ: f64 = 5.0;
+
+#[test]
+fn demo6_snap_pushes_the_cylinder() {
+    let push = |backstop: bool, slip_mm_s: f64| {
+        let mut s = scene("push");
+        s.cylinder.backstop = backstop;
+        s.friction.slip_velocity_mm_s = slip_mm_s;
+        let mut w = World::from_scene(&s).unwrap();
+        let c0 = w.sample().cylinder_m.unwrap()[1];
+        let r0 = w.sample().modules[0].y_m;
+        run(&mut w, 0.6, |_| [0.0, SWITCH_MT, 0.0]);
+        assert_eq!(state(&w, 0), 1);
+        let s = w.sample();
+        (s.cylinder_m.unwrap()[1] - c0, s.modules[0].y_m - r0)
+    };
+    // A free robot: the snap pushes the cylinder forward and the light robot
+    // recoils much further (momentum: 0.5 g against 3.5 g).
+    let (cyl, robot) = push(false, 1.0);
+    assert!(cyl > 1e-3, "cylinder pushed: {cyl}");
+    assert!(robot < -cyl, "robot recoils: {robot}");
+    // Braced against a stop, the robot gives the cylinder more of the energy.
+    let (braced, _) = push(true, 1.0);
+    assert!(braced > cyl, "{braced} vs {cyl}");
+    // The friction law's regularisation is not what sets the result.
+    let (finer, _) = push(false, 0.5);
+    assert!((finer - cyl).abs() < 0.2 * cyl, "{finer} vs {cyl}");
+    // The study saw 18 mm; the model's values are reported in
+    // docs/robot-model.md "Push" (no parameter is fitted to it).
+    eprintln!("push: free {cyl} m (robot {robot} m), braced {braced} m; observed 0.018 m");
+}
+
+#[test]
+fn demo7_stent_widens_the_wall_while_snapping_and_lets_the_robot_leave() {
+    let mut w = world("stent");
+    let y_in = scene("stent").wall.y_mm[0] * 1e-3;
+    // Crawl (phase 0) into the channel.
+    run(&mut w, 3.0, |t| {
+        [
+            0.0,
+            square(t, CRAWL_MT, CRAWL_HZ, 0.0),
+            square(t, CRAWL_MT, CRAWL_HZ, 0.0),
+        ]
+    });
+    let inside = w.sample();
+    assert!(inside.modules[0].y_m > y_in + 5e-3, "{inside:?}");
+    assert_eq!(inside.wall_width_m, Some(31e-3));
+    // Switch with By = 24 mT: the wall widens.
+    let mut peak: f64 = 0.0;
+    run_watch(
+        &mut w,
+        0.5,
+        |_| [0.0, SWITCH_MT, 0.0],
+        |w| peak = peak.max(w.sample().wall_width_m.unwrap()),
+    );
+    assert_eq!(state(&w, 0), 1);
+    // The side beams bulge most at 45 degrees, on the way to State [1]:
+    // 25 mm + 2 * 14.6 mm * (sqrt 2 - 1) = 37.1 mm, the study's 37 mm.
+    assert!(peak > 36e-3, "peak width {peak}");
+    eprintln!("stent: peak wall width {peak} m during the snap");
+    // At the model's State [1] (about 82 degrees) the bulge is only about
+    // 1.9 mm a side, so the open 25 mm unit no longer reaches the 31 mm wall:
+    // the model does not hold the vessel open (docs/robot-model.md "Stent").
+    run(&mut w, 0.5, |_| [0.0; 3]);
+    assert_eq!(state(&w, 0), 1);
+    assert_eq!(w.sample().wall_width_m, Some(31e-3));
+    // By = -24 mT switches back and the robot crawls out (phase pi).
+    run(&mut w, 0.5, |_| [0.0, -SWITCH_MT, 0.0]);
+    assert_eq!(state(&w, 0), 0);
+    let y_back = w.sample().modules[0].y_m;
+    run(&mut w, 3.0, |t| {
+        [
+            0.0,
+            square(t, CRAWL_MT, CRAWL_HZ, 0.0),
+            square(t, CRAWL_MT, CRAWL_HZ, 180.0),
+        ]
+    });
+    let out = w.sample().modules[0].y_m;
+    assert!(
+        out < y_back - 15e-3 && out < y_in,
+        "left the channel: {out}"
+    );
+}
+
+#[test]
+fn demo7_a_wall_that_the_open_unit_reaches_holds_it_in_place() {
+    // With a closed robot as wide as the channel, the open unit presses on
+    // the wall and the wall's friction anchors it: the crawl gait no longer
+    // moves it. This is the mechanism a stent relies on, shown with the
+    // robot's width as the one changed parameter.
+    let mut s = scene("stent");
+    s.wall.robot_width_mm = s.wall.rest_width_mm;
+    s.robot[0].state = helmsman_sim::scene::StableState::Open;
+    s.robot[0].position_mm = [0.0, 30.0];
+    let mut w = World::from_scene(&s).unwrap();
+    let held = w.sample();
+    assert!(held.wall_width_m.unwrap() > 31e-3 + 2e-3, "{held:?}");
+    let y0 = held.modules[0].y_m;
+    run(&mut w, 2.0, |t| {
+        [
+            0.0,
+            square(t, CRAWL_MT, CRAWL_HZ, 0.0),
+            square(t, CRAWL_MT, CRAWL_HZ, 0.0),
+        ]
+    });
+    assert_eq!(state(&w, 0), 1);
+    assert!((w.sample().modules[0].y_m - y0).abs() < 1e-4);
+}
+
+#[test]
+fn demo8_two_module_logic() {
+    let mut w = world("logic");
+    // Global state [ij]: i the right (YS) module, j the left (XS) module.
+    let digits = |w: &World| (state(w, 0), state(w, 1));
+    assert_eq!(digits(&w), (0, 0));
+    let steps = [
+        ([0.0, SWITCH_MT, 0.0], (1, 0)),
+        ([30.0, 0.0, 0.0], (1, 1)),
+        ([0.0, -SWITCH_MT, 0.0], (0, 1)),
+        ([-30.0, 0.0, 0.0], (0, 0)),
+    ];
+    for (b, want) in steps {
+        run(&mut w, 0.5, |_| b);
+        run(&mut w, 0.5, |_| [0.0; 3]);
+        assert_eq!(digits(&w), want, "after {b:?}");
+    }
+}
+
+#[test]
+fn extremes_stay_finite_and_large_steps_are_refused() {
+    let mut w = world("crawl");
+    assert!(matches!(
+        w.step(2.0, &|_| [0.0; 3]),
+        Err(StepError::StepTooLarge { .. })
+    ));
+    assert!(matches!(
+        w.step(f64::NAN, &|_| [0.0; 3]),
+        Err(StepError::InvalidStep(_))
+    ));
+    assert!(matches!(
+        w.step(1e-3, &|_| [f64::NAN, 0.0, 0.0]),
+        Err(StepError::NonFiniteField { .. })
+    ));
+    // Fields at the limits, from both end stops, with the longest step.
+    for theta in [0.0, std::f64::consts::FRAC_PI_2] {
+        for sign in [1.0, -1.0] {
+            let mut w = world("crawl");
+            w.modules[0].tilt.theta_a = theta;
+            let b = [30e-3 * sign, 25e-3 * sign, 15e-3 * sign];
+            w.step(1.0, &|_| b).unwrap();
+            let m = &w.sample().modules[0];
+            assert!(m.theta_a_rad.is_finite() && m.x_m.is_finite() && m.psi_rad.is_finite());
+            assert!((-0.01..=std::f64::consts::FRAC_PI_2 + 0.01).contains(&m.theta_a_rad));
+        }
+    }
+    // The explicit integrator refuses a step beyond its stability limit
+    // instead of returning garbage.
+    let mut s = scene("switching");
+    s.integrator = helmsman_sim::integrate::Integrator::Rk4;
+    s.dt_s = 0.05;
+    let mut w = World::from_scene(&s).unwrap();
+    assert!(matches!(
+        w.step(0.05, &|_| [0.0, 0.02, 0.0]),
+        Err(StepError::Integrator { .. })
+    ));
+}
+
+#[test]
+fn the_field_is_asked_for_at_each_module() {
+    let mut w = world("logic");
+    let at = w.field_at();
+    assert_eq!(at, vec![[0.015, 0.0, 0.0], [-0.015, 0.0, 0.0]]);
+    // A field that exists only on the right switches only the right module.
+    let b = |p: [f64; 3]| {
+        if p[0] > 0.0 {
+            [0.0, 0.024, 0.0]
+        } else {
+            [0.0; 3]
+        }
+    };
+    for _ in 0..500 {
+        w.step(DT, &b).unwrap();
+    }
+    assert_eq!((state(&w, 0), state(&w, 1)), (1, 0));
+}
+
+#[test]
+fn quasi_static_fidelity_switches_at_the_quasi_static_threshold() {
+    let mut s = scene("switching");
+    s.fidelity = helmsman_sim::scene::Fidelity::QuasiStatic;
+    let mut w = World::from_scene(&s).unwrap();
+    let th = w.modules[0].unit.switching_fields([0.0, 1.0]).unwrap();
+    // Just below the forward threshold nothing happens; just above, it snaps.
+    let below = th.forward_t * 0.98;
+    w.step(0.1, &|_| [0.0, below, 0.0]).unwrap();
+    assert_eq!(state(&w, 0), 0);
+    w.step(0.1, &|_| [0.0, th.forward_t * 1.02, 0.0]).unwrap();
+    assert_eq!(state(&w, 0), 1);
+    w.step(0.1, &|_| [0.0; 3]).unwrap();
+    assert_eq!(state(&w, 0), 1);
+    w.step(0.1, &|_| [0.0, -th.back_t * 0.98, 0.0]).unwrap();
+    assert_eq!(state(&w, 0), 1);
+    w.step(0.1, &|_| [0.0, -th.back_t * 1.02, 0.0]).unwrap();
+    assert_eq!(state(&w, 0), 0);
+}
