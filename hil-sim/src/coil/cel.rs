@@ -8,7 +8,7 @@
 //! The evaluation is a sequence of Gauss (arithmetic-geometric mean)
 //! transformations; with `a, b, p > 0` every step adds positive numbers, so
 //! nothing cancels. The field of a loop needs integrands whose `a` and `b`
-//! have opposite signs; [`cel_from_first_step`] lets the caller do the first
+//! have opposite signs; [`cels_from_first_step`] lets the caller do the first
 //! transformation in closed form (where the cancellation is exact algebra)
 //! and hands the positive remainder to the same loop.
 
@@ -73,27 +73,41 @@ pub fn cel(kc: f64, p: f64, a: f64, b: f64) -> f64 {
     })
 }
 
-/// Finishes a `cel` whose first Gauss step (from `p = 1`) the caller did.
+/// Finishes `cel`s whose first Gauss step (from `p = 1`) the caller did.
 ///
-/// `kc0` is the original complementary modulus, and `a1`, `b1` the
-/// coefficients after the first step, that is `a1 = a + b` and
-/// `b1 = 2 (b + a kc0)` computed without cancellation. The transformed
-/// characteristic and mean are both `1 + kc0`.
-pub(crate) fn cel_from_first_step(kc0: f64, a1: f64, b1: f64) -> f64 {
-    let em = 1.0 + kc0;
-    let p = 1.0 + kc0;
-    if (1.0 - kc0).abs() <= CA {
-        return FRAC_PI_2 * (b1 + a1 * em) / (em * (em + p));
+/// `kc0` is the original complementary modulus, and each `(a1, b1)` the
+/// coefficients after the first step of one integral, that is `a1 = a + b`
+/// and `b1 = 2 (b + a kc0)` computed without cancellation. The transformed
+/// characteristic and mean are both `1 + kc0`. The modulus, characteristic
+/// and means of the iteration do not depend on `a` and `b`, so integrals
+/// sharing `kc0` share one iteration: a loop's radial and axial fields cost
+/// one AGM, not two.
+pub(crate) fn cels_from_first_step<const N: usize>(kc0: f64, ab1: [(f64, f64); N]) -> [f64; N] {
+    let mut em = 1.0 + kc0;
+    let mut p = 1.0 + kc0;
+    let mut ab = ab1;
+    if (1.0 - kc0).abs() > CA {
+        let mut kc = 2.0 * kc0.sqrt();
+        let mut e = kc * em;
+        // Quadratic convergence: a handful of steps for any kc0 in (0, 1);
+        // the bound only guards against a NaN input looping forever.
+        for _ in 0..64 {
+            for (a, b) in ab.iter_mut() {
+                let f = *a;
+                *a += *b / p;
+                *b = 2.0 * (*b + f * e / p);
+            }
+            p += e / p;
+            let g = em;
+            em += kc;
+            if (g - kc).abs() <= g * CA {
+                break;
+            }
+            kc = 2.0 * e.sqrt();
+            e = kc * em;
+        }
     }
-    let kc = 2.0 * kc0.sqrt();
-    gauss_loop(Step {
-        kc,
-        e: kc * em,
-        em,
-        p,
-        a: a1,
-        b: b1,
-    })
+    ab.map(|(a, b)| FRAC_PI_2 * (b + a * em) / (em * (em + p)))
 }
 
 /// The AGM iteration of `cel`, from the top of a step.
@@ -106,8 +120,7 @@ fn gauss_loop(s: Step) -> f64 {
         mut a,
         mut b,
     } = s;
-    // Quadratic convergence: a handful of steps for any kc in (0, 1e300);
-    // the bound only guards against a NaN input looping forever.
+    // As in `cels_from_first_step`: the bound only stops a NaN.
     for _ in 0..64 {
         let f = a;
         a += b / p;
@@ -212,8 +225,16 @@ mod tests {
         for &kc in &[1e-6, 0.2, 0.6, 0.95, 1.0 - 1e-12] {
             let (a, b) = (1.3, 0.4);
             let full = cel(kc, 1.0, a, b);
-            let split = cel_from_first_step(kc, a + b, 2.0 * (b + a * kc));
+            let other = cel(kc, 1.0, b, a);
+            let [split, split_other] = cels_from_first_step(
+                kc,
+                [(a + b, 2.0 * (b + a * kc)), (a + b, 2.0 * (a + b * kc))],
+            );
             assert!((full - split).abs() <= 1e-14 * full.abs(), "kc {kc}");
+            assert!(
+                (other - split_other).abs() <= 1e-14 * other.abs(),
+                "kc {kc}"
+            );
         }
     }
 

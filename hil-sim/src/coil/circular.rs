@@ -11,7 +11,7 @@
 //! `B_r` cancels analytically, so the axis and its neighbourhood need no
 //! special case.
 
-use super::cel::cel_from_first_step;
+use super::cel::cels_from_first_step;
 use super::MU0;
 
 /// Field in tesla of a loop of radius `radius_m` carrying `current_a`.
@@ -43,7 +43,7 @@ pub fn field_rz(radius_m: f64, current_a: f64, r_m: f64, z_m: f64) -> (f64, f64)
 
     // B_r bracket / r: cel(kc, 1, 1, -kc²); first step a1 = 1 - kc² = k²,
     // b1 = 2 kc (1 - kc) = 2 kc k² / (1 + kc).
-    let f_r = cel_from_first_step(kc, k2, 2.0 * kc * k2 / (1.0 + kc));
+    let ab_r = (k2, 2.0 * kc * k2 / (1.0 + kc));
 
     // B_z bracket: cel(kc, 1, 1 - ρ, (1 + ρ) kc²); first step
     // a1 = 2 (1 - ρ² + ζ²) / β², b1 = 2 kc N / β with
@@ -55,7 +55,8 @@ pub fn field_rz(radius_m: f64, current_a: f64, r_m: f64, z_m: f64) -> (f64, f64)
     } else {
         4.0 * rho * zeta * zeta / (one_p * alpha - one_m * beta)
     };
-    let f_z = cel_from_first_step(kc, a1, 2.0 * kc * n / beta);
+    let ab_z = (a1, 2.0 * kc * n / beta);
+    let [f_r, f_z] = cels_from_first_step(kc, [ab_r, ab_z]);
 
     // B = 2 C / (β α²) [ζ F_r, F_z] with C = μ0 I / (2π a).
     let c = MU0 * current_a / (core::f64::consts::PI * radius_m);
