@@ -116,6 +116,8 @@ pub fn relax(
 ) -> Vec<(f64, Snap)> {
     let mut snaps = Vec::new();
     let mut theta = state.theta_a;
+    // Force tolerance (N m): what the end stop exerts over 1e-12 rad, far
+    // below any physical force on the unit.
     let tol = 1e-12 * ode.unit.params.contact_stiffness.max(1e-9);
     for _ in 0..RELAX_ITERATIONS {
         let f = ode.static_force(theta);
