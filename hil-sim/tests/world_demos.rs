@@ -54,13 +54,25 @@ fn run_watch(
     world: &mut World,
     duration: f64,
     f: impl Fn(f64) -> [f64; 3],
+    watch: impl FnMut(&World),
+) {
+    run_mapped(world, duration, f, &|b, _| b, watch);
+}
+
+/// As [`run_watch`], with `map(centre field T, position m)` giving the field
+/// at a position from the field the rig is asked for at its centre.
+fn run_mapped(
+    world: &mut World,
+    duration: f64,
+    f: impl Fn(f64) -> [f64; 3],
+    map: &dyn Fn([f64; 3], [f64; 3]) -> [f64; 3],
     mut watch: impl FnMut(&World),
 ) {
     let t0 = world.time;
     let n = (duration / DT).round() as usize;
     for k in 0..n {
         let b = f(k as f64 * DT).map(|v| v * 1e-3);
-        world.step(DT, &|_| b).unwrap();
+        world.step(DT, &|p| map(b, p)).unwrap();
         watch(world);
     }
     assert!((world.time - t0 - duration).abs() < 1e-6);
@@ -202,12 +214,13 @@ fn demo3_no_rotation_in_state_0() {
     assert!(w.sample().modules[0].psi_rad.abs() < 1e-9);
 }
 
-#[test]
-fn demo4_l_path() {
+/// The L path under a field map (see [`run_mapped`]).
+fn l_path(map: &dyn Fn([f64; 3], [f64; 3]) -> [f64; 3]) {
     let mut w = world("l-path");
+    let run = |w: &mut World, d: f64, f: &dyn Fn(f64) -> [f64; 3]| run_mapped(w, d, f, map, |_| {});
     let start = w.sample().modules[0].clone();
     // Crawl down: By + Bz, phase pi.
-    run(&mut w, 2.0, |t| {
+    run(&mut w, 2.0, &|t| {
         [
             0.0,
             square(t, CRAWL_MT, CRAWL_HZ, 0.0),
@@ -218,9 +231,9 @@ fn demo4_l_path() {
     assert!(corner.y_m < start.y_m - 10e-3, "down: {corner:?}");
     assert!((corner.x_m - start.x_m).abs() < 1e-6);
     // Switch to [1] at the corner, turn with +Bx, switch back with -Bx.
-    run(&mut w, 0.5, |_| [0.0, SWITCH_MT, 0.0]);
+    run(&mut w, 0.5, &|_| [0.0, SWITCH_MT, 0.0]);
     assert_eq!(state(&w, 0), 1);
-    run(&mut w, 1.0, |_| [10.0, 0.0, 0.0]);
+    run(&mut w, 1.0, &|_| [10.0, 0.0, 0.0]);
     let turned = w.sample().modules[0].clone();
     assert!(
         (turned.psi_rad.to_degrees() + 90.0).abs() < 2.0,
@@ -230,11 +243,11 @@ fn demo4_l_path() {
     // Body Y now lies along global +x.
     let body_y = w.modules[0].pose.to_global([0.0, 1.0, 0.0]);
     assert!((body_y[0] - 1.0).abs() < 1e-3, "{body_y:?}");
-    run(&mut w, 0.5, |_| [-SWITCH_MT, 0.0, 0.0]);
+    run(&mut w, 0.5, &|_| [-SWITCH_MT, 0.0, 0.0]);
     assert_eq!(state(&w, 0), 0);
     // Crawl left with Bx + Bz (phase pi): the same gait in the body frame.
     let before = w.sample().modules[0].clone();
-    run(&mut w, 2.0, |t| {
+    run(&mut w, 2.0, &|t| {
         [
             square(t, CRAWL_MT, CRAWL_HZ, 0.0),
             0.0,
@@ -249,6 +262,24 @@ fn demo4_l_path() {
     let leg2 = before.x_m - end.x_m;
     assert!((leg1 - leg2).abs() < 0.05 * leg1, "{leg1} {leg2}");
     assert!((end.y_m - before.y_m).abs() < 0.05 * leg2);
+}
+
+#[test]
+fn demo4_l_path() {
+    l_path(&|b, _| b);
+}
+
+#[test]
+fn demo4_l_path_under_the_exact_map_of_the_default_rig() {
+    // The scene asks for the exact map: the robot crosses the workspace away
+    // from the centre, where the default rig's field differs from its centre
+    // value. The coil currents are those that give the centre field.
+    use helmsman_sim::coil::{FieldModel, Rig};
+    let rig = Rig::default();
+    l_path(&|b, p| {
+        let currents = rig.currents_for_mt(b.map(|v| v * 1e3));
+        rig.field_t(currents, p, FieldModel::Exact)
+    });
 }
 
 #[test]
