@@ -1,5 +1,6 @@
 //! The `hil-sim` subcommands, one module each: its clap `Args` and `run`.
 
+pub mod bench;
 pub mod coil;
 pub mod critical;
 pub mod energy;
