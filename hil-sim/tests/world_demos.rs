@@ -350,6 +350,10 @@ fn demo6_snap_pushes_the_cylinder() {
         let r0 = w.sample().modules[0].y_m;
         run(&mut w, 0.6, |_| [0.0, SWITCH_MT, 0.0]);
         assert_eq!(state(&w, 0), 1);
+        // One snap, located inside the step where it happened.
+        let snaps = &w.modules[0].snaps;
+        assert_eq!(snaps.len(), 1, "{snaps:?}");
+        assert!(snaps[0].0 > 0.0 && snaps[0].0 < 0.6);
         let s = w.sample();
         (s.cylinder_m.unwrap()[1] - c0, s.modules[0].y_m - r0)
     };

@@ -443,15 +443,25 @@ impl World {
             let (spacing, unit) = (m.row_spacing(), m.unit);
             let centre = |x: &[f64; 6]| x[2] + 0.5 * (spacing + unit.extension(x[0]));
             let c0 = centre(&x0);
-            let x1 =
-                crate::integrate::Method::step(&self.integrator, &ode, t, &x0, h).map_err(integ)?;
+            // As for a lone unit: a snap ends a sub-step early, located as
+            // an event, and the rest of the step follows.
+            let (end, mut now, mut x1) = (t + h, t, x0);
+            while end - now > 1e-12 * h {
+                let level = m.tracker.level();
+                let g = move |_t: f64, x: &[f64; 6]| x[0] - level;
+                let a =
+                    crate::integrate::advance(&self.integrator, &ode, now, &x1, end - now, &[&g])
+                        .map_err(integ)?;
+                now = a.t;
+                x1 = a.x;
+                if let Some(snap) = m.tracker.update(x1[0]) {
+                    m.snaps.push((now, snap));
+                }
+            }
             m.tilt = UnitState {
                 theta_a: x1[0],
                 omega: x1[1],
             };
-            if let Some(snap) = m.tracker.update(x1[0]) {
-                m.snaps.push((t + h, snap));
-            }
             *state = [x1[2], x1[3], x1[4], x1[5]];
             push_shift = Some(centre(&x1) - c0);
         } else {
