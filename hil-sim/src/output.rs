@@ -10,8 +10,8 @@ use crate::robot::world::Sample;
 use crate::sim::Record;
 
 /// Writes `coils.csv` (per sample: tick, state, setpoints, currents and the
-/// centre field) and, when the scene has a world, `trajectory.csv` and
-/// `trajectory.png` into `dir`; returns the paths written.
+/// centre field) and, when the scene has a world, `trajectory.csv` and (with
+/// a robot) `trajectory.png` into `dir`; returns the paths written.
 pub fn write(dir: &Path, records: &[Record], tick_hz: u32) -> anyhow::Result<Vec<PathBuf>> {
     fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut written = Vec::new();
@@ -53,6 +53,12 @@ pub fn write(dir: &Path, records: &[Record], tick_hz: u32) -> anyhow::Result<Vec
         let path = dir.join("trajectory.csv");
         fs::write(&path, csv).with_context(|| format!("cannot write {}", path.display()))?;
         written.push(path);
+        if !first.modules.is_empty() {
+            let path = dir.join("trajectory.png");
+            crate::plot::trajectory_png(&path, &samples)
+                .with_context(|| format!("cannot draw {}", path.display()))?;
+            written.push(path);
+        }
     }
     Ok(written)
 }

@@ -1,0 +1,238 @@
+//! The study's demonstrations, end to end: each example gait script runs
+//! with `helmsman run` against `hil-sim serve` over a pseudo-terminal; the
+//! recorded telemetry must equal `helmsman preview` of the same script (the
+//! firmware core computes both), and the simulated robot must do what the
+//! study observed. The expected behaviour of each scene is physics.md §3.
+
+mod common;
+
+use common::{helmsman, out_dir, repo, text, Csv, Sim};
+
+/// Control ticks per second of the simulated device (from its `Info`).
+const TICK_HZ: f64 = 10_000.0;
+
+/// One demonstration run over the serial path, with what it left behind.
+struct Run {
+    telemetry: Csv,
+    trajectory: Csv,
+    /// Simulated time at which the program started (its tick 0), s.
+    start_s: f64,
+}
+
+impl Run {
+    /// Runs `examples/NAME.toml` against `hil-sim serve --scene NAME`.
+    fn of(name: &str) -> Run {
+        let dir = out_dir(&format!("demo-{name}"));
+        let out = dir.to_string_lossy().to_string();
+        let sim = Sim::serve(&["--scene", name, "--out", &out]);
+        let script = repo().join(format!("examples/{name}.toml"));
+        let telemetry = dir.join("telemetry.csv");
+        let o = helmsman(&[
+            "run",
+            &script.to_string_lossy(),
+            "--port",
+            &sim.port,
+            "--record",
+            &telemetry.to_string_lossy(),
+        ]);
+        assert!(o.status.success(), "helmsman run {name}: {}", text(&o));
+        sim.finish();
+        let telemetry = Csv::read(&telemetry);
+        let (t, tick) = (telemetry.f64s("t_s"), telemetry.f64s("tick"));
+        let start_s = tick[0] / TICK_HZ - t[0];
+        let run = Run {
+            telemetry,
+            trajectory: Csv::read(&dir.join("trajectory.csv")),
+            start_s,
+        };
+        run.telemetry_matches_preview(name);
+        run
+    }
+
+    /// Every telemetry sample while the program runs equals the preview's
+    /// setpoint at the same tick, to the last printed digit.
+    fn telemetry_matches_preview(&self, name: &str) {
+        let script = repo().join(format!("examples/{name}.toml"));
+        let o = helmsman(&["preview", &script.to_string_lossy(), "--csv"]);
+        assert!(o.status.success(), "preview {name}: {}", text(&o));
+        let preview = Csv::parse(&String::from_utf8_lossy(&o.stdout));
+        let state = self.telemetry.col("state");
+        let t = self.telemetry.f64s("t_s");
+        let mut compared = 0;
+        for (i, row) in self.telemetry.rows.iter().enumerate() {
+            if row[state] != "Running" {
+                continue;
+            }
+            let k = (t[i] * TICK_HZ).round() as usize;
+            let Some(p) = preview.rows.get(k) else {
+                continue;
+            };
+            for axis in ["bx_mt", "by_mt", "bz_mt"] {
+                let got: f64 = row[self.telemetry.col(axis)].parse().unwrap();
+                let want: f64 = p[preview.col(axis)].parse().unwrap();
+                assert_eq!(
+                    got, want,
+                    "{name}: {axis} at program tick {k}: telemetry {got}, preview {want}"
+                );
+            }
+            compared += 1;
+        }
+        assert!(
+            compared * 2 > self.telemetry.rows.len(),
+            "{name}: only {compared} of {} telemetry rows were compared",
+            self.telemetry.rows.len()
+        );
+    }
+
+    /// The trajectory row nearest program time `t` (s).
+    fn at(&self, t: f64) -> usize {
+        let ts = self.trajectory.f64s("t_s");
+        let want = t + self.start_s;
+        (0..ts.len())
+            .min_by(|&a, &b| (ts[a] - want).abs().total_cmp(&(ts[b] - want).abs()))
+            .expect("trajectory has rows")
+    }
+
+    /// A column's value at program time `t`.
+    fn value(&self, column: &str, t: f64) -> f64 {
+        self.trajectory.f64s(column)[self.at(t)]
+    }
+
+    /// Change of a column between program times `a` and `b`.
+    fn delta(&self, column: &str, a: f64, b: f64) -> f64 {
+        self.value(column, b) - self.value(column, a)
+    }
+}
+
+#[test]
+fn switching_is_bistable_and_holds_at_zero_field() {
+    let r = Run::of("switching");
+    // YS: By ramp to +25 mT (0-0.75 s), off (to 2.25 s), ramp to -25 mT
+    // (to 3.0 s), off (to 4.5 s).
+    assert_eq!(r.value("m0_state", 0.0), 0.0);
+    assert_eq!(
+        r.value("m0_state", 2.2),
+        1.0,
+        "+By ramp switches [0] -> [1] and it stays"
+    );
+    assert_eq!(r.value("m0_state", 4.4), 0.0, "-By ramp switches back");
+    // Bx drives the XS family; the YS unit is not switched by it.
+    assert_eq!(r.value("m0_state", 6.7), 0.0, "Bx does not open a YS unit");
+}
+
+#[test]
+fn crawl_direction_flips_with_phase_and_one_axis_goes_nowhere() {
+    let r = Run::of("crawl");
+    let forward = r.delta("m0_y_mm", 0.0, 4.0);
+    let back = r.delta("m0_y_mm", 4.0, 8.0);
+    let y_alone = r.delta("m0_y_mm", 8.0, 10.0);
+    let z_alone = r.delta("m0_y_mm", 10.0, 12.0);
+    assert!(forward > 0.5, "phase 0 crawls toward +Y: {forward} mm");
+    assert!(back < -0.5, "phase pi crawls toward -Y: {back} mm");
+    for (what, d) in [("By alone", y_alone), ("Bz alone", z_alone)] {
+        assert!(
+            d.abs() < 0.05 * forward,
+            "{what} moved {d} mm (forward {forward} mm)"
+        );
+    }
+    // Crawling along body Y does not turn it.
+    assert!(r.delta("m0_psi_deg", 0.0, 12.0).abs() < 1.0);
+}
+
+#[test]
+fn rotation_in_state_one_reaches_360_degrees() {
+    let r = Run::of("rotate");
+    let end = *r.trajectory.f64s("t_s").last().unwrap() - r.start_s;
+    let turned = r.delta("m0_psi_deg", 0.0, end).abs();
+    assert_eq!(r.value("m0_state", end), 1.0, "stays in [1] while turning");
+    assert!(turned >= 350.0, "turned only {turned} degrees");
+}
+
+#[test]
+fn l_path_goes_down_turns_clockwise_and_goes_left() {
+    let r = Run::of("l-path");
+    // Crawl (phase pi, 0-4 s), +By switch (4-5 s), +Bx turn (5-6.5 s),
+    // -Bx switch back (6.5-7.5 s), crawl with Bx+Bz (7.5-11.5 s).
+    let down = r.delta("m0_y_mm", 0.0, 4.0);
+    assert!(down < -0.5, "first leg goes down (-y): {down} mm");
+    assert!(r.delta("m0_x_mm", 0.0, 4.0).abs() < 0.1 * down.abs());
+    assert_eq!(r.value("m0_state", 4.9), 1.0, "+By 24 mT switches to [1]");
+    let turn = r.delta("m0_psi_deg", 4.0, 6.4);
+    assert!(
+        (turn + 90.0).abs() < 10.0,
+        "turn is 90 deg clockwise: {turn}"
+    );
+    assert_eq!(
+        r.value("m0_state", 7.4),
+        0.0,
+        "-Bx 24 mT switches back to [0]"
+    );
+    let left = r.delta("m0_x_mm", 7.5, 11.5);
+    assert!(left < -0.5, "second leg goes left (-x): {left} mm");
+    assert!(r.delta("m0_y_mm", 7.5, 11.5).abs() < 0.1 * left.abs());
+}
+
+#[test]
+fn swimming_direction_follows_phase() {
+    let r = Run::of("swim");
+    // Crawl in (0-4 s), +Bz switch (4-5 s), swim phase 0 (5-8 s), phase pi (8-11 s).
+    assert_eq!(r.value("m0_water", 4.9), 1.0, "the crawl reaches the water");
+    assert_eq!(
+        r.value("m0_state", 5.0),
+        1.0,
+        "+Bz switches to [1] in water"
+    );
+    let plus = r.delta("m0_y_mm", 5.0, 8.0);
+    let minus = r.delta("m0_y_mm", 8.0, 11.0);
+    assert!(plus > 0.0, "phase 0 swims toward +y: {plus} mm");
+    assert!(minus < 0.0, "phase pi swims toward -y: {minus} mm");
+    // The study measured 25 mm in 135 ms (185 mm/s); the speed here is
+    // reported, not asserted: see docs/robot-model.md for the comparison.
+    eprintln!("swim: {:.1} mm/s at phase 0", plus / 3.0);
+}
+
+#[test]
+fn the_snap_pushes_the_cylinder() {
+    let r = Run::of("push");
+    let end = *r.trajectory.f64s("t_s").last().unwrap() - r.start_s;
+    assert_eq!(r.value("m0_state", 1.9), 1.0, "+By snaps the unit open");
+    let pushed = r
+        .delta("cyl_y_mm", 0.0, end)
+        .abs()
+        .max(r.delta("cyl_x_mm", 0.0, end).abs());
+    assert!(
+        pushed > 1.0,
+        "the cylinder moved {pushed} mm (study: 18 mm)"
+    );
+    eprintln!("push: cylinder moved {pushed:.1} mm (study: 18 mm)");
+}
+
+#[test]
+fn the_stent_widens_the_wall_and_retracts() {
+    let r = Run::of("stent");
+    // Crawl in (0-4 s), deploy (4-5.5 s), hold (5.5-7 s), retract (7-8.5 s), crawl out.
+    let rest = r.value("wall_mm", 0.0);
+    let open = r.value("wall_mm", 6.9);
+    let closed = r.value("wall_mm", 8.4);
+    assert!((rest - 31.0).abs() < 0.5, "channel starts at 31 mm: {rest}");
+    assert!(
+        open > 34.0,
+        "deployed, the wall widens (study: 37 mm): {open}"
+    );
+    assert!(closed < rest + 0.5, "retracted, the wall relaxes: {closed}");
+    assert_eq!(r.value("m0_state", 8.4), 0.0);
+    eprintln!("stent: wall {rest:.1} -> {open:.1} -> {closed:.1} mm (study: 31 -> 37)");
+}
+
+#[test]
+fn two_modules_step_through_the_logic_states() {
+    let r = Run::of("logic");
+    // Module 0 is the right (YS) module, module 1 the left (XS) one:
+    // state [ij] = [m0 m1]. Each step is 1.5 s on, 0.5 s off.
+    let state = |t: f64| (r.value("m0_state", t), r.value("m1_state", t));
+    assert_eq!(state(0.0), (0.0, 0.0), "[00]");
+    assert_eq!(state(1.9), (1.0, 0.0), "+By -> [10]");
+    assert_eq!(state(3.9), (1.0, 1.0), "+Bx -> [11]");
+    assert_eq!(state(5.9), (0.0, 1.0), "-By -> [01]");
+    assert_eq!(state(7.9), (0.0, 0.0), "-Bx -> [00]");
+}
