@@ -37,6 +37,7 @@ pub struct Client {
     decoder: Decoder,
     pending: VecDeque<u8>,
     seq: u16,
+    last_sent: Vec<u8>,
     events: VecDeque<DeviceMessage>,
     damaged: usize,
     stale: usize,
@@ -54,6 +55,7 @@ impl Client {
             decoder: Decoder::new(),
             pending: VecDeque::new(),
             seq: 0,
+            last_sent: Vec::new(),
             events: VecDeque::new(),
             damaged: 0,
             stale: 0,
@@ -112,8 +114,21 @@ impl Client {
         let mut wire = [0u8; MAX_FRAME_LEN];
         let n = frame::encode(self.seq, message, &mut wire)
             .map_err(|e| anyhow!("encoding {message:?}: {e:?}"))?;
+        self.last_sent = wire[..n].to_vec();
         self.send_raw(&wire[..n])?;
         Ok(self.seq)
+    }
+
+    /// Sends the last frame of [`Client::send`] again, byte for byte, as a
+    /// host does whose reply timed out, and waits for the reply to it.
+    pub fn retransmit(&mut self) -> Result<DeviceMessage> {
+        let frame = self.last_sent.clone();
+        if frame.is_empty() {
+            bail!("nothing sent yet");
+        }
+        self.send_raw(&frame)?;
+        self.reply_to(self.seq, REPLY_TIMEOUT)
+            .context("waiting for the reply to a retransmission")
     }
 
     /// Writes `bytes` to the line as they are (line noise, hand-made frames).

@@ -92,6 +92,11 @@ macro_rules! suite {
             }
 
             #[test]
+            fn a_retransmission_is_answered_not_executed_again() {
+                run::<$backend>(super::a_retransmission_is_answered_not_executed_again);
+            }
+
+            #[test]
             fn garbage_on_the_line_then_a_valid_request_is_answered() {
                 run::<$backend>(super::garbage_on_the_line_then_a_valid_request_is_answered);
             }
@@ -552,6 +557,41 @@ fn watchdog_ramps_down_when_the_host_goes_silent(s: &mut Session) -> Result<()> 
         "fault after reconnecting: {status:?}"
     );
     s.client.command(&HostMessage::ClearFault)?;
+    Ok(())
+}
+
+fn a_retransmission_is_answered_not_executed_again(s: &mut Session) -> Result<()> {
+    let segment = Segment {
+        duration_us: 100_000,
+        repeat: 1,
+        axes: [Waveform::constant(2.0), Waveform::ZERO, Waveform::ZERO],
+    };
+    s.client.command(&HostMessage::ProgramBegin {
+        id: 21,
+        segments: 1,
+        checksum: program_checksum([&segment]),
+    })?;
+    s.client
+        .command(&HostMessage::ProgramSegment { index: 0, segment })?;
+    s.client.command(&HostMessage::ProgramCommit { id: 21 })?;
+    // Executed a second time, the commit would find no upload and be
+    // refused; as a repeat of the last frame it gets the first reply again.
+    let again = s.client.retransmit()?;
+    ensure!(
+        again == DeviceMessage::Ack,
+        "the repeated commit was answered with {again:?}"
+    );
+    // A new frame with the same request is executed: now there is nothing
+    // to commit.
+    let reason = s.client.refusal(&HostMessage::ProgramCommit { id: 21 })?;
+    ensure!(
+        reason == NackReason::BadSequence,
+        "a second, new commit was answered with {reason:?}"
+    );
+    ensure!(
+        s.client.status()?.program == Some(21),
+        "program 21 not stored"
+    );
     Ok(())
 }
 
