@@ -9,7 +9,7 @@
 //! with a little headroom.
 
 use helmsman_firmware::CurrentSense;
-use stm32f4xx_hal::adc::config::{AdcConfig, SampleTime};
+use stm32f4xx_hal::adc::config::{AdcConfig, Clock, SampleTime};
 use stm32f4xx_hal::adc::Adc;
 use stm32f4xx_hal::gpio::{Analog, PA0, PA1, PA4};
 use stm32f4xx_hal::pac::ADC1;
@@ -35,8 +35,11 @@ pub struct Sense {
 impl Sense {
     /// ADC1 on the three sense pins.
     pub fn new(adc1: ADC1, pins: (PA0<Analog>, PA1<Analog>, PA4<Analog>), rcc: &mut Rcc) -> Self {
+        // PCLK2 runs at 90 MHz; the ADC allows at most 36 MHz, so divide
+        // by 4 (22.5 MHz). The default, by 2, would overclock it.
+        let config = AdcConfig::default().clock(Clock::Pclk2_div_4);
         Sense {
-            adc: Adc::new(adc1, true, AdcConfig::default(), rcc),
+            adc: Adc::new(adc1, true, config, rcc),
             pins,
         }
     }
