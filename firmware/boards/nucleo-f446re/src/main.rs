@@ -56,6 +56,11 @@ fn main() -> ! {
             .bypass_hse_oscillator()
             .sysclk(180.MHz()),
     );
+    // A debugger halting the core (a breakpoint, `probe-rs run` attaching)
+    // must not let the watchdog reset the chip; in free run it counts.
+    dp.DBGMCU
+        .apb1_fz()
+        .modify(|_, w| w.dbg_iwdg_stop().set_bit());
     let mut watchdog = IndependentWatchdog::new(dp.IWDG);
     watchdog.start(IWDG_MS.millis());
 
