@@ -3,6 +3,7 @@
 pub mod client;
 pub mod demo;
 pub mod explain;
+pub mod fault;
 pub mod gait;
 pub mod plot;
 pub mod preview;
