@@ -87,6 +87,8 @@ pub struct Simulator {
     /// Sequence numbers of [`Simulator::drive`]'s heartbeats, kept apart
     /// from [`Simulator::start_program`]'s (which count up from 1).
     heartbeat_seq: u16,
+    /// Why the robot model stopped, if its integrator refused a step.
+    world_error: Option<String>,
 }
 
 impl Simulator {
@@ -114,6 +116,7 @@ impl Simulator {
             sample_every: ((SAMPLE_PERIOD_S / dt_s).round() as u64).max(1),
             records: Vec::new(),
             heartbeat_seq: 0x8000,
+            world_error: None,
         })
     }
 
@@ -132,6 +135,12 @@ impl Simulator {
         &self.device
     }
 
+    /// Why the robot model stopped, if it did: its integrator refused a
+    /// step. From then on the rig runs without a robot.
+    pub fn world_error(&self) -> Option<&str> {
+        self.world_error.as_deref()
+    }
+
     /// The robot world, if the scene has one.
     pub fn world(&self) -> Option<&World> {
         self.world.as_ref()
@@ -147,20 +156,18 @@ impl Simulator {
         self.device.pop_tx(out)
     }
 
-    /// Advances `ticks` control ticks. Stops early with the world's error if
-    /// its integrator refuses a step (the rig itself never fails).
-    pub fn advance(&mut self, ticks: u64) -> Result<(), crate::robot::world::StepError> {
+    /// Advances `ticks` control ticks.
+    pub fn advance(&mut self, ticks: u64) {
         for _ in 0..ticks {
-            self.step()?;
+            self.step();
         }
-        Ok(())
     }
 
     /// Advances `ticks` control ticks as a quiet host would keep the link:
     /// a `Heartbeat` every [`HEARTBEAT_PERIOD_S`] of simulated time, and
     /// every frame the device sends read and dropped. Offline runs use this
     /// so that the device's link watchdog sees a live host.
-    pub fn drive(&mut self, ticks: u64) -> Result<(), crate::robot::world::StepError> {
+    pub fn drive(&mut self, ticks: u64) {
         use helmsman_protocol::{frame, HostMessage};
         let every = ((HEARTBEAT_PERIOD_S * f64::from(self.tick_hz())) as u64).max(1);
         let mut wire = [0u8; MAX_FRAME_LEN];
@@ -172,29 +179,25 @@ impl Simulator {
                     self.receive(&wire[..n]);
                 }
             }
-            self.step()?;
+            self.step();
             while self.pop_tx(&mut wire).is_some() {}
         }
-        Ok(())
     }
 
     /// Drives the rig (see [`Simulator::drive`]) until the device is idle or
     /// faulted (a program has ended and ramped down), or `max_ticks` have
     /// passed; returns whether it settled.
-    pub fn run_until_idle(
-        &mut self,
-        max_ticks: u64,
-    ) -> Result<bool, crate::robot::world::StepError> {
+    pub fn run_until_idle(&mut self, max_ticks: u64) -> bool {
         for _ in 0..max_ticks {
-            self.drive(1)?;
+            self.drive(1);
             if matches!(self.device.state(), State::Idle | State::Faulted) {
-                return Ok(true);
+                return true;
             }
         }
-        Ok(false)
+        false
     }
 
-    fn step(&mut self) -> Result<(), crate::robot::world::StepError> {
+    fn step(&mut self) {
         let measured = self.plants.each_ref().map(|p| p.current() as f32);
         let out = self.device.tick(self.tick, measured);
         for (plant, v) in self.plants.iter_mut().zip(out.voltage_v) {
@@ -203,7 +206,12 @@ impl Simulator {
         let currents = self.plants.each_ref().map(AxisPlant::current);
         if let Some(world) = self.world.as_mut() {
             let (rig, model) = (&self.rig, self.field_model);
-            world.step(self.dt_s, &|p| rig.field_t(currents, p, model))?;
+            if let Err(e) = world.step(self.dt_s, &|p| rig.field_t(currents, p, model)) {
+                // The robot model gave up; the device and the coils go on,
+                // as a board's would, and the failure is kept to report.
+                self.world = None;
+                self.world_error = Some(e.to_string());
+            }
         }
         self.tick += 1;
         if self.tick % self.sample_every == 0 {
@@ -219,7 +227,6 @@ impl Simulator {
                 world: self.world.as_ref().map(World::sample),
             });
         }
-        Ok(())
     }
 
     /// Every recorded sample so far, one per [`SAMPLE_PERIOD_S`].
@@ -324,7 +331,7 @@ impl Simulator {
             }
             // Replies are produced when the device handles the frame; one
             // tick is enough on this firmware, a few are allowed.
-            let _ = self.step();
+            self.step();
         }
         Err(StartError::NoReply(name))
     }

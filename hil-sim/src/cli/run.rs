@@ -45,14 +45,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let hz = f64::from(sim.tick_hz());
     // The program's own length, plus the ramp-down, plus a margin.
     let budget = ((program.duration_s() + 10.0) * hz) as u64;
-    let settled = sim.run_until_idle(budget)?;
+    let settled = sim.run_until_idle(budget);
     if !settled {
         anyhow::bail!(
             "the program did not end within {:.1} s of simulated time",
             budget as f64 / hz
         );
     }
-    sim.drive((args.settle_s * hz) as u64)?;
+    sim.drive((args.settle_s * hz) as u64);
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from(format!("out/run-{}", scene.name)));
@@ -61,6 +61,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     if let Some(fault) = sim.device().fault() {
         println!("device fault: {:?} at tick {}", fault.fault, fault.tick);
+    }
+    if let Some(e) = sim.world_error() {
+        anyhow::bail!("the robot model stopped: {e}");
     }
     Ok(())
 }

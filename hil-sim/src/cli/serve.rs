@@ -79,6 +79,7 @@ fn serve(sim: &mut Simulator, link: &mut dyn Link, stop: &AtomicBool) -> anyhow:
     let mut rx = [0u8; 4096];
     let mut tx = [0u8; MAX_FRAME_LEN];
     let mut worst_lag_s = 0.0f64;
+    let mut reported = false;
     while !stop.load(Ordering::SeqCst) {
         let mut idle = true;
         // Drain what has arrived.
@@ -92,7 +93,11 @@ fn serve(sim: &mut Simulator, link: &mut dyn Link, stop: &AtomicBool) -> anyhow:
         let ticks = target
             .saturating_sub(sim.tick())
             .min((tick_hz / 100.0) as u64);
-        sim.advance(ticks)?;
+        sim.advance(ticks);
+        if let (Some(e), false) = (sim.world_error(), reported) {
+            eprintln!("hil-sim: the robot model stopped (the rig goes on without it): {e}");
+            reported = true;
+        }
         while let Some(n) = sim.pop_tx(&mut tx) {
             link.write(&tx[..n])?;
             idle = false;
