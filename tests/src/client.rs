@@ -119,6 +119,24 @@ impl Client {
         Ok(self.seq)
     }
 
+    /// Sends `messages` as one write, back to back without waiting for any
+    /// reply, and returns their sequence numbers. The protocol asks hosts
+    /// to wait for each reply; this is for testing a receiver at line rate.
+    pub fn send_burst(&mut self, messages: &[HostMessage]) -> Result<Vec<u16>> {
+        let mut bytes = Vec::new();
+        let mut seqs = Vec::new();
+        for message in messages {
+            self.seq = self.seq.wrapping_add(1);
+            let mut wire = [0u8; MAX_FRAME_LEN];
+            let n = frame::encode(self.seq, message, &mut wire)
+                .map_err(|e| anyhow!("encoding {message:?}: {e:?}"))?;
+            bytes.extend_from_slice(&wire[..n]);
+            seqs.push(self.seq);
+        }
+        self.send_raw(&bytes)?;
+        Ok(seqs)
+    }
+
     /// Sends the last frame of [`Client::send`] again, byte for byte, as a
     /// host does whose reply timed out, and waits for the reply to it.
     pub fn retransmit(&mut self) -> Result<DeviceMessage> {

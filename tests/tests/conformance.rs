@@ -108,6 +108,14 @@ suite!(qemu, Qemu);
 // Until `hil-sim serve` exists these fail with "cannot start the backend".
 suite!(hil_sim, HilSim);
 
+/// Beyond the protocol's contract (a host waits for each reply), so for the
+/// QEMU board only: its UART must not lose a byte of requests sent back to
+/// back at the line's full rate, and answer every one.
+#[test]
+fn qemu_answers_every_request_of_a_burst() {
+    run::<Qemu>(burst_of_requests_is_answered_in_full);
+}
+
 // ---------------------------------------------------------------- checks
 
 fn handshake_and_version_check(s: &mut Session) -> Result<()> {
@@ -645,6 +653,42 @@ fn garbage_on_the_line_then_a_valid_request_is_answered(s: &mut Session) -> Resu
     ensure!(
         status.state == State::Idle && status.fault.is_none() && status.setpoint_mt == [0.0; 3],
         "garbage changed the device: {status:?}"
+    );
+    Ok(())
+}
+
+fn burst_of_requests_is_answered_in_full(s: &mut Session) -> Result<()> {
+    // 60 frames, about 1.7 KB: more than the board's 1 KiB receive ring,
+    // so it only passes if the core drains the ring as fast as it fills.
+    let mut burst = Vec::new();
+    for i in 0..60u32 {
+        burst.push(match i % 3 {
+            0 => HostMessage::Ping,
+            1 => HostMessage::GetStatus,
+            _ => HostMessage::ProgramCommit { id: 1000 + i },
+        });
+    }
+    let seqs = s.client.send_burst(&burst)?;
+    for (i, seq) in seqs.into_iter().enumerate() {
+        let reply = s
+            .client
+            .reply_to(seq, Duration::from_secs(5))
+            .with_context(|| format!("request {i} of the burst"))?;
+        let ok = match burst[i] {
+            HostMessage::Ping => reply == DeviceMessage::Ack,
+            HostMessage::GetStatus => matches!(reply, DeviceMessage::Status(_)),
+            _ => reply == DeviceMessage::Nack(NackReason::BadSequence),
+        };
+        ensure!(
+            ok,
+            "request {i} ({:?}) was answered with {reply:?}",
+            burst[i]
+        );
+    }
+    ensure!(
+        s.client.stale_replies() == 0,
+        "{} replies came out of order",
+        s.client.stale_replies()
     );
     Ok(())
 }
