@@ -10,6 +10,7 @@
 //! [`sim::Simulator`] binds the firmware core, the coil plant and the world
 //! per control tick; [`transport`] puts it behind a pseudo-terminal or TCP.
 
+pub mod bench;
 pub mod cli;
 pub mod coil;
 pub mod integrate;

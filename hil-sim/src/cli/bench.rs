@@ -1,10 +1,147 @@
-//! `hil-sim bench` (not written yet).
+//! `hil-sim bench`: the speed–accuracy table of every demonstration scene
+//! (see [`crate::bench`]), as JSON or as Markdown tables.
+
+use crate::bench::suite::{self, Plan, Report};
 
 /// Arguments of `hil-sim bench`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// A smoke run: three steps, each scene's own field model, a coarser
+    /// reference (well under a minute).
+    #[arg(long)]
+    pub quick: bool,
+    /// Print the report as JSON (one object; rows under `scenes[].rows`).
+    #[arg(long)]
+    pub json: bool,
+    /// Only these scenes (repeatable; default all demonstrations).
+    #[arg(long = "scene", value_name = "NAME")]
+    pub scenes: Vec<String>,
+}
 
 /// Runs `hil-sim bench`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`hil-sim bench` is not available yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    for s in &args.scenes {
+        if !suite::SCENES.iter().any(|(n, _)| n == s) {
+            let names: Vec<_> = suite::SCENES.iter().map(|(n, _)| *n).collect();
+            anyhow::bail!("no demonstration scene {s:?} (one of {})", names.join(", "));
+        }
+    }
+    let plan = if args.quick {
+        Plan::quick()
+    } else {
+        Plan::full()
+    };
+    let report = suite::run(&args.scenes, &plan, args.quick)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", markdown(&report));
+    }
+    Ok(())
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".into(), |v| format!("{v:.3e}"))
+}
+
+/// The report as Markdown: one table per scene, then the orders and the
+/// L-path target.
+pub fn markdown(report: &Report) -> String {
+    let mut s = String::new();
+    for sc in &report.scenes {
+        s.push_str(&format!(
+            "### {}\n\nfirmware path alone: {:.1} s simulated in {:.3} s (rtf {:.0}); \
+             reference: {} {} {} dt {:.3e} s, against twice its step: pos {:.2e} mm, \
+             heading {:.2e} deg, switch {}; judged by {:?}; default on the front: {}\n\n",
+            sc.scene,
+            sc.firmware.sim_s,
+            sc.firmware.wall_s,
+            sc.firmware.rtf,
+            sc.reference.fidelity,
+            sc.reference.integrator,
+            sc.reference.field_model,
+            sc.reference.dt_s,
+            sc.reference.check_at_twice_dt.pos_err_mm,
+            sc.reference.check_at_twice_dt.heading_err_deg,
+            opt(sc.reference.check_at_twice_dt.switch_time_err_s),
+            sc.metric,
+            sc.default_on_front,
+        ));
+        s.push_str(
+            "| path | fidelity | integrator | field | dt_s | rtf | rtf+fw | pos_err_mm | heading_err_deg | switch_time_err_s | energy_drift | front |\n\
+             |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        );
+        for r in &sc.rows {
+            if let Some(e) = &r.error {
+                s.push_str(&format!(
+                    "| {} | {} | {} | {} | {:.1e} | refused: {} | | | | | | |\n",
+                    r.path, r.fidelity, r.integrator, r.field_model, r.dt_s, e
+                ));
+                continue;
+            }
+            let mark = match (r.default, r.pareto) {
+                (true, true) => "default, front",
+                (true, false) => "default",
+                (false, true) => "front",
+                _ => "",
+            };
+            let switch = if r.snaps_match == Some(false) {
+                "snaps differ".to_string()
+            } else {
+                opt(r.switch_time_err_s)
+            };
+            s.push_str(&format!(
+                "| {} | {} | {} | {} | {:.1e} | {:.0} | {:.0} | {} | {} | {} | {} | {} |\n",
+                r.path,
+                r.fidelity,
+                r.integrator,
+                r.field_model,
+                r.dt_s,
+                r.rtf,
+                r.rtf_with_firmware,
+                opt(r.pos_err_mm),
+                opt(r.heading_err_deg),
+                switch,
+                opt(r.energy_drift),
+                mark
+            ));
+        }
+        s.push_str("\nslope of error against dt: ");
+        for o in &sc.orders {
+            s.push_str(&format!(
+                "{} ({}) {}; ",
+                o.integrator,
+                o.field_model,
+                o.slope.map_or("-".into(), |v| format!("{v:.2}"))
+            ));
+        }
+        s.push_str("\n\n");
+    }
+    s.push_str("### Integrator order on the unit's own equation\n\n| integrator | nominal | problem | measured slope |\n|---|---|---|---|\n");
+    for o in &report.integrator_orders {
+        s.push_str(&format!(
+            "| {} | {} | {} | {} |\n",
+            o.integrator,
+            o.nominal,
+            o.problem,
+            o.slope.map_or("-".into(), |v| format!("{v:.2}"))
+        ));
+    }
+    if let Some(t) = &report.l_path_target {
+        s.push_str(&format!(
+            "\n### L-path target (rtf >= {}, pos_err <= {} mm)\n\nfirmware path alone: rtf {:.0}\n\nmet by the world path: {}\n\nmet counting the firmware path: {}\n",
+            t.rtf,
+            t.pos_err_mm,
+            t.firmware_rtf,
+            t.met_by_world.len(),
+            t.met_with_firmware.len()
+        ));
+        for m in &t.met_by_world {
+            s.push_str(&format!(
+                "- {} {} {} dt {:.1e}: rtf {:.0}, pos_err {:.3} mm\n",
+                m.0, m.1, m.2, m.3, m.4, m.5
+            ));
+        }
+    }
+    s
 }

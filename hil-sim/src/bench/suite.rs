@@ -1,0 +1,436 @@
+//! The runs of `hil-sim bench`: per demonstration scene, the firmware path
+//! once, a converged reference checked against half its resolution, the
+//! table of fidelities, the shipped simulator path, the Pareto front and the
+//! slope of error against step.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::integrate::{Integrator, Sdirk2};
+use crate::robot::world::World;
+use crate::scene::{self, Scene};
+use crate::sim::Simulator;
+
+use super::coil_log::{self, CoilLog};
+use super::compare::{self, errors, mark_pareto, Errors, Metric, Row};
+use super::order::{self, Order};
+use super::replay::{replay, Fidelity, Outcome};
+
+/// The demonstration scenes of physics.md §3 with their example scripts.
+pub const SCENES: [(&str, &str); 8] = [
+    (
+        "switching",
+        include_str!("../../../examples/switching.toml"),
+    ),
+    ("crawl", include_str!("../../../examples/crawl.toml")),
+    ("rotate", include_str!("../../../examples/rotate.toml")),
+    ("l-path", include_str!("../../../examples/l-path.toml")),
+    ("swim", include_str!("../../../examples/swim.toml")),
+    ("push", include_str!("../../../examples/push.toml")),
+    ("stent", include_str!("../../../examples/stent.toml")),
+    ("logic", include_str!("../../../examples/logic.toml")),
+];
+
+/// Simulated time after a program's end that every run keeps going (s), as
+/// `hil-sim run` does by default.
+pub const SETTLE_S: f64 = 0.5;
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// World steps of the table (s).
+    pub dts: Vec<f64>,
+    /// Whether both field models are run (else only the scene's own).
+    pub both_fields: bool,
+    /// Reference step as a fraction of the control tick (the reference is
+    /// checked against twice this step).
+    pub reference_divisor: u32,
+    /// Steps of the convergence-order measurement (s) and its reference.
+    pub order_dts: Vec<f64>,
+    /// Reference step of the order measurement (s).
+    pub order_reference_dt: f64,
+}
+
+impl Plan {
+    /// The full table (a few minutes on a shared two-core machine).
+    pub fn full() -> Plan {
+        Plan {
+            dts: vec![2.5e-5, 1e-4, 2.5e-4, 5e-4, 1e-3, 2.5e-3, 5e-3, 1e-2],
+            both_fields: true,
+            reference_divisor: 8,
+            order_dts: vec![8e-3, 4e-3, 2e-3, 1e-3, 5e-4],
+            order_reference_dt: 2.5e-5,
+        }
+    }
+
+    /// A smoke run: three steps, the scene's field model, a coarser
+    /// reference.
+    pub fn quick() -> Plan {
+        Plan {
+            dts: vec![1e-4, 1e-3, 1e-2],
+            both_fields: false,
+            reference_divisor: 2,
+            order_dts: vec![4e-3, 2e-3, 1e-3],
+            order_reference_dt: 1e-4,
+        }
+    }
+}
+
+/// The reference of a scene and its own convergence check.
+#[derive(Debug, Clone, Serialize)]
+pub struct Reference {
+    /// The reference's fidelity.
+    pub fidelity: &'static str,
+    /// Its integrator.
+    pub integrator: &'static str,
+    /// Its field model.
+    pub field_model: &'static str,
+    /// Its step (s).
+    pub dt_s: f64,
+    /// The same run at twice the step against it: the reference's own
+    /// error is well below these.
+    pub check_at_twice_dt: Errors,
+    /// Wall-clock time of the reference run (s).
+    pub wall_s: f64,
+}
+
+/// The firmware path of a scene: the firmware core and the coil plant at
+/// the control tick, no world.
+#[derive(Debug, Clone, Serialize)]
+pub struct Firmware {
+    /// Control ticks per second.
+    pub tick_hz: u32,
+    /// Simulated time (s).
+    pub sim_s: f64,
+    /// Wall-clock time (s).
+    pub wall_s: f64,
+    /// Real-time factor of the firmware path alone.
+    pub rtf: f64,
+}
+
+/// The slope of error against step of one integrator in one scene.
+#[derive(Debug, Clone, Serialize)]
+pub struct SceneOrder {
+    /// The integrator.
+    pub integrator: &'static str,
+    /// The field model of the rows used.
+    pub field_model: &'static str,
+    /// Slope of log(error by the scene's metric) against log(dt).
+    pub slope: Option<f64>,
+    /// The rows' (dt, error) pairs used.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// One scene's part of the report.
+#[derive(Debug, Clone, Serialize)]
+pub struct SceneReport {
+    /// Scene name.
+    pub scene: String,
+    /// The error the Pareto front is judged by.
+    pub metric: Metric,
+    /// The firmware path's cost.
+    pub firmware: Firmware,
+    /// The reference.
+    pub reference: Reference,
+    /// The table, world path; the last row is the simulator path at the
+    /// scene's own fidelity.
+    pub rows: Vec<Row>,
+    /// Whether the scene's own fidelity (world path) is on the front.
+    pub default_on_front: bool,
+    /// The rows on the front, fastest first: (fidelity, integrator, field, dt).
+    pub front: Vec<(String, String, String, f64)>,
+    /// Slope of error against step per integrator.
+    pub orders: Vec<SceneOrder>,
+}
+
+/// The L-path target: 1000x real time with at most 0.1 mm final-position
+/// error against the reference.
+#[derive(Debug, Clone, Serialize)]
+pub struct Target {
+    /// Required real-time factor.
+    pub rtf: f64,
+    /// Largest final-position error (mm).
+    pub pos_err_mm: f64,
+    /// Rows (world path) that meet both.
+    pub met_by_world: Vec<(String, String, String, f64, f64, f64)>,
+    /// Rows that meet both counting the firmware path's cost.
+    pub met_with_firmware: Vec<(String, String, String, f64, f64, f64)>,
+    /// The firmware path's own real-time factor.
+    pub firmware_rtf: f64,
+}
+
+/// The whole report.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Whether this was the quick plan.
+    pub quick: bool,
+    /// Per scene.
+    pub scenes: Vec<SceneReport>,
+    /// Convergence order of each integrator on the unit's own equation.
+    pub integrator_orders: Vec<Order>,
+    /// The L-path target, if the L path was run.
+    pub l_path_target: Option<Target>,
+}
+
+fn scene_and_program(name: &str) -> anyhow::Result<(Scene, Vec<helmsman_protocol::Segment>)> {
+    let scene = crate::scenes::load(name)?;
+    let text = SCENES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, t)| *t)
+        .ok_or_else(|| anyhow::anyhow!("no example script for scene {name}"))?;
+    let program = helmsman_host::gait::parse_str(text, name).map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok((scene, program.segments))
+}
+
+/// Records the firmware path of `segments` with the tick budget `hil-sim
+/// run` uses (the program's length plus 10 s) and [`SETTLE_S`].
+pub fn record(segments: &[helmsman_protocol::Segment]) -> anyhow::Result<CoilLog> {
+    let hz = f64::from(helmsman_firmware::Config::default().tick_hz);
+    let length: f64 = segments
+        .iter()
+        .map(|s| s.duration_us as f64 * s.repeat as f64 / 1e6)
+        .sum();
+    Ok(coil_log::record(
+        segments,
+        ((length + 10.0) * hz) as u64,
+        (SETTLE_S * hz) as u64,
+    )?)
+}
+
+/// Runs the shipped simulator on `scene` exactly as `hil-sim run` does and
+/// returns its end state; the same ticks as [`record`].
+pub fn simulator_run(
+    scene: &Scene,
+    segments: &[helmsman_protocol::Segment],
+    log: &CoilLog,
+) -> anyhow::Result<Outcome> {
+    let started = Instant::now();
+    let mut sim = Simulator::new(scene)?;
+    sim.start_program(segments)?;
+    let remaining = log.currents.len() as u64 - sim.tick();
+    // Step for step the recorded run: the recording knows when the device
+    // went idle, so the simulator runs exactly as many ticks.
+    #[allow(clippy::let_unit_value)]
+    let _ = sim.drive(remaining);
+    let wall_s = started.elapsed().as_secs_f64();
+    let world = sim
+        .world()
+        .ok_or_else(|| anyhow::anyhow!("scene {} has no world", scene.name))?;
+    Ok(outcome_of(world, log.duration_s(), wall_s))
+}
+
+fn outcome_of(world: &World, sim_s: f64, wall_s: f64) -> Outcome {
+    let mut snaps = Vec::new();
+    for (m, module) in world.modules.iter().enumerate() {
+        snaps.extend(module.snaps.iter().map(|&(t, s)| (m, t, s)));
+    }
+    snaps.sort_by(|a, b| a.1.total_cmp(&b.1));
+    Outcome {
+        end: world.sample(),
+        snaps,
+        energy_drift: None,
+        sim_s,
+        wall_s,
+        steps: 0,
+    }
+}
+
+/// The reference fidelity: dynamic, the exact field, RK4 (the higher
+/// order) at `dt`.
+fn reference_fidelity(dt: f64, integrator: Integrator) -> Fidelity {
+    Fidelity {
+        fidelity: scene::Fidelity::Dynamic,
+        integrator,
+        dt_s: dt,
+        field_model: scene::FieldModel::Exact,
+    }
+}
+
+/// Runs one scene.
+pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
+    let (scene, segments) = scene_and_program(name)?;
+    let log = record(&segments)?;
+    let firmware = Firmware {
+        tick_hz: log.tick_hz,
+        sim_s: log.duration_s(),
+        wall_s: log.wall_s,
+        rtf: log.duration_s() / log.wall_s.max(1e-9),
+    };
+    let firmware_s_per_s = log.wall_s / log.duration_s();
+
+    // The reference: RK4 where it accepts the step throughout, else SDIRK2.
+    let ref_dt = log.tick_s() / f64::from(plan.reference_divisor);
+    let mut reference = None;
+    for integrator in [Integrator::Rk4, Integrator::Sdirk2(Sdirk2::default())] {
+        let fid = reference_fidelity(ref_dt, integrator);
+        if let Ok(r) = replay(&scene, &log, &fid) {
+            reference = Some((fid, r));
+            break;
+        }
+    }
+    let (ref_fid, reference) =
+        reference.ok_or_else(|| anyhow::anyhow!("{name}: no integrator ran the reference"))?;
+    let check_fid = Fidelity {
+        dt_s: 2.0 * ref_dt,
+        ..ref_fid
+    };
+    let check = replay(&scene, &log, &check_fid)
+        .map_err(|e| anyhow::anyhow!("{name}: reference check at twice the step: {e}"))?;
+    let reference_info = Reference {
+        fidelity: ref_fid.level_name(),
+        integrator: ref_fid.integrator_name(),
+        field_model: ref_fid.field_name(),
+        dt_s: ref_dt,
+        check_at_twice_dt: errors(&check, &reference),
+        wall_s: reference.wall_s,
+    };
+
+    let own = Fidelity::of(&scene);
+    let fields = if plan.both_fields {
+        vec![scene::FieldModel::Uniform, scene::FieldModel::Exact]
+    } else {
+        vec![scene.field_model]
+    };
+    let mut fids = Vec::new();
+    for &field_model in &fields {
+        for &dt_s in &plan.dts {
+            for integrator in [Integrator::Sdirk2(Sdirk2::default()), Integrator::Rk4] {
+                fids.push(Fidelity {
+                    fidelity: scene::Fidelity::Dynamic,
+                    integrator,
+                    dt_s,
+                    field_model,
+                });
+            }
+            if !scene.has(scene::Model::Cylinder) {
+                fids.push(Fidelity {
+                    fidelity: scene::Fidelity::QuasiStatic,
+                    integrator: Integrator::default(),
+                    dt_s,
+                    field_model,
+                });
+            }
+        }
+    }
+    if !fids.contains(&own) {
+        fids.push(own);
+    }
+    let mut rows = Vec::new();
+    for fid in &fids {
+        let mut row = match replay(&scene, &log, fid) {
+            Ok(run) => Row::of(name, fid, &run, &errors(&run, &reference), firmware_s_per_s),
+            Err(e) => Row::failed(name, fid, e.to_string()),
+        };
+        row.default = *fid == own;
+        rows.push(row);
+    }
+    let metric = Metric::of_scene(name);
+    mark_pareto(&mut rows, metric);
+    let default_on_front = rows.iter().any(|r| r.default && r.pareto);
+    let mut front: Vec<&Row> = rows.iter().filter(|r| r.pareto).collect();
+    front.sort_by(|a, b| b.rtf.total_cmp(&a.rtf));
+    let front = front
+        .iter()
+        .map(|r| {
+            (
+                r.fidelity.to_string(),
+                r.integrator.to_string(),
+                r.field_model.to_string(),
+                r.dt_s,
+            )
+        })
+        .collect();
+
+    let mut orders = Vec::new();
+    for integrator in ["sdirk2", "rk4"] {
+        let points: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| {
+                r.fidelity == "dynamic"
+                    && r.integrator == integrator
+                    && r.field_model == ref_fid.field_name()
+            })
+            .map(|r| (r.dt_s, r.error_by(metric)))
+            .collect();
+        orders.push(SceneOrder {
+            integrator: if integrator == "rk4" { "rk4" } else { "sdirk2" },
+            field_model: ref_fid.field_name(),
+            slope: compare::slope(&points),
+            points,
+        });
+    }
+
+    // The shipped path: firmware, plant and world per control tick.
+    let sim = simulator_run(&scene, &segments, &log)?;
+    let mut sim_row = Row::of(name, &own, &sim, &errors(&sim, &reference), 0.0);
+    sim_row.path = "simulator";
+    sim_row.rtf_with_firmware = sim_row.rtf;
+    rows.push(sim_row);
+
+    Ok(SceneReport {
+        scene: name.into(),
+        metric,
+        firmware,
+        reference: reference_info,
+        rows,
+        default_on_front,
+        front,
+        orders,
+    })
+}
+
+/// Runs every scene named in `names` (all of [`SCENES`] when empty).
+pub fn run(names: &[String], plan: &Plan, quick: bool) -> anyhow::Result<Report> {
+    let mut scenes = Vec::new();
+    for (name, _) in SCENES {
+        if names.is_empty() || names.iter().any(|n| n == name) {
+            scenes.push(run_scene(name, plan)?);
+        }
+    }
+    let integrator_orders = order::measure(&plan.order_dts, plan.order_reference_dt);
+    let l_path_target = scenes.iter().find(|s| s.scene == "l-path").map(target);
+    Ok(Report {
+        quick,
+        scenes,
+        integrator_orders,
+        l_path_target,
+    })
+}
+
+fn target(s: &SceneReport) -> Target {
+    const RTF: f64 = 1000.0;
+    const POS_MM: f64 = 0.1;
+    let list = |with_firmware: bool| {
+        s.rows
+            .iter()
+            .filter(|r| r.path == "world" && r.error.is_none())
+            .filter(|r| {
+                let rtf = if with_firmware {
+                    r.rtf_with_firmware
+                } else {
+                    r.rtf
+                };
+                rtf >= RTF && r.error_by(Metric::PosErrMm) <= POS_MM
+            })
+            .map(|r| {
+                (
+                    r.fidelity.to_string(),
+                    r.integrator.to_string(),
+                    r.field_model.to_string(),
+                    r.dt_s,
+                    r.rtf,
+                    r.pos_err_mm.unwrap_or(f64::NAN),
+                )
+            })
+            .collect()
+    };
+    Target {
+        rtf: RTF,
+        pos_err_mm: POS_MM,
+        met_by_world: list(false),
+        met_with_firmware: list(true),
+        firmware_rtf: s.firmware.rtf,
+    }
+}
