@@ -71,14 +71,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Most simulated time the loop runs behind the wall clock before it lets
+/// the clock slip, s. Catching up a longer lag in a burst would let the
+/// device see a silent link: its ticks would race past the host's
+/// heartbeats, which arrive in wall time.
+pub const MAX_LAG_S: f64 = 0.05;
+
 /// The real-time loop: the rig's tick count follows the wall clock; bytes
 /// are delivered at the tick they arrive and replies sent as they are made.
+/// When the simulation cannot keep up (a robot model at a snap, a loaded
+/// machine), simulated time slips behind the wall clock instead of racing
+/// to catch up, and the total slip is reported at the end.
 fn serve(sim: &mut Simulator, link: &mut dyn Link, stop: &AtomicBool) -> anyhow::Result<()> {
     let tick_hz = f64::from(sim.tick_hz());
+    let max_lag = (MAX_LAG_S * tick_hz) as u64;
     let start = Instant::now();
+    let mut slipped = 0u64;
     let mut rx = [0u8; 4096];
     let mut tx = [0u8; MAX_FRAME_LEN];
-    let mut worst_lag_s = 0.0f64;
     let mut reported = false;
     while !stop.load(Ordering::SeqCst) {
         let mut idle = true;
@@ -87,7 +97,11 @@ fn serve(sim: &mut Simulator, link: &mut dyn Link, stop: &AtomicBool) -> anyhow:
             sim.receive(&rx[..n]);
             idle = false;
         }
-        let target = (start.elapsed().as_secs_f64() * tick_hz) as u64;
+        let mut target = ((start.elapsed().as_secs_f64() * tick_hz) as u64).saturating_sub(slipped);
+        if target > sim.tick() + max_lag {
+            slipped += target - sim.tick() - max_lag;
+            target = sim.tick() + max_lag;
+        }
         // At most 10 ms of simulated time per pass, so bytes that arrive
         // while catching up are still delivered close to their tick.
         let ticks = target
@@ -102,16 +116,14 @@ fn serve(sim: &mut Simulator, link: &mut dyn Link, stop: &AtomicBool) -> anyhow:
             link.write(&tx[..n])?;
             idle = false;
         }
-        let lag = (target.saturating_sub(sim.tick())) as f64 / tick_hz;
-        worst_lag_s = worst_lag_s.max(lag);
-        if idle && lag <= 0.0 {
+        if idle && target <= sim.tick() {
             std::thread::sleep(Duration::from_micros(500));
         }
     }
-    if worst_lag_s > 0.05 {
+    if slipped > 0 {
         eprintln!(
-            "hil-sim: fell behind real time by up to {:.0} ms",
-            worst_lag_s * 1e3
+            "hil-sim: simulated time slipped {:.0} ms behind the wall clock (the simulation could not keep up)",
+            slipped as f64 / tick_hz * 1e3
         );
     }
     Ok(())
