@@ -309,8 +309,11 @@ impl LineStats {
 }
 
 /// How long a direction must be idle before a frame held back for
-/// reordering is let go (so a lone request is late, not lost).
-pub const HOLD_RELEASE: Duration = Duration::from_millis(20);
+/// reordering is let go (so a lone request is late, not lost). Longer than
+/// a short client timeout on purpose: then the retransmission overtakes the
+/// held original, which is the reordering a one-request-at-a-time client
+/// can meet at all.
+pub const HOLD_RELEASE: Duration = Duration::from_millis(100);
 
 /// Wraps `inner` (the device's end of a link: a port, a pty, an in-memory
 /// stream) with `to_device` faults on what the host writes and
@@ -414,28 +417,58 @@ fn publish(stats: &Mutex<Stats>, injector: &Injector) {
 
 /// Counts events lost on the way, from the device's event counter (which
 /// grows by one per event sent and wraps at 65535).
+///
+/// An event that arrives after a later one (reordered) fills the gap it
+/// left instead of counting as a jump back of 65535; one seen before
+/// (repeated) counts as nothing. Both are recognised within the last
+/// [`Gaps::WINDOW`] counters.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Gaps {
     last: Option<u16>,
+    /// Bit `i` set: counter `last - i` was received.
+    seen: u64,
     received: u64,
     lost: u64,
     gaps: u64,
 }
 
 impl Gaps {
+    /// How far back a late or repeated event is recognised.
+    pub const WINDOW: u16 = 64;
+
     /// No events seen yet.
     pub fn new() -> Gaps {
         Gaps::default()
     }
 
     /// Notes an event with `counter`; returns how many events were missed
-    /// just before it. A counter equal to the last one (a repeated frame)
-    /// counts as neither received nor lost.
+    /// just before it.
     pub fn push(&mut self, counter: u16) -> u64 {
-        let missed = match self.last {
-            Some(last) if counter == last => return 0,
-            Some(last) => u64::from(counter.wrapping_sub(last).wrapping_sub(1)),
-            None => 0,
+        let Some(last) = self.last else {
+            self.last = Some(counter);
+            self.seen = 1;
+            self.received = 1;
+            return 0;
+        };
+        let ahead = counter.wrapping_sub(last);
+        if ahead == 0 {
+            return 0;
+        }
+        if ahead >= 0x8000 {
+            // Behind the newest: late, or a repeat of an older one.
+            let back = last.wrapping_sub(counter);
+            if back < Self::WINDOW && self.seen & (1 << back) == 0 {
+                self.seen |= 1 << back;
+                self.received += 1;
+                self.lost = self.lost.saturating_sub(1);
+            }
+            return 0;
+        }
+        let missed = u64::from(ahead - 1);
+        self.seen = if ahead < Self::WINDOW {
+            (self.seen << ahead) | 1
+        } else {
+            1
         };
         self.last = Some(counter);
         self.received += 1;
@@ -444,6 +477,16 @@ impl Gaps {
             self.gaps += 1;
         }
         missed
+    }
+
+    /// Whether `counter` was already received (within [`Gaps::WINDOW`] of
+    /// the newest): a repeated frame, to be ignored.
+    pub fn seen(&self, counter: u16) -> bool {
+        let Some(last) = self.last else {
+            return false;
+        };
+        let back = last.wrapping_sub(counter);
+        back < Self::WINDOW && self.seen & (1 << back) != 0
     }
 
     /// Events received (repeats not counted).
@@ -456,7 +499,8 @@ impl Gaps {
         self.lost
     }
 
-    /// Number of separate runs of missed events.
+    /// Number of forward jumps in the counter (a late arrival may later
+    /// fill one partly or wholly).
     pub fn gaps(&self) -> u64 {
         self.gaps
     }
@@ -554,5 +598,10 @@ mod tests {
         }
         // Missing: 65535, 0 and 3, 4; the repeated 1 is not an event.
         assert_eq!((g.received(), g.lost(), g.gaps()), (5, 4, 2));
+        // 3 arrives late and fills its gap; 1 again is still a repeat.
+        g.push(3);
+        g.push(1);
+        assert_eq!((g.received(), g.lost()), (6, 3));
+        assert!(g.seen(3) && g.seen(65533) && !g.seen(4) && !g.seen(6));
     }
 }

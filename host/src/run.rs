@@ -151,7 +151,10 @@ pub async fn run_program(
         start_tick,
         lost_samples: 0,
     };
-    let mut last_counter: Option<u16> = None;
+    // Counts lost samples, and recognises repeated and late ones, which a
+    // plain "counter minus last" would take for a jump of 65535.
+    let mut gaps = crate::fault::Gaps::new();
+    let mut lagged = 0u64;
     let mut seen_active = false;
     let mut stopping = false;
     let mut stop_deadline: Option<tokio::time::Instant> = None;
@@ -173,10 +176,11 @@ pub async fn run_program(
             }
             ev = events.recv() => match ev {
                 Ok(Event::Telemetry { counter, sample }) => {
-                    if let Some(last) = last_counter {
-                        report.lost_samples += counter.wrapping_sub(last).saturating_sub(1) as u64;
+                    if gaps.seen(counter) {
+                        continue;
                     }
-                    last_counter = Some(counter);
+                    gaps.push(counter);
+                    report.lost_samples = gaps.lost() + lagged;
                     let state = sample.state;
                     let tick = sample.tick;
                     let s = Sample {
@@ -208,7 +212,10 @@ pub async fn run_program(
                     return Ok(report);
                 }
                 Ok(Event::Closed(why)) => return Err(Error::Link(why).into()),
-                Err(RecvError::Lagged(n)) => report.lost_samples += n,
+                Err(RecvError::Lagged(n)) => {
+                    lagged += n;
+                    report.lost_samples = gaps.lost() + lagged;
+                }
                 Err(RecvError::Closed) => {
                     return Err(Error::Link(LinkError::Disconnected("client closed".into())).into())
                 }
