@@ -81,7 +81,10 @@ fn tilt_near_closed_and_open_ends_stays_finite_and_loses_energy() {
                 check_run(
                     &unit,
                     m,
-                    UnitState { theta_a: theta, omega },
+                    UnitState {
+                        theta_a: theta,
+                        omega,
+                    },
                     [0.0, 0.0],
                     0.02,
                     5e-5,
