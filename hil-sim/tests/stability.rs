@@ -96,9 +96,11 @@ fn tilt_near_closed_and_open_ends_stays_finite_and_loses_energy() {
 
 /// A YS unit with hinge length `lc` and width `lt` (m), dynamics rederived.
 fn unit_with(lc: f64, lt: f64) -> Unit {
-    let mut p = UnitParams::default();
-    p.lc_m = lc;
-    p.lt_m = lt;
+    let p = UnitParams {
+        lc_m: lc,
+        lt_m: lt,
+        ..UnitParams::default()
+    };
     Unit {
         params: p
             .with_derived_dynamics()

@@ -59,8 +59,8 @@ impl Plan {
             dts: vec![2.5e-5, 1e-4, 2.5e-4, 5e-4, 1e-3, 2.5e-3, 5e-3, 1e-2],
             both_fields: true,
             reference_divisor: 8,
-            order_dts: vec![8e-3, 4e-3, 2e-3, 1e-3, 5e-4],
-            order_reference_dt: 2.5e-5,
+            order_dts: vec![1.6e-3, 8e-4, 4e-4, 2e-4],
+            order_reference_dt: 1e-5,
         }
     }
 
@@ -71,8 +71,8 @@ impl Plan {
             dts: vec![1e-4, 1e-3, 1e-2],
             both_fields: false,
             reference_divisor: 2,
-            order_dts: vec![4e-3, 2e-3, 1e-3],
-            order_reference_dt: 1e-4,
+            order_dts: vec![1.6e-3, 8e-4, 4e-4],
+            order_reference_dt: 5e-5,
         }
     }
 }
@@ -432,5 +432,32 @@ fn target(s: &SceneReport) -> Target {
         met_by_world: list(false),
         met_with_firmware: list(true),
         firmware_rtf: s.firmware.rtf,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use helmsman_protocol::{Segment, Waveform};
+
+    #[test]
+    fn replay_at_the_control_tick_is_the_simulator_bit_for_bit() {
+        let scene = crate::scenes::load("switching").unwrap();
+        let segments = [Segment {
+            duration_us: 200_000,
+            repeat: 1,
+            axes: [Waveform::ZERO, Waveform::constant(24.0), Waveform::ZERO],
+        }];
+        let log = record(&segments).unwrap();
+        let sim = simulator_run(&scene, &segments, &log).unwrap();
+        let own = Fidelity::of(&scene);
+        assert_eq!(own.dt_s, log.tick_s());
+        let world = replay(&scene, &log, &own).unwrap();
+        assert_eq!(world.end, sim.end);
+        assert_eq!(world.snaps, sim.snaps);
+        // The field snapped the unit open: the comparison is not of idle runs.
+        assert_eq!(sim.snaps.len(), 1);
+        let e = errors(&world, &sim);
+        assert_eq!((e.pos_err_mm, e.switch_time_err_s), (0.0, Some(0.0)));
     }
 }
