@@ -142,9 +142,8 @@ proptest! {
                     for _ in 0..k {
                         now += 1;
                         let out = dev.tick(now, measured);
-                        for i in 0..3 {
-                            let b = out.setpoint_mt[i];
-                            prop_assert!(b.is_finite() && b.abs() <= limits[i] + 1e-4,
+                        for (i, (&b, &limit)) in out.setpoint_mt.iter().zip(&limits).enumerate() {
+                            prop_assert!(b.is_finite() && b.abs() <= limit + 1e-4,
                                 "axis {} setpoint {} at tick {}", i, b, now);
                             prop_assert!(out.voltage_v[i].is_finite());
                             prop_assert!(out.current_ref_a[i].is_finite());
