@@ -83,11 +83,9 @@ proptest! {
             bad[i] ^= 1 << bit;
         }
         let mut d = Decoder::new();
-        for r in decode::<HostMessage>(&mut d, &bad) {
-            if let Ok(f) = r {
-                prop_assert_eq!(&bad, &wire, "a damaged frame decoded to {:?}", f);
-                prop_assert_eq!(&f.message, &message);
-            }
+        for f in decode::<HostMessage>(&mut d, &bad).into_iter().flatten() {
+            prop_assert_eq!(&bad, &wire, "a damaged frame decoded to {:?}", f);
+            prop_assert_eq!(&f.message, &message);
         }
         // Recovery: the same decoder takes the next clean frame.
         let got = decode::<HostMessage>(&mut d, &[&[0u8][..], &wire].concat());
