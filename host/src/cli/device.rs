@@ -335,11 +335,26 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
         run::RunError::Client(e) => Failure::client(&args.port, e),
         other => Failure::new(Code::Fault, other.to_string()),
     })?;
+    // A recording that cannot be written (a full disk) must not cost the
+    // rest: the plot and the summary are still made from the samples in
+    // memory, and the failure is reported after them.
+    let mut record_failed = None;
     if let Some(path) = out.record {
-        run::write_telemetry_csv(path, &report.samples).map_err(|e| {
-            Failure::new(Code::Usage, format!("cannot write {}: {e}", path.display()))
-        })?;
-        eprintln!("telemetry: {}", path.display());
+        match run::write_telemetry_csv(path, &report.samples) {
+            Ok(()) => eprintln!("telemetry: {}", path.display()),
+            Err(e) => {
+                record_failed = Some(Failure::new(
+                    Code::Usage,
+                    format!(
+                        "cannot write the telemetry to {}: {e}; the run itself finished and \
+                         its {} samples are in the plot and summary; free space and rerun to \
+                         keep a recording",
+                        path.display(),
+                        report.samples.len()
+                    ),
+                ))
+            }
+        }
     }
     if let Some(path) = out.plot {
         let points: Vec<plot::Point> = report
@@ -383,6 +398,9 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
             report.samples.len(),
             report.lost_samples
         );
+    }
+    if let Some(f) = record_failed {
+        return Err(f);
     }
     match code {
         Code::Ok => Ok(code),
