@@ -369,3 +369,75 @@ fn hil_sim_refuses_every_hostile_request() {
 fn qemu_refuses_every_hostile_request() {
     run::<Qemu>();
 }
+
+/// Emergency stop during a program: the device latches it on the tick it
+/// executes it and the field is exactly zero from there. The latency is
+/// measured from the tick of a status read just before the stop was sent,
+/// so it includes one round trip of the line.
+fn emergency_stop_latency(client: &mut Client) -> Result<u64> {
+    let program = [Segment {
+        duration_us: 30_000_000,
+        repeat: 1,
+        axes: [
+            Waveform::sine(20.0, 2.0, 0.0),
+            Waveform::constant(-15.0),
+            Waveform::constant(10.0),
+        ],
+    }];
+    client.upload(8, &program)?;
+    client.command(&HostMessage::Run {
+        id: 8,
+        start: helmsman_protocol::Start::Now,
+    })?;
+    std::thread::sleep(Duration::from_millis(100));
+    let before = client.status()?;
+    ensure!(before.setpoint_mt != [0.0; 3], "field not on: {before:?}");
+    client.command(&HostMessage::EmergencyStop)?;
+    let after = client.status()?;
+    let fault = after.fault.context("no fault after EmergencyStop")?;
+    ensure!(
+        fault.fault == helmsman_protocol::Fault::EmergencyStop,
+        "latched {fault:?}"
+    );
+    ensure!(
+        after.setpoint_mt == [0.0; 3] && after.state == helmsman_protocol::State::Faulted,
+        "after the stop: {after:?}"
+    );
+    ensure!(
+        fault.tick > before.tick,
+        "latched before it was sent: {fault:?}"
+    );
+    client.command(&HostMessage::ClearFault)?;
+    Ok(fault.tick - before.tick)
+}
+
+fn estop<B: Backend>() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let backend = B::start().unwrap_or_else(|e| panic!("{}: cannot start: {e:#}", B::NAME));
+    let result = Client::connect(backend.port()).and_then(|(mut client, info)| {
+        let ticks = emergency_stop_latency(&mut client)?;
+        println!(
+            "{}: emergency stop latched {ticks} ticks ({:.2} ms) after the status read before it",
+            B::NAME,
+            ticks as f64 * 1000.0 / f64::from(info.tick_hz)
+        );
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!(
+            "{}: {e:#}\n--- backend output ---\n{}",
+            B::NAME,
+            backend.log()
+        );
+    }
+}
+
+#[test]
+fn hil_sim_emergency_stop_zeroes_at_once() {
+    estop::<HilSim>();
+}
+
+#[test]
+fn qemu_emergency_stop_zeroes_at_once() {
+    estop::<Qemu>();
+}
