@@ -23,6 +23,9 @@ fuzz_target!(|data: &[u8]| {
         .iter()
         .filter_map(|&b| host.push::<HostMessage>(b))
         .collect();
-    assert_eq!(got.len(), 1);
-    assert_eq!(got[0].as_ref().map(|f| &f.message), Ok(&HostMessage::Ping));
+    // The leading delimiter ends whatever partial frame the input left
+    // (one rejected result at most), then the clean frame decodes.
+    assert!(got.len() == 1 || (got.len() == 2 && got[0].is_err()));
+    let last = got.last().expect("a result");
+    assert_eq!(last.as_ref().map(|f| &f.message), Ok(&HostMessage::Ping));
 });
