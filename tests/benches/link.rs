@@ -1,0 +1,297 @@
+//! Protocol costs over a real pseudo-terminal against `hil-sim serve`:
+//! round-trip latency of `Ping`, the upload of a 1000-segment program, and
+//! the telemetry rate the link sustains with no lost sample.
+//!
+//! ```sh
+//! cargo build --release -p helmsman-sim          # the served binary
+//! cargo bench -p helmsman-tests --bench link
+//! ```
+//!
+//! Wall-clock numbers only, printed as Markdown; nothing here asserts on
+//! time. The served rig runs in real time, so every number includes the
+//! simulator's own pacing (it sleeps 0.5 ms when it has caught up with the
+//! wall clock), as a board's would include its UART and tick.
+
+use std::io::{ErrorKind, Read as _, Write as _};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context as _, Result};
+use helmsman_protocol::frame::{self, Decoder};
+use helmsman_protocol::limits::MAX_TELEMETRY_HZ;
+use helmsman_protocol::{DeviceMessage, HostMessage, Segment, Waveform, MAX_FRAME_LEN};
+use helmsman_tests::{paths, Client, HilSim};
+
+/// Pings before the measured ones (page faults, first scheduling).
+const WARM_UP_PINGS: usize = 50;
+/// Measured pings.
+const PINGS: usize = 1000;
+/// Segments of the uploaded program.
+const SEGMENTS: usize = 1000;
+/// Uploads measured.
+const UPLOADS: usize = 3;
+/// Telemetry rates tried, highest first (Hz).
+const RATES_HZ: [u16; 4] = [MAX_TELEMETRY_HZ, 500, 250, 100];
+/// How long each rate is listened to.
+const LISTEN: Duration = Duration::from_secs(4);
+
+fn main() -> Result<()> {
+    // `cargo bench` passes `--bench` (and a filter, if any); nothing to parse.
+    let sim = HilSim::serve(&paths::hil_sim_binary())?;
+    let port = helmsman_tests::Backend::port(&sim).to_string();
+
+    let (mut client, info) = Client::connect(&port)?;
+    println!(
+        "## Link costs over a pty against `hil-sim serve` ({} {})\n",
+        info.firmware, info.firmware_version
+    );
+
+    let rtt = ping_round_trips(&mut client)?;
+    let upload = uploads(&mut client)?;
+    // The telemetry part reads frames itself (the client keeps events but
+    // not their sequence numbers): the port can only be open once.
+    drop(client);
+    let telemetry = RATES_HZ
+        .iter()
+        .map(|&rate| listen(&port, rate))
+        .collect::<Result<Vec<_>>>()?;
+
+    print_report(&rtt, &upload, &telemetry);
+    Ok(())
+}
+
+/// Round-trip times of `PINGS` pings, sorted, in microseconds.
+fn ping_round_trips(client: &mut Client) -> Result<Vec<f64>> {
+    for _ in 0..WARM_UP_PINGS {
+        expect_ack(client.request(&HostMessage::Ping)?)?;
+    }
+    let mut rtt = Vec::with_capacity(PINGS);
+    for _ in 0..PINGS {
+        let t = Instant::now();
+        let reply = client.request(&HostMessage::Ping)?;
+        rtt.push(t.elapsed().as_secs_f64() * 1e6);
+        expect_ack(reply)?;
+    }
+    rtt.sort_by(f64::total_cmp);
+    Ok(rtt)
+}
+
+fn expect_ack(reply: DeviceMessage) -> Result<()> {
+    match reply {
+        DeviceMessage::Ack => Ok(()),
+        other => bail!("Ping answered with {other:?}"),
+    }
+}
+
+/// A program of `SEGMENTS` distinct, valid segments.
+fn program() -> Vec<Segment> {
+    (0..SEGMENTS)
+        .map(|i| Segment {
+            duration_us: 1000,
+            repeat: 1,
+            axes: [
+                Waveform::constant((i % 20) as f32),
+                Waveform::sine(5.0, 10.0, 0.0),
+                Waveform::ZERO,
+            ],
+        })
+        .collect()
+}
+
+/// Wall seconds of each upload (begin, every segment, commit; each acked).
+fn uploads(client: &mut Client) -> Result<Vec<f64>> {
+    let segments = program();
+    let mut times = Vec::with_capacity(UPLOADS);
+    for id in 1..=UPLOADS as u32 {
+        let t = Instant::now();
+        client.upload(id, &segments)?;
+        times.push(t.elapsed().as_secs_f64());
+    }
+    let status = client.status()?;
+    if status.program != Some(UPLOADS as u32) {
+        bail!("after the uploads the device holds {:?}", status.program);
+    }
+    Ok(times)
+}
+
+/// What one telemetry rate delivered.
+struct Listened {
+    rate_hz: u16,
+    seconds: f64,
+    events: u64,
+    /// Places where the event counter jumped by more than one.
+    gaps: u64,
+    /// Events the jumps skipped.
+    lost: u64,
+    /// Frames that failed to decode.
+    damaged: u64,
+}
+
+/// The raw line: the port and a frame decoder, keeping sequence numbers.
+struct Line {
+    port: serialport::TTYPort,
+    decoder: Decoder,
+    seq: u16,
+}
+
+impl Line {
+    fn open(path: &str) -> Result<Line> {
+        let port = serialport::new(path, 115_200)
+            .timeout(Duration::from_millis(20))
+            .open_native()
+            .with_context(|| format!("opening {path}"))?;
+        Ok(Line {
+            port,
+            decoder: Decoder::new(),
+            seq: 0x4000,
+        })
+    }
+
+    fn send(&mut self, message: &HostMessage) -> Result<u16> {
+        self.seq = self.seq.wrapping_add(1);
+        let mut wire = [0u8; MAX_FRAME_LEN];
+        let n = frame::encode(self.seq, message, &mut wire)
+            .map_err(|e| anyhow::anyhow!("encoding {message:?}: {e:?}"))?;
+        self.port.write_all(&wire[..n])?;
+        self.port.flush()?;
+        Ok(self.seq)
+    }
+
+    /// Reads what has arrived (waiting up to the port's timeout) and hands
+    /// every decoded frame, or `None` for a damaged one, to `each`.
+    fn read(&mut self, mut each: impl FnMut(Option<(u16, DeviceMessage)>)) -> Result<()> {
+        let mut buf = [0u8; 1024];
+        match self.port.read(&mut buf) {
+            Ok(0) => bail!("the simulator closed the port"),
+            Ok(n) => {
+                for &b in &buf[..n] {
+                    match self.decoder.push::<DeviceMessage>(b) {
+                        Some(Ok(f)) => each(Some((f.seq, f.message))),
+                        Some(Err(_)) => each(None),
+                        None => {}
+                    }
+                }
+                Ok(())
+            }
+            Err(e) if e.kind() == ErrorKind::TimedOut => Ok(()),
+            Err(e) => Err(e).context("reading the pty"),
+        }
+    }
+
+    /// Sends `message` and reads until its `Ack`, within two seconds.
+    fn command(&mut self, message: &HostMessage) -> Result<()> {
+        let seq = self.send(message)?;
+        let deadline = Instant::now() + Duration::from_secs(2);
+        let mut acked = false;
+        while !acked {
+            if Instant::now() > deadline {
+                bail!("no Ack to {message:?}");
+            }
+            self.read(|f| {
+                if let Some((s, DeviceMessage::Ack)) = f {
+                    acked |= s == seq;
+                }
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// Subscribes at `rate_hz` and counts telemetry events and the gaps in
+/// their sequence numbers over [`LISTEN`].
+fn listen(path: &str, rate_hz: u16) -> Result<Listened> {
+    let mut line = Line::open(path)?;
+    // A leading delimiter ends any partial frame from an earlier session.
+    line.port.write_all(&[0])?;
+    line.command(&HostMessage::Subscribe { rate_hz })?;
+    let (mut events, mut gaps, mut lost, mut damaged) = (0u64, 0u64, 0u64, 0u64);
+    let mut last: Option<u16> = None;
+    let start = Instant::now();
+    while start.elapsed() < LISTEN {
+        line.read(|f| match f {
+            Some((seq, DeviceMessage::Telemetry(_))) => {
+                events += 1;
+                if let Some(prev) = last {
+                    let step = seq.wrapping_sub(prev);
+                    if step != 1 {
+                        gaps += 1;
+                        lost += u64::from(step.wrapping_sub(1));
+                    }
+                }
+                last = Some(seq);
+            }
+            Some(_) => {}
+            None => damaged += 1,
+        })?;
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    line.command(&HostMessage::Subscribe { rate_hz: 0 })?;
+    Ok(Listened {
+        rate_hz,
+        seconds,
+        events,
+        gaps,
+        lost,
+        damaged,
+    })
+}
+
+/// The `q`-quantile of sorted `v` (nearest rank).
+fn quantile(v: &[f64], q: f64) -> f64 {
+    let i = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1;
+    v[i]
+}
+
+fn print_report(rtt: &[f64], upload: &[f64], telemetry: &[Listened]) {
+    let mean = rtt.iter().sum::<f64>() / rtt.len() as f64;
+    println!("### Ping round trip ({} requests, µs)\n", rtt.len());
+    println!("| min | median | mean | p99 | max |\n|---|---|---|---|---|");
+    println!(
+        "| {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |\n",
+        rtt[0],
+        quantile(rtt, 0.5),
+        mean,
+        quantile(rtt, 0.99),
+        rtt[rtt.len() - 1]
+    );
+
+    let mut sorted = upload.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let requests = SEGMENTS + 2;
+    let median = quantile(&sorted, 0.5);
+    println!("### Upload of a {SEGMENTS}-segment program ({requests} requests, each acked)\n");
+    println!(
+        "runs: {}; median {:.3} s, {:.0} µs per request\n",
+        upload
+            .iter()
+            .map(|t| format!("{t:.3} s"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        median,
+        median / requests as f64 * 1e6
+    );
+
+    println!("### Telemetry ({:.0} s per rate)\n", LISTEN.as_secs_f64());
+    println!(
+        "| asked Hz | received Hz | events | gaps | lost | damaged |\n|---|---|---|---|---|---|"
+    );
+    for l in telemetry {
+        println!(
+            "| {} | {:.1} | {} | {} | {} | {} |",
+            l.rate_hz,
+            l.events as f64 / l.seconds,
+            l.events,
+            l.gaps,
+            l.lost,
+            l.damaged
+        );
+    }
+    let best = telemetry
+        .iter()
+        .filter(|l| l.events > 0 && l.lost == 0 && l.damaged == 0)
+        .map(|l| l.rate_hz)
+        .max();
+    match best {
+        Some(r) => println!("\nhighest rate with zero loss: {r} Hz"),
+        None => println!("\nno rate tried was received without loss"),
+    }
+}
