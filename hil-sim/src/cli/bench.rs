@@ -145,3 +145,70 @@ pub fn markdown(report: &Report) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::Value;
+
+    /// The quick bench of the smallest scene, as `--json` prints it: every
+    /// row carries the fields with the right types. Timings are
+    /// only checked to be numbers, never against a value.
+    #[test]
+    fn quick_bench_rows_have_the_documented_shape() {
+        let report = suite::run(&["logic".to_string()], &Plan::quick(), true).unwrap();
+        let json: Value = serde_json::from_str(&serde_json::to_string(&report).unwrap()).unwrap();
+        assert_eq!(json["quick"], Value::Bool(true));
+        let scenes = json["scenes"].as_array().unwrap();
+        assert_eq!(scenes.len(), 1);
+        let rows = scenes[0]["rows"].as_array().unwrap();
+        // Three steps, two integrators and quasi-static, plus the simulator.
+        assert!(rows.len() >= 10, "{} rows", rows.len());
+        let number = |row: &Value, key: &str| {
+            row[key]
+                .as_f64()
+                .unwrap_or_else(|| panic!("{key} is not a number in {row}"))
+        };
+        for row in rows {
+            assert_eq!(row["scene"], "logic");
+            for key in ["fidelity", "integrator", "field_model", "path"] {
+                assert!(row[key].is_string(), "{key} in {row}");
+            }
+            assert!(number(row, "dt_s") > 0.0);
+            if !row["error"].is_null() {
+                // A refused step: the reason is given, not a measurement.
+                assert!(row["error"].is_string());
+                continue;
+            }
+            assert!(number(row, "sim_s") > 8.0, "the whole script: {row}");
+            for key in ["wall_s", "rtf", "rtf_with_firmware"] {
+                assert!(number(row, key) >= 0.0, "{key} in {row}");
+            }
+            for key in ["pos_err_mm", "heading_err_deg"] {
+                let v = number(row, key);
+                assert!(v.is_finite() && v >= 0.0, "{key} in {row}");
+            }
+            for key in ["switch_time_err_s", "energy_drift"] {
+                let v = &row[key];
+                assert!(
+                    v.is_null() || v.as_f64().is_some_and(|v| v >= 0.0),
+                    "{key}: {row}"
+                );
+            }
+        }
+        let paths: Vec<&str> = rows.iter().map(|r| r["path"].as_str().unwrap()).collect();
+        assert_eq!(paths.iter().filter(|p| **p == "simulator").count(), 1);
+        let defaults = rows
+            .iter()
+            .filter(|r| r["default"] == Value::Bool(true) && r["path"] == "world")
+            .count();
+        assert_eq!(defaults, 1, "the scene's own fidelity is one world row");
+        // The reference is checked, and each integrator's order measured.
+        assert!(number(&scenes[0]["reference"]["check_at_twice_dt"], "pos_err_mm") >= 0.0);
+        let orders = json["integrator_orders"].as_array().unwrap();
+        assert!(orders.iter().any(|o| o["integrator"] == "rk4"));
+        assert!(orders.iter().any(|o| o["integrator"] == "sdirk2"));
+        // No L-path row in a logic-only run.
+        assert!(json["l_path_target"].is_null());
+    }
+}
