@@ -89,6 +89,9 @@ pub struct Simulator {
     heartbeat_seq: u16,
     /// Why the robot model stopped, if its integrator refused a step.
     world_error: Option<String>,
+    /// The coil currents after every tick, while [`Simulator::log_currents`]
+    /// asks for them (the benchmark replays worlds under them).
+    current_log: Option<Vec<[f64; 3]>>,
 }
 
 impl Simulator {
@@ -117,6 +120,7 @@ impl Simulator {
             records: Vec::new(),
             heartbeat_seq: 0x8000,
             world_error: None,
+            current_log: None,
         })
     }
 
@@ -144,6 +148,22 @@ impl Simulator {
     /// The robot world, if the scene has one.
     pub fn world(&self) -> Option<&World> {
         self.world.as_ref()
+    }
+
+    /// From now on, keeps the coil currents (A, per axis) after every tick,
+    /// whatever advances it (uploads included), for
+    /// [`Simulator::take_current_log`].
+    pub fn log_currents(&mut self) {
+        self.current_log.get_or_insert_with(Vec::new);
+    }
+
+    /// The currents kept since [`Simulator::log_currents`] (index: tick
+    /// counted from then); logging goes on with an empty log.
+    pub fn take_current_log(&mut self) -> Vec<[f64; 3]> {
+        self.current_log
+            .as_mut()
+            .map(std::mem::take)
+            .unwrap_or_default()
     }
 
     /// Bytes from the host, received at the current tick.
@@ -204,6 +224,9 @@ impl Simulator {
             plant.step(f64::from(v), self.dt_s);
         }
         let currents = self.plants.each_ref().map(AxisPlant::current);
+        if let Some(log) = self.current_log.as_mut() {
+            log.push(currents);
+        }
         if let Some(world) = self.world.as_mut() {
             let (rig, model) = (&self.rig, self.field_model);
             if let Err(e) = world.step(self.dt_s, &|p| rig.field_t(currents, p, model)) {
