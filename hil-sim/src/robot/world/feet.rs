@@ -77,16 +77,28 @@ const MIN_CAPACITY: f64 = 1e-6;
 /// (every `a_k > 0`, so the left side increases with `v`).
 ///
 /// `force` is the external force on the sheet along the same axis (N).
+///
+/// Newton's method on the monotone residual, safeguarded by a bracket that
+/// every evaluation narrows (Numerical Recipes' `rtsafe`): a Newton step
+/// that leaves the bracket, or does not at least halve the step before it,
+/// is replaced by bisection. It starts where the contact of largest
+/// capacity sticks, which is near the answer whenever one row holds, and
+/// ends when a step is below `1e-12 v_slip`, as the plain bisection it
+/// replaced did (that needed about 65 halvings from its bracket, each with
+/// one `tanh` per contact; this takes a handful of steps).
 pub fn balance(friction: &Friction, contacts: &[Contact], force: f64) -> f64 {
     let cap: f64 = contacts.iter().map(|c| c.capacity).fold(0.0, f64::max);
     let c_lin = cap.max(MIN_CAPACITY) / RESIDUAL_SPEED;
-    let g = |v: f64| -> f64 {
-        contacts
-            .iter()
-            .map(|k| k.capacity * ((k.a * v + k.b) / friction.v_slip).tanh())
-            .sum::<f64>()
-            + c_lin * v
-            - force
+    let inv_slip = 1.0 / friction.v_slip;
+    // The residual and its derivative (> 0: c_lin alone is positive).
+    let g = |v: f64| -> (f64, f64) {
+        let (mut sum, mut slope) = (c_lin * v - force, c_lin);
+        for k in contacts {
+            let t = ((k.a * v + k.b) * inv_slip).tanh();
+            sum += k.capacity * t;
+            slope += k.capacity * k.a * inv_slip * (1.0 - t * t);
+        }
+        (sum, slope)
     };
     // Bracket: beyond every offset and past what the residual drag needs.
     let span = contacts
@@ -95,19 +107,40 @@ pub fn balance(friction: &Friction, contacts: &[Contact], force: f64) -> f64 {
         .fold(0.0, f64::max)
         + (force.abs() + contacts.iter().map(|k| k.capacity).sum::<f64>()) / c_lin
         + friction.v_slip;
+    let tol = 1e-12 * friction.v_slip;
     let (mut lo, mut hi) = (-span, span);
+    let mut v = contacts
+        .iter()
+        .max_by(|x, y| x.capacity.total_cmp(&y.capacity))
+        .map_or(0.0, |k| -k.b / k.a)
+        .clamp(lo, hi);
+    let (mut step, mut last_step) = (hi - lo, hi - lo);
     for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if g(mid) > 0.0 {
-            hi = mid;
-        } else {
-            lo = mid;
+        let (r, slope) = g(v);
+        if r == 0.0 {
+            return v;
         }
-        if hi - lo <= 1e-12 * friction.v_slip {
-            break;
+        if r > 0.0 {
+            hi = v;
+        } else {
+            lo = v;
+        }
+        let newton = v - r / slope;
+        let before = last_step;
+        last_step = step;
+        if newton > lo && newton < hi && (newton - v).abs() < 0.5 * before.abs() {
+            step = newton - v;
+            v = newton;
+        } else {
+            let mid = 0.5 * (lo + hi);
+            step = mid - v;
+            v = mid;
+        }
+        if step.abs() <= tol || hi - lo <= tol {
+            return v;
         }
     }
-    0.5 * (lo + hi)
+    v
 }
 
 /// Velocities (m/s, along body Y) of the front and rear rows when the unit
@@ -148,6 +181,67 @@ pub fn row_velocities(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    /// The plain bisection `balance` used before: the reference the
+    /// safeguarded Newton solve is checked against.
+    fn bisection(friction: &Friction, contacts: &[Contact], force: f64) -> f64 {
+        let cap: f64 = contacts.iter().map(|c| c.capacity).fold(0.0, f64::max);
+        let c_lin = cap.max(MIN_CAPACITY) / RESIDUAL_SPEED;
+        let g = |v: f64| -> f64 {
+            contacts
+                .iter()
+                .map(|k| k.capacity * ((k.a * v + k.b) / friction.v_slip).tanh())
+                .sum::<f64>()
+                + c_lin * v
+                - force
+        };
+        let span = contacts
+            .iter()
+            .map(|k| (k.b / k.a).abs())
+            .fold(0.0, f64::max)
+            + (force.abs() + contacts.iter().map(|k| k.capacity).sum::<f64>()) / c_lin
+            + friction.v_slip;
+        let (mut lo, mut hi) = (-span, span);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if g(mid) > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+            if hi - lo <= 1e-12 * friction.v_slip {
+                break;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
+    proptest! {
+        /// Rows of any load, extension rates from creeping to far past
+        /// `v_slip`, walls, and forces inside and beyond friction: the
+        /// Newton solve lands where the bisection does.
+        #[test]
+        fn newton_agrees_with_bisection(
+            front in 0.0f64..5e-3,
+            rear in 0.0f64..5e-3,
+            half in -1e-1f64..1e-1,
+            wall in prop::option::of(0.0f64..1e-2),
+            force in -2e-2f64..2e-2,
+        ) {
+            let mut contacts = vec![
+                Contact { capacity: F.mu * front, a: 1.0, b: half },
+                Contact { capacity: F.mu * rear, a: 1.0, b: -half },
+            ];
+            contacts.extend(wall.map(|capacity| Contact { capacity, a: 1.0, b: 0.0 }));
+            let want = bisection(&F, &contacts, force);
+            let got = balance(&F, &contacts, force);
+            prop_assert!(
+                (got - want).abs() <= 1e-9 * F.v_slip + 1e-12 * want.abs(),
+                "newton {got} bisection {want}"
+            );
+        }
+    }
 
     const F: Friction = Friction {
         mu: 0.4,
