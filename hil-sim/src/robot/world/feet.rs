@@ -126,6 +126,11 @@ pub fn balance(friction: &Friction, contacts: &[Contact], force: f64) -> f64 {
             lo = v;
         }
         let newton = v - r / slope;
+        // Converged: checked before the bracket, since a step this small
+        // can round to `v` itself, which the bracket test would refuse.
+        if (newton - v).abs() <= tol {
+            return newton;
+        }
         let before = last_step;
         last_step = step;
         if newton > lo && newton < hi && (newton - v).abs() < 0.5 * before.abs() {
