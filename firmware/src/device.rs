@@ -41,7 +41,13 @@ enum Mode {
     RampingDown,
 }
 
-/// The last frame executed, for answering a repeat without executing it.
+/// How many recently executed frames the device remembers, so that a late
+/// copy of one (a retransmission that crossed its reply, or a duplicate a
+/// bridge let through after the next request) is answered again instead of
+/// executed again.
+pub const RECENT_FRAMES: usize = 4;
+
+/// A frame executed recently, for answering a repeat without executing it.
 struct Executed {
     seq: u16,
     reply: DeviceMessage,
@@ -54,7 +60,8 @@ pub struct Device<const N: usize> {
     identity: Identity,
     decoder: frame::Decoder,
     outbox: Outbox,
-    last: Option<Executed>,
+    /// The last [`RECENT_FRAMES`] executed frames, oldest first.
+    recent: heapless::Deque<Executed, RECENT_FRAMES>,
     programs: ProgramStore<N>,
     mode: Mode,
     sequencer: Sequencer,
@@ -84,7 +91,7 @@ impl<const N: usize> Device<N> {
             identity,
             decoder: frame::Decoder::new(),
             outbox: Outbox::new(),
-            last: None,
+            recent: heapless::Deque::new(),
             programs: ProgramStore::new(),
             mode: Mode::Idle,
             sequencer: Sequencer::new(config.tick_hz),
@@ -209,19 +216,21 @@ impl<const N: usize> Device<N> {
         }
     }
 
-    /// Executes one frame, or answers a repeat of the last one again.
+    /// Executes one frame, or answers a repeat of a recent one again.
     ///
-    /// A frame with the sequence number of the last executed one is a
-    /// retransmission (the protocol's rule, `docs/protocol.md` §2): its
-    /// previous reply is sent again and nothing is executed, whatever the
-    /// frame holds. The host uses a new number for every new request.
+    /// A frame with the sequence number of one of the last
+    /// [`RECENT_FRAMES`] executed frames is a repeat (the protocol's rule,
+    /// `docs/protocol.md` §2): that frame's reply is sent again and nothing
+    /// is executed, whatever the frame holds. `Hello` starts a session: it is
+    /// always executed and forgets the frames before it, so a new host that
+    /// counts from 1 again is not mistaken for a repeat of the last one.
     fn execute(&mut self, now: u64, seq: u16, message: HostMessage) {
-        if let Some(last) = &self.last {
-            if last.seq == seq {
-                let reply = last.reply.clone();
-                self.outbox.reply(seq, reply);
-                return;
-            }
+        if matches!(message, HostMessage::Hello { .. }) {
+            self.recent.clear();
+        } else if let Some(done) = self.recent.iter().find(|e| e.seq == seq) {
+            let reply = done.reply.clone();
+            self.outbox.reply(seq, reply);
+            return;
         }
         let urgent = matches!(message, HostMessage::EmergencyStop);
         let reply = self.command(now, &message);
@@ -230,7 +239,11 @@ impl<const N: usize> Device<N> {
         } else {
             self.outbox.reply(seq, reply.clone());
         }
-        self.last = Some(Executed { seq, reply });
+        if self.recent.is_full() {
+            self.recent.pop_front();
+        }
+        // Cannot fail: a slot was just freed if there was none.
+        let _ = self.recent.push_back(Executed { seq, reply });
     }
 
     fn refuse_if_faulted(&self) -> Result<(), NackReason> {

@@ -180,6 +180,52 @@ fn a_repeated_frame_is_answered_again_but_not_executed_twice() {
 }
 
 #[test]
+fn a_late_copy_of_a_recent_frame_is_answered_but_not_executed() {
+    use helmsman_firmware::device::RECENT_FRAMES;
+    let mut rig = Rig::new(Config::default());
+    let set = |mt: f32| H::SetWaveforms {
+        axes: [Waveform::constant(mt), Waveform::ZERO, Waveform::ZERO],
+    };
+    let first = rig.send(&set(1.0));
+    rig.send(&set(2.0));
+    rig.drain();
+    // A copy of the first command arrives after the second: it is
+    // answered with the first's reply and the output stays at 2 mT.
+    rig.send_seq(first, &set(1.0));
+    let f = rig.drain();
+    assert_eq!((f.len(), f[0].seq, &f[0].message), (1, first, &D::Ack));
+    for _ in 0..200 {
+        rig.tick();
+    }
+    assert_eq!(rig.last.setpoint_mt[0], 2.0, "the late copy was executed");
+    // Only the last RECENT_FRAMES are remembered: an older number is new.
+    for _ in 0..RECENT_FRAMES {
+        rig.send(&H::Ping);
+    }
+    rig.send_seq(first, &set(3.0));
+    rig.drain();
+    for _ in 0..200 {
+        rig.tick();
+    }
+    assert_eq!(rig.last.setpoint_mt[0], 3.0);
+    // Hello starts a session: numbers from before it are forgotten, so a
+    // host counting from 1 again is not taken for a repeat.
+    rig.seq = 0;
+    assert!(matches!(
+        rig.ask(&H::Hello {
+            version: PROTOCOL_VERSION
+        }),
+        D::Info(_)
+    ));
+    rig.send(&set(4.0));
+    rig.drain();
+    for _ in 0..200 {
+        rig.tick();
+    }
+    assert_eq!(rig.last.setpoint_mt[0], 4.0);
+}
+
+#[test]
 fn uploads_out_of_order_and_resent_commit() {
     let mut rig = Rig::new(Config::default());
     let p = [

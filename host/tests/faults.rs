@@ -167,16 +167,25 @@ fn noise_and_reorders() -> Faults {
     }
 }
 
-/// The device's rule for a repeated frame: a frame with the sequence number
-/// of the frame executed before it is answered, not executed.
+/// The device's rule for a repeated frame (`docs/protocol.md` §2): a frame
+/// with the sequence number of one of the last `RECENT_FRAMES` executed
+/// frames is answered, not executed; `Hello` is always executed and forgets
+/// them.
 fn executed(accepted: &[Frame<HostMessage>]) -> Vec<&HostMessage> {
-    let mut last = None;
+    use helmsman_firmware::device::RECENT_FRAMES;
+    let mut recent = std::collections::VecDeque::new();
     let mut out = Vec::new();
     for f in accepted {
-        if last != Some(f.seq) {
-            out.push(&f.message);
+        if matches!(f.message, HostMessage::Hello { .. }) {
+            recent.clear();
+        } else if recent.contains(&f.seq) {
+            continue;
         }
-        last = Some(f.seq);
+        out.push(&f.message);
+        if recent.len() == RECENT_FRAMES {
+            recent.pop_front();
+        }
+        recent.push_back(f.seq);
     }
     out
 }
@@ -253,16 +262,12 @@ async fn reordered_frames_run_once() {
     println!("to device: {up:?}\nfrom device: {down:?}");
 }
 
-/// Known limitation of protocol version 1, kept here as the test that
-/// fails until it is lifted: the device remembers only the last sequence
-/// number it executed, so a *copy* of a request that the line delivers
-/// after the next request (a duplicate that is also reordered) is taken
-/// for a new request and executed again, undoing the newer one. A serial
-/// line never does this (it neither duplicates nor reorders); a bridge
-/// that retransmits on its own (some TCP or radio links) could. See
-/// `docs/reliability.md`.
+/// A copy of a request that the line delivers after the next request (a
+/// duplicate that is also reordered) is answered again, not executed again:
+/// the device remembers the last few frames it executed, not just the last.
+/// A serial line never does this; a bridge that retransmits on its own
+/// (some TCP or radio links) could.
 #[tokio::test]
-#[ignore = "known limitation: a duplicate delivered after a newer request is executed again"]
 async fn a_late_duplicate_is_not_executed_again() {
     let faults = Faults {
         duplicate_frame: 0.1,
