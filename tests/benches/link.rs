@@ -177,22 +177,31 @@ impl Line {
         }
     }
 
-    /// Sends `message` and reads until its `Ack`, within two seconds.
-    fn command(&mut self, message: &HostMessage) -> Result<()> {
+    /// Sends `message` and reads until the reply to it, within two
+    /// seconds; events read meanwhile are dropped.
+    fn request(&mut self, message: &HostMessage) -> Result<DeviceMessage> {
         let seq = self.send(message)?;
         let deadline = Instant::now() + Duration::from_secs(2);
-        let mut acked = false;
-        while !acked {
+        let mut reply = None;
+        while reply.is_none() {
             if Instant::now() > deadline {
-                bail!("no Ack to {message:?}");
+                bail!("no reply to {message:?}");
             }
-            self.read(|f| {
-                if let Some((s, DeviceMessage::Ack)) = f {
-                    acked |= s == seq;
-                }
+            self.read(|f| match f {
+                Some((_, DeviceMessage::Telemetry(_) | DeviceMessage::Fault(_))) => {}
+                Some((s, m)) if s == seq => reply = Some(m),
+                _ => {}
             })?;
         }
-        Ok(())
+        Ok(reply.expect("set by the loop"))
+    }
+
+    /// Sends `message` and fails unless the device acks it.
+    fn command(&mut self, message: &HostMessage) -> Result<()> {
+        match self.request(message)? {
+            DeviceMessage::Ack => Ok(()),
+            other => bail!("{message:?} answered with {other:?}"),
+        }
     }
 }
 
@@ -200,8 +209,17 @@ impl Line {
 /// their sequence numbers over [`LISTEN`].
 fn listen(path: &str, rate_hz: u16) -> Result<Listened> {
     let mut line = Line::open(path)?;
-    // A leading delimiter ends any partial frame from an earlier session.
+    // A leading delimiter ends any partial frame from an earlier session,
+    // and `Hello` starts a new one: the device answers a sequence number it
+    // executed recently again instead of executing it, and every session
+    // here counts from the same number.
     line.port.write_all(&[0])?;
+    match line.request(&HostMessage::Hello {
+        version: helmsman_protocol::PROTOCOL_VERSION,
+    })? {
+        DeviceMessage::Info(_) => {}
+        other => bail!("Hello answered with {other:?}"),
+    }
     line.command(&HostMessage::Subscribe { rate_hz })?;
     let (mut events, mut gaps, mut lost, mut damaged) = (0u64, 0u64, 0u64, 0u64);
     let mut last: Option<u16> = None;
@@ -246,12 +264,20 @@ fn print_report(rtt: &[f64], upload: &[f64], telemetry: &[Listened]) {
     println!("### Ping round trip ({} requests, µs)\n", rtt.len());
     println!("| min | median | mean | p99 | max |\n|---|---|---|---|---|");
     println!(
-        "| {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |\n",
+        "| {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |",
         rtt[0],
         quantile(rtt, 0.5),
         mean,
         quantile(rtt, 0.99),
         rtt[rtt.len() - 1]
+    );
+    // The served loop sleeps 0.5 ms when it has nothing to do: a request
+    // that arrives while it is awake is answered far faster than one that
+    // waits for it to wake, and the two show as two clusters.
+    let fast = rtt.iter().filter(|&&t| t < 100.0).count();
+    println!(
+        "\n{fast} of {} round trips under 100 µs (the served loop awake)\n",
+        rtt.len()
     );
 
     let mut sorted = upload.to_vec();
