@@ -107,7 +107,16 @@ fn serve(sim: &mut Simulator, link: &mut dyn Link, stop: &AtomicBool) -> anyhow:
         let ticks = target
             .saturating_sub(sim.tick())
             .min((tick_hz / 100.0) as u64);
-        sim.advance(ticks);
+        for _ in 0..ticks {
+            sim.advance(1);
+            // Send after every tick: the device keeps only its newest
+            // unsent telemetry sample, so a pass of many ticks would
+            // overwrite samples before they leave.
+            while let Some(n) = sim.pop_tx(&mut tx) {
+                link.write(&tx[..n])?;
+                idle = false;
+            }
+        }
         if let (Some(e), false) = (sim.world_error(), reported) {
             eprintln!("hil-sim: the robot model stopped (the rig goes on without it): {e}");
             reported = true;
