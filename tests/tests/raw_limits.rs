@@ -403,9 +403,12 @@ fn emergency_stop_latency(client: &mut Client) -> Result<u64> {
         after.setpoint_mt == [0.0; 3] && after.state == helmsman_protocol::State::Faulted,
         "after the stop: {after:?}"
     );
+    // Equal ticks are possible: both frames can arrive between the same two
+    // control ticks (the QEMU guest's clock barely moves while it idles).
     ensure!(
-        fault.tick > before.tick,
-        "latched before it was sent: {fault:?}"
+        fault.tick >= before.tick,
+        "latched before it was sent: {fault:?} (status read at tick {})",
+        before.tick
     );
     client.command(&HostMessage::ClearFault)?;
     Ok(fault.tick - before.tick)
