@@ -125,7 +125,8 @@ pub fn open(path: &str, baud: u32) -> Result<DuplexStream, OpenError> {
     let handle = tokio::runtime::Handle::current();
     let done = Arc::new(AtomicBool::new(false));
 
-    let (h, d) = (handle.clone(), done.clone());
+    let rx_gone = Arc::new(tokio::sync::Notify::new());
+    let (h, d, gone) = (handle.clone(), done.clone(), rx_gone.clone());
     std::thread::Builder::new()
         .name(format!("serial-rx {path}"))
         .spawn(move || {
@@ -156,6 +157,8 @@ pub fn open(path: &str, baud: u32) -> Result<DuplexStream, OpenError> {
                 }
             }
             d.store(true, Ordering::Relaxed);
+            // `notify_one` keeps a permit if the writer is not waiting yet.
+            gone.notify_one();
             // Dropping `far_wr` ends the client's read side: Ok(0).
         })
         .map_err(|e| OpenError::Other {
@@ -169,15 +172,16 @@ pub fn open(path: &str, baud: u32) -> Result<DuplexStream, OpenError> {
             let mut port = writer_port;
             let mut buf = [0u8; 1024];
             loop {
+                // No tokio timer here: this thread may outlive the
+                // runtime's shutdown, and a timer made then panics. The
+                // reader thread wakes us instead when the port is gone.
                 let n = match handle.block_on(async {
                     tokio::select! {
                         r = far_rd.read(&mut buf) => Some(r),
-                        _ = tokio::time::sleep(Duration::from_millis(100)) => None,
+                        _ = rx_gone.notified() => None,
                     }
                 }) {
-                    None if done.load(Ordering::Relaxed) => break,
-                    None => continue,
-                    Some(Ok(0)) | Some(Err(_)) => break,
+                    None | Some(Ok(0)) | Some(Err(_)) => break,
                     Some(Ok(n)) => n,
                 };
                 if port.write_all(&buf[..n]).is_err() || port.flush().is_err() {
