@@ -218,7 +218,10 @@ impl Simulator {
     }
 
     fn step(&mut self) {
-        let measured = self.plants.each_ref().map(|p| p.current() as f32);
+        let measured = self
+            .plants
+            .each_ref()
+            .map(|p| flush_subnormal(p.current() as f32));
         let out = self.device.tick(self.tick, measured);
         for (plant, v) in self.plants.iter_mut().zip(out.voltage_v) {
             plant.step(f64::from(v), self.dt_s);
@@ -255,6 +258,20 @@ impl Simulator {
     /// Every recorded sample so far, one per [`SAMPLE_PERIOD_S`].
     pub fn records(&self) -> &[Record] {
         &self.records
+    }
+}
+
+/// `x`, or zero where it is subnormal. A decaying coil current passes
+/// through the subnormal range for a long time on its way to zero; a
+/// microcontroller's FPU takes those at full speed, but a desktop CPU takes
+/// a microcode assist for every operation on them, which made the current
+/// loop the simulator's costliest part. Below 1.2e-38 A nothing physical is
+/// lost.
+fn flush_subnormal(x: f32) -> f32 {
+    if x.is_subnormal() {
+        0.0
+    } else {
+        x
     }
 }
 

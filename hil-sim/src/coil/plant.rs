@@ -8,13 +8,16 @@
 /// exactly, `I(t + dt) = V/R + (I - V/R) e^(-dt R/L)`. The update is a
 /// convex combination of the old current and the steady-state current, so
 /// it is stable and overshoot-free for any step, from nanoseconds to hours.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct AxisPlant {
     r_ohm: f64,
     l_h: f64,
     v_supply_v: f64,
     current_a: f64,
     applied_v: f64,
+    /// The last step and its weight `1 - e^(-dt/τ)`: a rig steps at one
+    /// control period, so the exponential is taken once, not every tick.
+    last_step: Option<(f64, f64)>,
 }
 
 impl AxisPlant {
@@ -37,6 +40,7 @@ impl AxisPlant {
             v_supply_v,
             current_a: 0.0,
             applied_v: 0.0,
+            last_step: None,
         }
     }
 
@@ -58,7 +62,14 @@ impl AxisPlant {
         }
         let i_inf = v / self.r_ohm;
         // 1 - e^(-x) by expm1 keeps tiny steps exact instead of rounding to 0.
-        let w = -(-dt_s / self.tau_s()).exp_m1();
+        let w = match self.last_step {
+            Some((dt, w)) if dt == dt_s => w,
+            _ => {
+                let w = -(-dt_s / self.tau_s()).exp_m1();
+                self.last_step = Some((dt_s, w));
+                w
+            }
+        };
         self.current_a += (i_inf - self.current_a) * w;
         v
     }

@@ -373,12 +373,16 @@ impl World {
 
     /// One sub-step of `h` (s).
     fn substep(&mut self, h: f64, field: &dyn Fn([f64; 3]) -> [f64; 3]) -> Result<(), StepError> {
-        let at = [0.0; 3];
-        let b = field(at);
-        if !b.iter().all(|v| v.is_finite()) {
-            return Err(StepError::NonFiniteField { at, b });
+        // The centre's field is only reported when there is no module (the
+        // exact map costs as much as a module's own field).
+        if self.modules.is_empty() {
+            let at = [0.0; 3];
+            let b = field(at);
+            if !b.iter().all(|v| v.is_finite()) {
+                return Err(StepError::NonFiniteField { at, b });
+            }
+            self.field_centre = b;
         }
-        self.field_centre = b;
         for i in 0..self.modules.len() {
             let at = self.modules[i].pose.point([0.0, 0.0]);
             let b = field(at);
