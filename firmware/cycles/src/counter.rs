@@ -1,0 +1,109 @@
+//! Instruction counting with SysTick under QEMU's `-icount`.
+//!
+//! With `-icount shift=0` QEMU advances virtual time by a fixed step per
+//! guest instruction, and SysTick (clocked by the core clock) counts down
+//! in virtual time, so a SysTick interval is a count of instructions, up to
+//! a constant ratio that [`Counter::calibrate`] measures on a loop of known
+//! length. QEMU has no DWT cycle counter to read instead: its Cortex-M
+//! model does not implement the DWT.
+
+use core::arch::asm;
+
+use cortex_m::peripheral::syst::SystClkSource;
+use cortex_m::peripheral::SYST;
+
+/// SysTick's counter is 24 bits wide.
+const RELOAD: u32 = 0x00FF_FFFF;
+
+/// Instructions in one pass of [`known_loop`]: ten `nop`, `subs`, `bne`.
+const KNOWN_LOOP_INSTRUCTIONS: u64 = 12;
+
+/// Passes of [`known_loop`] in a calibration run: long enough that the
+/// counter's resolution (one count) is a small fraction of the run.
+const CALIBRATION_PASSES: u32 = 200_000;
+
+/// SysTick as a free-running down-counter, with the instructions-per-count
+/// ratio once calibrated.
+pub struct Counter {
+    syst: SYST,
+    /// Instructions of the calibration run, and the counts it took.
+    ratio: (u64, u64),
+}
+
+impl Counter {
+    /// Starts SysTick from the core clock, no interrupt, full 24-bit range.
+    pub fn new(mut syst: SYST) -> Self {
+        syst.set_clock_source(SystClkSource::Core);
+        syst.set_reload(RELOAD);
+        syst.disable_interrupt();
+        syst.clear_current();
+        syst.enable_counter();
+        Counter {
+            syst,
+            ratio: (1, 1),
+        }
+    }
+
+    /// SysTick counts while `f` runs. Panics if the counter could have
+    /// wrapped (2^24 counts, about 1.3e9 instructions at QEMU's ratio of
+    /// 80): a run that long must be split.
+    pub fn counts(&mut self, f: impl FnOnce()) -> u64 {
+        // Restart the count so that the whole range is available, and wait
+        // for the reload (writing CVR zeroes it; it reloads on the next
+        // count) before clearing COUNTFLAG.
+        self.syst.clear_current();
+        while SYST::get_current() == 0 {}
+        let _ = self.syst.has_wrapped();
+        let start = SYST::get_current();
+        f();
+        let end = SYST::get_current();
+        if self.syst.has_wrapped() {
+            panic!("SysTick wrapped during a measurement: make the run shorter");
+        }
+        u64::from(start - end)
+    }
+
+    /// Measures instructions per SysTick count on [`known_loop`]: the
+    /// difference between runs of `2 P` and `P` passes is `12 P`
+    /// instructions, whatever the fixed cost of a run. Returns
+    /// `(instructions, counts)` of that difference.
+    pub fn calibrate(&mut self) -> (u64, u64) {
+        let one = self.counts(|| known_loop(CALIBRATION_PASSES));
+        let two = self.counts(|| known_loop(2 * CALIBRATION_PASSES));
+        let instructions = KNOWN_LOOP_INSTRUCTIONS * u64::from(CALIBRATION_PASSES);
+        let counts = two - one;
+        assert!(
+            counts > 0,
+            "SysTick did not advance: is QEMU run with -icount?"
+        );
+        self.ratio = (instructions, counts);
+        self.ratio
+    }
+
+    /// `counts` in tenths of an instruction, by the calibrated ratio,
+    /// rounded to nearest.
+    pub fn tenths(&self, counts: u64) -> u64 {
+        let (instructions, per) = self.ratio;
+        (counts * instructions * 10 + per / 2) / per
+    }
+}
+
+/// A loop of exactly [`KNOWN_LOOP_INSTRUCTIONS`] instructions per pass,
+/// written in assembly so that the compiler cannot change its length.
+#[inline(never)]
+fn known_loop(passes: u32) {
+    // SAFETY: only a register is changed (declared as clobbered); no memory
+    // or stack is touched. `passes` is at least one, so `subs` reaches zero.
+    #[allow(unsafe_code)]
+    unsafe {
+        asm!(
+            "2:",
+            "nop", "nop", "nop", "nop", "nop",
+            "nop", "nop", "nop", "nop", "nop",
+            "subs {n}, {n}, #1",
+            "bne 2b",
+            n = inout(reg) passes.max(1) => _,
+            options(nomem, nostack),
+        );
+    }
+}
