@@ -31,8 +31,10 @@ pub struct Counter {
 }
 
 impl Counter {
-    /// Starts SysTick from the core clock, no interrupt, full 24-bit range.
+    /// Starts SysTick from the core clock, no interrupt, full 24-bit range,
+    /// after raising the core clock as far as QEMU's model allows.
     pub fn new(mut syst: SYST) -> Self {
+        fast_clock();
         syst.set_clock_source(SystClkSource::Core);
         syst.set_reload(RELOAD);
         syst.disable_interrupt();
@@ -45,8 +47,8 @@ impl Counter {
     }
 
     /// SysTick counts while `f` runs. Panics if the counter could have
-    /// wrapped (2^24 counts, about 1.3e9 instructions at QEMU's ratio of
-    /// 80): a run that long must be split.
+    /// wrapped (2^24 counts, about 8.4e7 instructions at 5 per count): a
+    /// run that long must be split.
     pub fn counts(&mut self, f: impl FnOnce()) -> u64 {
         // Restart the count so that the whole range is available, and wait
         // for the reload (writing CVR zeroes it; it reloads on the next
@@ -85,6 +87,30 @@ impl Counter {
     pub fn tenths(&self, counts: u64) -> u64 {
         let (instructions, per) = self.ratio;
         (counts * instructions * 10 + per / 2) / per
+    }
+}
+
+/// The LM3S6965's run-mode clock configuration register.
+const SYSCTL_RCC: usize = 0x400F_E060;
+
+/// The system clock divisor field of RCC (bits 26:23).
+const RCC_SYSDIV: u32 = 0xF << 23;
+
+/// Sets the system clock divisor to one. QEMU's lm3s6965evb derives the
+/// core clock from this field alone (a 5 ns period times the divisor; the
+/// reset value 15 gives 12.5 MHz): at 200 MHz a SysTick count is 5
+/// instructions under `-icount shift=0` instead of 80, so a single tick
+/// is resolved to 5 instructions. A real chip would need its PLL set up
+/// first (and allows no divisor below 3): this image is for QEMU only.
+/// Calibration measures the ratio whatever the clock turns out to be.
+fn fast_clock() {
+    let rcc = SYSCTL_RCC as *mut u32;
+    // SAFETY: RCC is an aligned, always-mapped system-control register of
+    // this chip; nothing else in the image reads or writes it.
+    #[allow(unsafe_code)]
+    unsafe {
+        let value = core::ptr::read_volatile(rcc);
+        core::ptr::write_volatile(rcc, value & !RCC_SYSDIV);
     }
 }
 

@@ -12,6 +12,7 @@
 mod counter;
 mod sines;
 mod ticks;
+mod whatif;
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
@@ -69,18 +70,28 @@ fn main() -> ! {
         );
     }
 
+    let variant = sines::cost_of(&mut counter, whatif::poly7_i32_fold, empty);
     hprintln!(
-        "Device::tick, instructions per tick (mean of {} ticks):",
+        "| poly7-minimax, fold in i32 (not in the firmware; same bits: {}) | {} | {} |",
+        whatif::matches_poly7(),
+        Tenths(variant.sines),
+        Tenths(variant.with_loop)
+    );
+
+    hprintln!(
+        "Device::tick, instructions per tick (mean of {} ticks; cheapest and dearest single tick, +-1 SysTick count):",
         ticks::TICKS
     );
-    hprintln!("| scene | instructions | state after |");
-    hprintln!("|---|---:|---|");
+    hprintln!("| scene | instructions | cheapest | dearest | state after |");
+    hprintln!("|---|---:|---:|---:|---|");
     for scene in ticks::Scene::ALL {
         let t = ticks::cost(&mut counter, scene);
         hprintln!(
-            "| {} | {} | {:?} |",
+            "| {} | {} | {} | {} | {:?} |",
             scene.name(),
             Tenths(t.per_tick),
+            Tenths(t.range.0),
+            Tenths(t.range.1),
             t.state
         );
     }

@@ -64,14 +64,19 @@ pub fn empty(counter: &mut Counter) -> u64 {
 pub fn cost(counter: &mut Counter, method: Method, empty: u64) -> Cost {
     // A closure per method, so that `Method::sin`'s match is resolved at
     // compile time as it is where the engine calls a fixed method.
-    let with_loop = match method {
-        Method::Table256 => per_sample(counter, |p| Method::Table256.sin(p)),
-        Method::Table1024 => per_sample(counter, |p| Method::Table1024.sin(p)),
-        Method::Poly5 => per_sample(counter, |p| Method::Poly5.sin(p)),
-        Method::Poly7 => per_sample(counter, |p| Method::Poly7.sin(p)),
-        Method::LibmSinf => per_sample(counter, |p| Method::LibmSinf.sin(p)),
-        Method::LibmSin => per_sample(counter, |p| Method::LibmSin.sin(p)),
-    };
+    match method {
+        Method::Table256 => cost_of(counter, |p| Method::Table256.sin(p), empty),
+        Method::Table1024 => cost_of(counter, |p| Method::Table1024.sin(p), empty),
+        Method::Poly5 => cost_of(counter, |p| Method::Poly5.sin(p), empty),
+        Method::Poly7 => cost_of(counter, |p| Method::Poly7.sin(p), empty),
+        Method::LibmSinf => cost_of(counter, |p| Method::LibmSinf.sin(p), empty),
+        Method::LibmSin => cost_of(counter, |p| Method::LibmSin.sin(p), empty),
+    }
+}
+
+/// The cost of any sine `f`, given the empty loop's `empty` (tenths).
+pub fn cost_of(counter: &mut Counter, f: impl Fn(u32) -> f32 + Copy, empty: u64) -> Cost {
+    let with_loop = per_sample(counter, f);
     Cost {
         with_loop,
         sines: with_loop.saturating_sub(empty),

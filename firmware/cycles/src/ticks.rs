@@ -17,8 +17,9 @@ const CAPACITY: usize = 16;
 /// its steady state.
 const WARM_UP: u64 = 1000;
 
-/// Ticks measured: within the link watchdog's 5000 ticks (500 ms at
-/// 10 kHz) after the frame that set the waveforms, so it does not trip.
+/// Ticks in each of the two measured runs: warm-up and both runs stay
+/// within the link watchdog's 5000 ticks (500 ms at 10 kHz) after the
+/// frame that set the waveforms, so it does not trip.
 pub const TICKS: u64 = 2000;
 
 /// A scene of the measurement.
@@ -68,6 +69,10 @@ pub struct TickCost {
     /// Tenths of an instruction per tick, the loop's few instructions
     /// (feeding the current back, storing the output) included.
     pub per_tick: u64,
+    /// The cheapest and the dearest single tick of a second run of
+    /// [`TICKS`], in tenths, each to within one SysTick count (5
+    /// instructions with the clock `Counter` sets).
+    pub range: (u64, u64),
     /// The device's state after the run, to show it played what was asked
     /// (a fault would make the tick cheaper and the number wrong).
     pub state: State,
@@ -107,8 +112,17 @@ pub fn cost(counter: &mut Counter, scene: Scene) -> TickCost {
         }
     });
     let per_tick = (counter.tenths(counts.saturating_sub(empty)) + TICKS / 2) / TICKS;
+    // Each tick on its own, for the spread: a control loop's budget is set
+    // by its dearest tick, not by the mean.
+    let mut range = (u64::MAX, 0);
+    for _ in 0..TICKS {
+        let one = counter.counts(|| step(&mut device, &mut now, &mut measured));
+        let tenths = counter.tenths(one.saturating_sub(empty));
+        range = (range.0.min(tenths), range.1.max(tenths));
+    }
     TickCost {
         per_tick,
+        range,
         state: device.state(),
     }
 }
