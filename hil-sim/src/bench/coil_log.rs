@@ -8,7 +8,7 @@
 //! these currents at the control tick sees exactly the field the simulator
 //! would have given it.
 
-use std::time::Instant;
+use super::clock::Stopwatch;
 
 use helmsman_protocol::Segment;
 
@@ -26,6 +26,8 @@ pub struct CoilLog {
     pub upload_ticks: u64,
     /// Wall-clock seconds the firmware core and the plant took.
     pub wall_s: f64,
+    /// CPU time of the recording thread (s).
+    pub cpu_s: f64,
     /// Whether the device faulted.
     pub faulted: bool,
 }
@@ -72,7 +74,7 @@ pub fn record(
     settle_ticks: u64,
 ) -> Result<CoilLog, RecordError> {
     let scene = crate::scenes::load("coil-only").map_err(|e| RecordError::Scene(e.to_string()))?;
-    let started = Instant::now();
+    let started = Stopwatch::start();
     let mut sim = Simulator::new(&scene)?;
     sim.log_currents();
     sim.start_program(segments)?;
@@ -81,11 +83,12 @@ pub fn record(
         return Err(RecordError::DidNotEnd(max_ticks));
     }
     sim.drive(settle_ticks);
-    let wall_s = started.elapsed().as_secs_f64();
+    let took = started.elapsed();
     Ok(CoilLog {
         tick_hz: sim.tick_hz(),
         upload_ticks,
-        wall_s,
+        wall_s: took.wall_s,
+        cpu_s: took.cpu_s,
         faulted: sim.device().fault().is_some(),
         currents: sim.take_current_log(),
     })

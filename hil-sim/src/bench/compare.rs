@@ -110,7 +110,9 @@ pub struct Row {
     pub sim_s: f64,
     /// Wall-clock time (s).
     pub wall_s: f64,
-    /// Real-time factor, sim_s / wall_s.
+    /// CPU time of the thread that ran it (s).
+    pub cpu_s: f64,
+    /// Real-time factor on one core, sim_s / cpu_s.
     pub rtf: f64,
     /// Real-time factor counting the firmware path's cost too (the coil
     /// currents have to be computed at the control tick by someone).
@@ -151,8 +153,9 @@ impl Row {
             path: "world",
             sim_s: run.sim_s,
             wall_s: run.wall_s,
-            rtf: run.sim_s / run.wall_s.max(1e-9),
-            rtf_with_firmware: run.sim_s / (run.wall_s + firmware_s_per_s * run.sim_s).max(1e-9),
+            cpu_s: run.cpu_s,
+            rtf: run.sim_s / run.cpu_s.max(1e-9),
+            rtf_with_firmware: run.sim_s / (run.cpu_s + firmware_s_per_s * run.sim_s).max(1e-9),
             pos_err_mm: Some(errors.pos_err_mm),
             heading_err_deg: Some(errors.heading_err_deg),
             switch_time_err_s: errors.switch_time_err_s,
@@ -175,6 +178,7 @@ impl Row {
             path: "world",
             sim_s: 0.0,
             wall_s: 0.0,
+            cpu_s: 0.0,
             rtf: 0.0,
             rtf_with_firmware: 0.0,
             pos_err_mm: None,

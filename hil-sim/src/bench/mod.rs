@@ -16,6 +16,7 @@
 //! replay isolates the cost and error of the world from the firmware path,
 //! whose own cost is measured separately.
 
+pub mod clock;
 pub mod coil_log;
 pub mod compare;
 pub mod order;

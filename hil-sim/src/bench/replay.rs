@@ -1,7 +1,7 @@
 //! The world stepped directly under the field of recorded coil currents, at
 //! a chosen fidelity.
 
-use std::time::Instant;
+use super::clock::Stopwatch;
 
 use serde::Serialize;
 
@@ -89,6 +89,8 @@ pub struct Outcome {
     pub sim_s: f64,
     /// Wall-clock time of the world's steps (s).
     pub wall_s: f64,
+    /// CPU time of the world's steps (s).
+    pub cpu_s: f64,
     /// World steps taken.
     pub steps: u64,
 }
@@ -121,7 +123,7 @@ pub fn replay(scene: &Scene, log: &CoilLog, fidelity: &Fidelity) -> Result<Outco
     };
     let keep_balance = fidelity.fidelity == scene::Fidelity::Dynamic && world.cylinder.is_none();
     let mut balance = Balance::new(&world);
-    let started = Instant::now();
+    let started = Stopwatch::start();
     for i in 0..steps {
         let h = if i + 1 == steps {
             total - (steps - 1) as f64 * dt
@@ -135,7 +137,7 @@ pub fn replay(scene: &Scene, log: &CoilLog, fidelity: &Fidelity) -> Result<Outco
             balance.add(&world, &before, h);
         }
     }
-    let wall_s = started.elapsed().as_secs_f64();
+    let took = started.elapsed();
     let mut snaps = Vec::new();
     for (m, module) in world.modules.iter().enumerate() {
         snaps.extend(module.snaps.iter().map(|&(t, s)| (m, t, s)));
@@ -146,7 +148,8 @@ pub fn replay(scene: &Scene, log: &CoilLog, fidelity: &Fidelity) -> Result<Outco
         snaps,
         energy_drift: keep_balance.then(|| balance.worst()),
         sim_s: total,
-        wall_s,
+        wall_s: took.wall_s,
+        cpu_s: took.cpu_s,
         steps,
     })
 }

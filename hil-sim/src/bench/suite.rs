@@ -3,8 +3,6 @@
 //! table of fidelities, the shipped simulator path, the Pareto front and the
 //! slope of error against step.
 
-use std::time::Instant;
-
 use serde::Serialize;
 
 use crate::integrate::{Integrator, Sdirk2};
@@ -12,6 +10,7 @@ use crate::robot::world::World;
 use crate::scene::{self, Scene};
 use crate::sim::Simulator;
 
+use super::clock::{Elapsed, Stopwatch};
 use super::coil_log::{self, CoilLog};
 use super::compare::{self, errors, mark_pareto, Errors, Metric, Row};
 use super::order::{self, Order};
@@ -93,6 +92,8 @@ pub struct Reference {
     pub check_at_twice_dt: Errors,
     /// Wall-clock time of the reference run (s).
     pub wall_s: f64,
+    /// CPU time of the reference run (s).
+    pub cpu_s: f64,
 }
 
 /// The firmware path of a scene: the firmware core and the coil plant at
@@ -105,7 +106,10 @@ pub struct Firmware {
     pub sim_s: f64,
     /// Wall-clock time (s).
     pub wall_s: f64,
-    /// Real-time factor of the firmware path alone.
+    /// CPU time of the thread that ran it (s).
+    pub cpu_s: f64,
+    /// Real-time factor of the firmware path alone on one core, sim_s /
+    /// cpu_s.
     pub rtf: f64,
 }
 
@@ -206,7 +210,7 @@ pub fn simulator_run(
     segments: &[helmsman_protocol::Segment],
     log: &CoilLog,
 ) -> anyhow::Result<Outcome> {
-    let started = Instant::now();
+    let started = Stopwatch::start();
     let mut sim = Simulator::new(scene)?;
     sim.start_program(segments)?;
     let remaining = log.currents.len() as u64 - sim.tick();
@@ -214,14 +218,14 @@ pub fn simulator_run(
     // went idle, so the simulator runs exactly as many ticks.
     #[allow(clippy::let_unit_value)]
     let _ = sim.drive(remaining);
-    let wall_s = started.elapsed().as_secs_f64();
+    let took = started.elapsed();
     let world = sim
         .world()
         .ok_or_else(|| anyhow::anyhow!("scene {} has no world", scene.name))?;
-    Ok(outcome_of(world, log.duration_s(), wall_s))
+    Ok(outcome_of(world, log.duration_s(), took))
 }
 
-fn outcome_of(world: &World, sim_s: f64, wall_s: f64) -> Outcome {
+fn outcome_of(world: &World, sim_s: f64, took: Elapsed) -> Outcome {
     let mut snaps = Vec::new();
     for (m, module) in world.modules.iter().enumerate() {
         snaps.extend(module.snaps.iter().map(|&(t, s)| (m, t, s)));
@@ -232,7 +236,8 @@ fn outcome_of(world: &World, sim_s: f64, wall_s: f64) -> Outcome {
         snaps,
         energy_drift: None,
         sim_s,
-        wall_s,
+        wall_s: took.wall_s,
+        cpu_s: took.cpu_s,
         steps: 0,
     }
 }
@@ -256,9 +261,10 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
         tick_hz: log.tick_hz,
         sim_s: log.duration_s(),
         wall_s: log.wall_s,
-        rtf: log.duration_s() / log.wall_s.max(1e-9),
+        cpu_s: log.cpu_s,
+        rtf: log.duration_s() / log.cpu_s.max(1e-9),
     };
-    let firmware_s_per_s = log.wall_s / log.duration_s();
+    let firmware_s_per_s = log.cpu_s / log.duration_s();
 
     // The reference: RK4 where it accepts the step throughout, else SDIRK2.
     let ref_dt = log.tick_s() / f64::from(plan.reference_divisor);
@@ -285,6 +291,7 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
         dt_s: ref_dt,
         check_at_twice_dt: errors(&check, &reference),
         wall_s: reference.wall_s,
+        cpu_s: reference.cpu_s,
     };
 
     let own = Fidelity::of(&scene);

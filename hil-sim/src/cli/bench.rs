@@ -50,11 +50,12 @@ pub fn markdown(report: &Report) -> String {
     let mut s = String::new();
     for sc in &report.scenes {
         s.push_str(&format!(
-            "### {}\n\nfirmware path alone: {:.1} s simulated in {:.3} s (rtf {:.0}); \
+            "### {}\n\nfirmware path alone: {:.1} s simulated in {:.3} s of CPU ({:.3} s wall; rtf {:.0}); \
              reference: {} {} {} dt {:.3e} s, against twice its step: pos {:.2e} mm, \
              heading {:.2e} deg, switch {}; judged by {:?}; default on the front: {}\n\n",
             sc.scene,
             sc.firmware.sim_s,
+            sc.firmware.cpu_s,
             sc.firmware.wall_s,
             sc.firmware.rtf,
             sc.reference.fidelity,
@@ -181,7 +182,7 @@ mod tests {
                 continue;
             }
             assert!(number(row, "sim_s") > 8.0, "the whole script: {row}");
-            for key in ["wall_s", "rtf", "rtf_with_firmware"] {
+            for key in ["wall_s", "cpu_s", "rtf", "rtf_with_firmware"] {
                 assert!(number(row, key) >= 0.0, "{key} in {row}");
             }
             for key in ["pos_err_mm", "heading_err_deg"] {
