@@ -65,20 +65,25 @@ impl Counter {
         u64::from(start - end)
     }
 
-    /// Measures instructions per SysTick count on [`known_loop`]: the
-    /// difference between runs of `2 P` and `P` passes is `12 P`
-    /// instructions, whatever the fixed cost of a run. Returns
-    /// `(instructions, counts)` of that difference.
+    /// Measures instructions per SysTick count on [`known_loop`]: runs of
+    /// `P`, `2 P` and `3 P` passes differ by `12 P` instructions each,
+    /// whatever the fixed cost of a run. Panics unless both differences
+    /// agree to a count: SysTick then runs on instruction time (QEMU with
+    /// `-icount`), not on the host's clock. Returns `(instructions,
+    /// counts)` of one difference.
     pub fn calibrate(&mut self) -> (u64, u64) {
         let one = self.counts(|| known_loop(CALIBRATION_PASSES));
         let two = self.counts(|| known_loop(2 * CALIBRATION_PASSES));
-        let instructions = KNOWN_LOOP_INSTRUCTIONS * u64::from(CALIBRATION_PASSES);
-        let counts = two - one;
+        let three = self.counts(|| known_loop(3 * CALIBRATION_PASSES));
+        let (first, second) = (two - one, three - two);
+        assert!(first > 0, "SysTick did not advance");
         assert!(
-            counts > 0,
-            "SysTick did not advance: is QEMU run with -icount?"
+            first.abs_diff(second) <= 1,
+            "SysTick is not counting instructions ({first} then {second} counts for the same \
+             loop): run QEMU with -icount shift=0"
         );
-        self.ratio = (instructions, counts);
+        let instructions = KNOWN_LOOP_INSTRUCTIONS * u64::from(CALIBRATION_PASSES);
+        self.ratio = (instructions, first);
         self.ratio
     }
 

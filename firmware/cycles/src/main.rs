@@ -70,10 +70,14 @@ fn main() -> ! {
         );
     }
 
+    // The variant's cost means something only if it computes the same.
+    assert!(
+        whatif::matches_poly7(),
+        "the i32 fold differs from poly7-minimax"
+    );
     let variant = sines::cost_of(&mut counter, whatif::poly7_i32_fold, empty);
     hprintln!(
-        "| poly7-minimax, fold in i32 (not in the firmware; same bits: {}) | {} | {} |",
-        whatif::matches_poly7(),
+        "| poly7-minimax, fold in i32 (not in the firmware; same bits) | {} | {} |",
         Tenths(variant.sines),
         Tenths(variant.with_loop)
     );
@@ -86,6 +90,9 @@ fn main() -> ! {
     hprintln!("|---|---:|---:|---:|---|");
     for scene in ticks::Scene::ALL {
         let t = ticks::cost(&mut counter, scene);
+        // A device that faulted or stopped would tick cheaper: its count
+        // would not be the scene's.
+        assert_eq!(t.state, scene.expected_state(), "{}", scene.name());
         hprintln!(
             "| {} | {} | {} | {} | {:?} |",
             scene.name(),

@@ -47,6 +47,14 @@ impl Scene {
         }
     }
 
+    /// The state the device must be in after the run.
+    pub const fn expected_state(self) -> State {
+        match self {
+            Scene::Idle => State::Idle,
+            Scene::SinesAndSquare | Scene::ThreeSines => State::Holding,
+        }
+    }
+
     fn waveforms(self) -> Option<[Waveform; 3]> {
         match self {
             Scene::Idle => None,
