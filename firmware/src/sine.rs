@@ -144,18 +144,27 @@ fn table1024(phase: u32) -> f32 {
 /// Folds a phase into a quarter wave, exactly, in integer arithmetic:
 /// returns `x` in turns with `|x| <= 1/4` and `sin(2 pi x)` equal to the
 /// sine of the phase.
+///
+/// The arithmetic is in `i32`, not `i64`, because the Cortex-M4F's FPU
+/// converts only 32-bit integers to `f32` (one `VCVT`): an `i64 as f32` is
+/// a call into the soft-float library (`__aeabi_l2f`), which was most of
+/// the cost of the polynomial methods on that core. The folded value is
+/// within a quarter turn (`|p| <= 2^30`), so it always fits, and an integer
+/// converts to the same `f32` whatever its width: the result is bit for bit
+/// that of the `i64` formula (the tests check it).
 #[inline]
 fn fold_quarter(phase: u32) -> f32 {
-    const QUARTER: i64 = 1 << 30;
-    const HALF: i64 = 1 << 31;
+    const QUARTER: i32 = 1 << 30;
     // The phase as a signed turn in [-1/2, 1/2).
-    let p = phase as i32 as i64;
-    let p = if p > QUARTER {
-        HALF - p
-    } else if p < -QUARTER {
-        -HALF - p
-    } else {
+    let p = phase as i32;
+    // Beyond a quarter turn either way, sin(x) = sin(1/2 - x) for x > 0 and
+    // sin(-1/2 - x) for x < 0. Both are `i32::MIN - p` modulo 2^32 (half a
+    // turn is `i32::MIN` in 32 bits), and the true value is within a quarter
+    // turn, so the wrapping subtraction gives it exactly.
+    let p = if (-QUARTER..=QUARTER).contains(&p) {
         p
+    } else {
+        i32::MIN.wrapping_sub(p)
     };
     p as f32 * (1.0 / 4_294_967_296.0)
 }
@@ -257,6 +266,75 @@ mod tests {
         // show where the budget bites, not for use.
         assert!(worst(Method::Table256) > ERROR_BUDGET as f64);
         assert!(worst(Method::Poly5) > ERROR_BUDGET as f64);
+    }
+
+    /// The fold as it was first written, in `i64`: the reference the `i32`
+    /// fold must match bit for bit.
+    fn fold_quarter_i64(phase: u32) -> f32 {
+        const QUARTER: i64 = 1 << 30;
+        const HALF: i64 = 1 << 31;
+        let p = phase as i32 as i64;
+        let p = if p > QUARTER {
+            HALF - p
+        } else if p < -QUARTER {
+            -HALF - p
+        } else {
+            p
+        };
+        p as f32 * (1.0 / 4_294_967_296.0)
+    }
+
+    fn assert_fold_matches(phase: u32) {
+        assert_eq!(
+            fold_quarter(phase).to_bits(),
+            fold_quarter_i64(phase).to_bits(),
+            "phase {phase:#010x}"
+        );
+    }
+
+    #[test]
+    fn i32_fold_matches_i64_fold_at_the_edges() {
+        // Both sides of every eighth of a turn: the quarter points are where
+        // the fold changes branch, the others where it does not.
+        for k in 0..8u32 {
+            let edge = k << 29;
+            for d in 0..=4u32 {
+                assert_fold_matches(edge.wrapping_add(d));
+                assert_fold_matches(edge.wrapping_sub(d));
+            }
+        }
+        for p in [
+            0,
+            1,
+            i32::MAX as u32,
+            i32::MIN as u32,
+            u32::MAX - 1,
+            u32::MAX,
+        ] {
+            assert_fold_matches(p);
+        }
+    }
+
+    #[test]
+    fn i32_fold_matches_i64_fold_over_the_turn() {
+        // 2^20 phases with an odd stride, so every low bit pattern occurs and
+        // f32's rounding of the folded value is exercised at all scales.
+        let stride = 4093u32;
+        let mut p = 7u32;
+        for _ in 0..1u32 << 20 {
+            assert_fold_matches(p);
+            p = p.wrapping_add(stride);
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn i32_fold_matches_i64_fold_anywhere(phase: u32) {
+            proptest::prop_assert_eq!(
+                fold_quarter(phase).to_bits(),
+                fold_quarter_i64(phase).to_bits()
+            );
+        }
     }
 
     #[test]
