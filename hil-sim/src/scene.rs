@@ -305,9 +305,15 @@ pub struct Scene {
     /// `{ method = "sdirk2", max_dt = .. }`; default the stiff-stable SDIRK2).
     #[serde(default)]
     pub integrator: Integrator,
-    /// World time step, s.
+    /// World time step, s (of the fixed-step world; unused with
+    /// `adaptive`).
     #[serde(default = "defaults::dt_s")]
     pub dt_s: f64,
+    /// Step the world under error control instead of at `dt_s`
+    /// ([`crate::robot::world::adaptive`]): `adaptive = { tol = 1e-4 }`.
+    /// Covers modules on the ground at dynamic fidelity.
+    #[serde(default)]
+    pub adaptive: Option<AdaptiveSpec>,
     /// The modules (at most two).
     #[serde(default)]
     pub robot: Vec<RobotSpec>,
@@ -326,6 +332,18 @@ pub struct Scene {
     /// Pushed cylinder (model `cylinder`).
     #[serde(default)]
     pub cylinder: CylinderSpec,
+}
+
+/// Error control of the adaptive world stepping.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptiveSpec {
+    /// Allowed local error per step, relative to each state's scale (see
+    /// [`crate::robot::world::adaptive::Tolerance::tol`]).
+    pub tol: f64,
+    /// Longest step, s (default 0.01: the sample period).
+    #[serde(default = "defaults::max_step_s")]
+    pub max_step_s: f64,
 }
 
 /// Why a scene could not be read or built.
@@ -380,6 +398,7 @@ impl Scene {
             fidelity: Fidelity::default(),
             integrator: Integrator::default(),
             dt_s: defaults::dt_s(),
+            adaptive: None,
             robot: Vec::new(),
             friction: FrictionSpec::default(),
             rotation: RotationSpec::default(),
@@ -405,6 +424,26 @@ impl Scene {
         };
         if !(self.dt_s.is_finite() && self.dt_s > 0.0) {
             return bad(format!("dt_s must be positive, got {}", self.dt_s));
+        }
+        if let Some(a) = self.adaptive {
+            if !(a.tol.is_finite() && a.tol > 0.0 && a.tol < 1.0) {
+                return bad(format!("adaptive.tol must be in (0, 1), got {}", a.tol));
+            }
+            let max = crate::robot::world::MAX_STEP_S;
+            if !(a.max_step_s.is_finite() && a.max_step_s > 0.0 && a.max_step_s <= max) {
+                return bad(format!(
+                    "adaptive.max_step_s must be in (0, {max}] s, got {}",
+                    a.max_step_s
+                ));
+            }
+            if self.fidelity != Fidelity::Dynamic {
+                return bad("adaptive stepping needs fidelity `dynamic`".into());
+            }
+            for m in [Model::Water, Model::Wall, Model::Cylinder] {
+                if self.has(m) {
+                    return bad(format!("adaptive stepping does not model `{m:?}`"));
+                }
+            }
         }
         let needs_robot = [Model::Friction, Model::Water, Model::Wall, Model::Cylinder];
         if !self.has(Model::Robot) {
@@ -497,6 +536,11 @@ mod defaults {
     pub fn dt_s() -> f64 {
         1.0e-4
     }
+
+    /// The longest adaptive step: one sample period.
+    pub fn max_step_s() -> f64 {
+        1.0e-2
+    }
 }
 
 #[cfg(test)]
@@ -538,6 +582,43 @@ mod tests {
         assert!(matches!(
             Scene::from_toml(three),
             Err(SceneError::Invalid { .. })
+        ));
+    }
+
+    #[test]
+    fn adaptive_stepping_is_checked_and_names_what_is_wrong() {
+        let base = "name = \"a\"\nmodels = [\"robot\", \"friction\"]\n";
+        let with = |extra: &str| Scene::from_toml(&format!("{base}{extra}\n[[robot]]\n"));
+        let s = with("adaptive = { tol = 1e-4 }").unwrap();
+        assert_eq!(
+            s.adaptive,
+            Some(AdaptiveSpec {
+                tol: 1e-4,
+                max_step_s: 1e-2
+            })
+        );
+        for (extra, says) in [
+            ("adaptive = { tol = 0.0 }", "adaptive.tol"),
+            ("adaptive = { tol = nan }", "adaptive.tol"),
+            (
+                "adaptive = { tol = 1e-4, max_step_s = 2.0 }",
+                "adaptive.max_step_s",
+            ),
+            (
+                "adaptive = { tol = 1e-4 }\nfidelity = \"quasi-static\"",
+                "fidelity `dynamic`",
+            ),
+        ] {
+            let e = with(extra).unwrap_err().to_string();
+            assert!(e.contains(says), "{extra}: {e}");
+        }
+        let water =
+            "name = \"w\"\nmodels = [\"robot\", \"water\"]\nadaptive = { tol = 1e-4 }\n[[robot]]\n";
+        let e = Scene::from_toml(water).unwrap_err().to_string();
+        assert!(e.contains("does not model `Water`"), "{e}");
+        assert!(matches!(
+            with("adaptive = { tol = 1e-4, step = 1 }"),
+            Err(SceneError::Parse(_))
         ));
     }
 

@@ -10,6 +10,7 @@ use helmsman_firmware::{CoilParams, Config, Device, Identity};
 use helmsman_protocol::{Info, State, MAX_FRAME_LEN};
 
 use crate::coil::{self, AxisPlant};
+use crate::robot::world::adaptive::Stepper;
 use crate::robot::world::{Sample, World};
 use crate::scene::{self, Scene};
 
@@ -92,6 +93,10 @@ pub struct Simulator {
     /// The coil currents after every tick, while [`Simulator::log_currents`]
     /// asks for them (the benchmark replays worlds under them).
     current_log: Option<Vec<[f64; 3]>>,
+    /// With adaptive stepping: the currents of the ticks the world has not
+    /// been advanced over yet, and the stepper's memory of its step sizes.
+    pending: Vec<[f64; 3]>,
+    stepper: Stepper,
 }
 
 impl Simulator {
@@ -121,6 +126,8 @@ impl Simulator {
             heartbeat_seq: 0x8000,
             world_error: None,
             current_log: None,
+            pending: Vec::new(),
+            stepper: Stepper::default(),
         })
     }
 
@@ -145,7 +152,16 @@ impl Simulator {
         self.world_error.as_deref()
     }
 
-    /// The robot world, if the scene has one.
+    /// Steps the adaptive world has taken and refused (zero with fixed
+    /// steps).
+    pub fn adaptive_steps(&self) -> crate::robot::world::adaptive::Stats {
+        self.stepper.total()
+    }
+
+    /// The robot world, if the scene has one: as of the last tick after
+    /// [`Simulator::advance`], [`Simulator::drive`] or
+    /// [`Simulator::run_until_idle`] return (with adaptive stepping the world
+    /// is advanced over batches of ticks, at least once per recorded sample).
     pub fn world(&self) -> Option<&World> {
         self.world.as_ref()
     }
@@ -181,6 +197,7 @@ impl Simulator {
         for _ in 0..ticks {
             self.step();
         }
+        self.sync_world();
     }
 
     /// Advances `ticks` control ticks as a quiet host would keep the link:
@@ -188,6 +205,12 @@ impl Simulator {
     /// every frame the device sends read and dropped. Offline runs use this
     /// so that the device's link watchdog sees a live host.
     pub fn drive(&mut self, ticks: u64) {
+        self.drive_ticks(ticks);
+        self.sync_world();
+    }
+
+    /// [`Simulator::drive`] without bringing the world up to date.
+    fn drive_ticks(&mut self, ticks: u64) {
         use helmsman_protocol::{frame, HostMessage};
         let every = ((HEARTBEAT_PERIOD_S * f64::from(self.tick_hz())) as u64).max(1);
         let mut wire = [0u8; MAX_FRAME_LEN];
@@ -208,20 +231,44 @@ impl Simulator {
     /// faulted (a program has ended and ramped down), or `max_ticks` have
     /// passed; returns whether it settled.
     pub fn run_until_idle(&mut self, max_ticks: u64) -> bool {
+        let mut settled = false;
         for _ in 0..max_ticks {
-            self.drive(1);
+            self.drive_ticks(1);
             if matches!(self.device.state(), State::Idle | State::Faulted) {
-                return true;
+                settled = true;
+                break;
             }
         }
-        false
+        self.sync_world();
+        settled
+    }
+
+    /// Advances an adaptively stepped world over the ticks it has not seen,
+    /// under their currents, each held over its tick as the fixed-step world
+    /// holds them.
+    fn sync_world(&mut self) {
+        let (Some(world), n) = (self.world.as_mut(), self.pending.len()) else {
+            return;
+        };
+        let Some(tol) = world.adaptive.filter(|_| n > 0) else {
+            return;
+        };
+        let (t0, dt) = (world.time, self.dt_s);
+        let pending = &self.pending;
+        let currents =
+            |t: f64| pending[(((t - t0) / dt + 1e-6).floor().max(0.0) as usize).min(n - 1)];
+        let (rig, model) = (&self.rig, self.field_model);
+        let per_amp = |p: [f64; 3]| rig.per_amp(p, model);
+        let end = t0 + n as f64 * dt;
+        if let Err(e) = self.stepper.advance(world, end, &currents, &per_amp, &tol) {
+            self.world = None;
+            self.world_error = Some(e.to_string());
+        }
+        self.pending.clear();
     }
 
     fn step(&mut self) {
-        let measured = self
-            .plants
-            .each_ref()
-            .map(|p| flush_subnormal(p.current() as f32));
+        let measured = self.plants.each_ref().map(|p| sensed(p.current() as f32));
         let out = self.device.tick(self.tick, measured);
         for (plant, v) in self.plants.iter_mut().zip(out.voltage_v) {
             plant.step(f64::from(v), self.dt_s);
@@ -230,7 +277,10 @@ impl Simulator {
         if let Some(log) = self.current_log.as_mut() {
             log.push(currents);
         }
-        if let Some(world) = self.world.as_mut() {
+        if self.world.as_ref().is_some_and(|w| w.adaptive.is_some()) {
+            // Applied in batches by `sync_world`.
+            self.pending.push(currents);
+        } else if let Some(world) = self.world.as_mut() {
             let (rig, model) = (&self.rig, self.field_model);
             if let Err(e) = world.step(self.dt_s, &|p| rig.field_t(currents, p, model)) {
                 // The robot model gave up; the device and the coils go on,
@@ -241,6 +291,7 @@ impl Simulator {
         }
         self.tick += 1;
         if self.tick % self.sample_every == 0 {
+            self.sync_world();
             let b = self
                 .rig
                 .field_t(currents, [0.0; 3], coil::FieldModel::Uniform);
@@ -261,14 +312,17 @@ impl Simulator {
     }
 }
 
-/// `x`, or zero where it is subnormal. A decaying coil current passes
-/// through the subnormal range for a long time on its way to zero; a
-/// microcontroller's FPU takes those at full speed, but a desktop CPU takes
-/// a microcode assist for every operation on them, which made the current
-/// loop the simulator's costliest part. Below 1.2e-38 A nothing physical is
-/// lost.
-fn flush_subnormal(x: f32) -> f32 {
-    if x.is_subnormal() {
+/// Smallest current the simulated current sensor resolves (A): it reads
+/// zero below this. A real sensor's resolution is micro- to milliamperes;
+/// without a floor, a current decaying to zero would pass through the
+/// subnormal range of `f32` (and its square, in the thermal model, sooner),
+/// which a desktop CPU computes with a microcode assist per operation: that
+/// made the firmware core the simulator's costliest part.
+pub const SENSOR_FLOOR_A: f32 = 1e-9;
+
+/// What the simulated current sensor reads for a current `x` (A).
+fn sensed(x: f32) -> f32 {
+    if x.abs() < SENSOR_FLOOR_A {
         0.0
     } else {
         x

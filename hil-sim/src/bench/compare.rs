@@ -101,8 +101,10 @@ pub struct Row {
     pub integrator: &'static str,
     /// Field model.
     pub field_model: &'static str,
-    /// World step (s).
+    /// World step (s); with adaptive stepping, the mean step taken.
     pub dt_s: f64,
+    /// Tolerance of adaptive stepping, if used.
+    pub tol: Option<f64>,
     /// What was stepped: `world` (the world under recorded currents) or
     /// `simulator` (firmware core, coil plant and world per control tick).
     pub path: &'static str,
@@ -149,7 +151,12 @@ impl Row {
             fidelity: fid.level_name(),
             integrator: fid.integrator_name(),
             field_model: fid.field_name(),
-            dt_s: fid.dt_s,
+            dt_s: if fid.adaptive.is_some() {
+                run.sim_s / run.steps.max(1) as f64
+            } else {
+                fid.dt_s
+            },
+            tol: fid.adaptive,
             path: "world",
             sim_s: run.sim_s,
             wall_s: run.wall_s,
@@ -175,6 +182,7 @@ impl Row {
             integrator: fid.integrator_name(),
             field_model: fid.field_name(),
             dt_s: fid.dt_s,
+            tol: fid.adaptive,
             path: "world",
             sim_s: 0.0,
             wall_s: 0.0,
@@ -190,6 +198,15 @@ impl Row {
             pareto: false,
             error: Some(error),
         }
+    }
+
+    /// The integrator as the tables name it, with the tolerance of adaptive
+    /// stepping.
+    pub fn integrator_label(&self) -> String {
+        self.tol.map_or_else(
+            || self.integrator.to_string(),
+            |tol| format!("{} tol {tol:.0e}", self.integrator),
+        )
     }
 
     /// The row's error by `metric` (infinite for a failed or wrong run).
@@ -251,6 +268,7 @@ mod tests {
             integrator: crate::integrate::Integrator::Rk4,
             dt_s: 1e-3,
             field_model: crate::scene::FieldModel::Uniform,
+            adaptive: None,
         };
         let mut r = Row::failed("crawl", &fid, String::new());
         r.error = None;

@@ -9,6 +9,7 @@ use crate::coil::{self, Rig};
 use crate::integrate::Integrator;
 use crate::robot::unit::dynamics::{acceleration, mechanical_energy};
 use crate::robot::unit::{Snap, UnitState};
+use crate::robot::world::adaptive::{Stepper, Tolerance};
 use crate::robot::world::{Pose, Sample, StepError, World};
 use crate::scene::{self, Scene};
 
@@ -25,6 +26,9 @@ pub struct Fidelity {
     pub dt_s: f64,
     /// Field model at the robot.
     pub field_model: scene::FieldModel,
+    /// Error-controlled stepping at this tolerance instead of `integrator`
+    /// at `dt_s` (see [`crate::robot::world::adaptive`]).
+    pub adaptive: Option<f64>,
 }
 
 impl Fidelity {
@@ -35,6 +39,7 @@ impl Fidelity {
             integrator: scene.integrator,
             dt_s: scene.dt_s,
             field_model: scene.field_model,
+            adaptive: scene.adaptive.map(|a| a.tol),
         }
     }
 
@@ -45,6 +50,12 @@ impl Fidelity {
         s.integrator = self.integrator;
         s.dt_s = self.dt_s;
         s.field_model = self.field_model;
+        s.adaptive = self.adaptive.map(|tol| scene::AdaptiveSpec {
+            tol,
+            max_step_s: scene
+                .adaptive
+                .map_or(Tolerance::default().max_step_s, |a| a.max_step_s),
+        });
         s
     }
 
@@ -60,6 +71,7 @@ impl Fidelity {
     pub fn integrator_name(&self) -> &'static str {
         use crate::integrate::Method as _;
         match self.fidelity {
+            scene::Fidelity::Dynamic if self.adaptive.is_some() => "ros23",
             scene::Fidelity::Dynamic => self.integrator.name(),
             scene::Fidelity::QuasiStatic => "-",
         }
@@ -107,6 +119,9 @@ fn currents_at(log: &CoilLog, i: u64, dt: f64) -> [f64; 3] {
 /// the log's first tick to its last.
 pub fn replay(scene: &Scene, log: &CoilLog, fidelity: &Fidelity) -> Result<Outcome, StepError> {
     let scene = fidelity.apply(scene);
+    if scene.adaptive.is_some() {
+        return replay_adaptive(&scene, log);
+    }
     let mut world = World::from_scene(&scene).map_err(|_| StepError::InvalidStep(scene.dt_s))?;
     let rig = Rig::default();
     let model = match fidelity.field_model {
@@ -151,6 +166,44 @@ pub fn replay(scene: &Scene, log: &CoilLog, fidelity: &Fidelity) -> Result<Outco
         wall_s: took.wall_s,
         cpu_s: took.cpu_s,
         steps,
+    })
+}
+
+/// Steps `scene`, which asks for adaptive stepping, with the
+/// error-controlled stepper under the field of `log`'s currents, each held
+/// over its control tick as in [`replay`], from the log's first tick to its
+/// last, in one call.
+fn replay_adaptive(scene: &Scene, log: &CoilLog) -> Result<Outcome, StepError> {
+    let mut world = World::from_scene(scene).map_err(|_| StepError::InvalidStep(scene.dt_s))?;
+    let tol = world.adaptive.ok_or(StepError::Unsupported(
+        "the scene does not ask for adaptive stepping",
+    ))?;
+    let rig = Rig::default();
+    let model = match scene.field_model {
+        scene::FieldModel::Uniform => coil::FieldModel::Uniform,
+        scene::FieldModel::Exact => coil::FieldModel::Exact,
+    };
+    let tick_s = log.tick_s();
+    let last = log.currents.len() - 1;
+    let currents = |t: f64| log.currents[((t / tick_s + 1e-6).floor().max(0.0) as usize).min(last)];
+    let per_amp = |p: [f64; 3]| rig.per_amp(p, model);
+    let started = Stopwatch::start();
+    let stats =
+        Stepper::default().advance(&mut world, log.duration_s(), &currents, &per_amp, &tol)?;
+    let took = started.elapsed();
+    let mut snaps = Vec::new();
+    for (m, module) in world.modules.iter().enumerate() {
+        snaps.extend(module.snaps.iter().map(|&(t, s)| (m, t, s)));
+    }
+    snaps.sort_by(|a, b| a.1.total_cmp(&b.1));
+    Ok(Outcome {
+        end: world.sample(),
+        snaps,
+        energy_drift: None,
+        sim_s: log.duration_s(),
+        wall_s: took.wall_s,
+        cpu_s: took.cpu_s,
+        steps: stats.accepted,
     })
 }
 

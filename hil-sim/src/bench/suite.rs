@@ -49,6 +49,8 @@ pub struct Plan {
     pub order_dts: Vec<f64>,
     /// Reference step of the order measurement (s).
     pub order_reference_dt: f64,
+    /// Tolerances of the adaptive stepping rows (scenes it covers).
+    pub tolerances: Vec<f64>,
 }
 
 impl Plan {
@@ -60,6 +62,7 @@ impl Plan {
             reference_divisor: 8,
             order_dts: vec![1.6e-3, 8e-4, 4e-4, 2e-4],
             order_reference_dt: 1e-5,
+            tolerances: vec![1e-3, 1e-4, 1e-5, 1e-6],
         }
     }
 
@@ -72,6 +75,7 @@ impl Plan {
             reference_divisor: 2,
             order_dts: vec![1.6e-3, 8e-4, 4e-4],
             order_reference_dt: 5e-5,
+            tolerances: vec![1e-4],
         }
     }
 }
@@ -222,7 +226,9 @@ pub fn simulator_run(
     let world = sim
         .world()
         .ok_or_else(|| anyhow::anyhow!("scene {} has no world", scene.name))?;
-    Ok(outcome_of(world, log.duration_s(), took))
+    let mut outcome = outcome_of(world, log.duration_s(), took);
+    outcome.steps = sim.adaptive_steps().accepted;
+    Ok(outcome)
 }
 
 fn outcome_of(world: &World, sim_s: f64, took: Elapsed) -> Outcome {
@@ -250,13 +256,63 @@ fn reference_fidelity(dt: f64, integrator: Integrator) -> Fidelity {
         integrator,
         dt_s: dt,
         field_model: scene::FieldModel::Exact,
+        adaptive: None,
     }
+}
+
+/// Whether adaptive stepping covers the models of `scene`.
+fn adaptive_covers(scene: &Scene) -> bool {
+    ![
+        scene::Model::Water,
+        scene::Model::Wall,
+        scene::Model::Cylinder,
+    ]
+    .iter()
+    .any(|m| scene.has(*m))
+}
+
+/// CPU time a row's runs add up to before its timing is taken as settled
+/// (s), and the most runs of one row.
+const TIMING_BUDGET_S: f64 = 0.3;
+const TIMING_RUNS: usize = 5;
+
+/// Runs `run` once, then again while the runs have taken less than
+/// [`TIMING_BUDGET_S`] of CPU (at most [`TIMING_RUNS`] in all), and keeps the
+/// fastest. The runs are deterministic, so only the timing differs between
+/// them; the fastest is the one least disturbed by the rest of the machine.
+fn best_of<E>(mut run: impl FnMut() -> Result<Outcome, E>) -> Result<Outcome, E> {
+    let mut best = run()?;
+    let mut spent = best.cpu_s;
+    for _ in 1..TIMING_RUNS {
+        if spent >= TIMING_BUDGET_S {
+            break;
+        }
+        let again = run()?;
+        spent += again.cpu_s;
+        if again.cpu_s < best.cpu_s {
+            best.cpu_s = again.cpu_s;
+            best.wall_s = again.wall_s;
+        }
+    }
+    Ok(best)
 }
 
 /// Runs one scene.
 pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
     let (scene, segments) = scene_and_program(name)?;
-    let log = record(&segments)?;
+    let mut log = record(&segments)?;
+    // As for the rows (see `best_of`): the fastest of a few recordings.
+    let mut spent = log.cpu_s;
+    for _ in 1..TIMING_RUNS {
+        if spent >= TIMING_BUDGET_S {
+            break;
+        }
+        let again = record(&segments)?;
+        spent += again.cpu_s;
+        if again.cpu_s < log.cpu_s {
+            (log.cpu_s, log.wall_s) = (again.cpu_s, again.wall_s);
+        }
+    }
     let firmware = Firmware {
         tick_hz: log.tick_hz,
         sim_s: log.duration_s(),
@@ -309,6 +365,7 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
                     integrator,
                     dt_s,
                     field_model,
+                    adaptive: None,
                 });
             }
             if !scene.has(scene::Model::Cylinder) {
@@ -317,6 +374,19 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
                     integrator: Integrator::default(),
                     dt_s,
                     field_model,
+                    adaptive: None,
+                });
+            }
+        }
+        // Error-controlled stepping, where the scene's models allow it.
+        if adaptive_covers(&scene) {
+            for &tol in &plan.tolerances {
+                fids.push(Fidelity {
+                    fidelity: scene::Fidelity::Dynamic,
+                    integrator: Integrator::default(),
+                    dt_s: scene.dt_s,
+                    field_model,
+                    adaptive: Some(tol),
                 });
             }
         }
@@ -326,7 +396,7 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
     }
     let mut rows = Vec::new();
     for fid in &fids {
-        let mut row = match replay(&scene, &log, fid) {
+        let mut row = match best_of(|| replay(&scene, &log, fid)) {
             Ok(run) => Row::of(name, fid, &run, &errors(&run, &reference), firmware_s_per_s),
             Err(e) => Row::failed(name, fid, e.to_string()),
         };
@@ -343,7 +413,7 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
         .map(|r| {
             (
                 r.fidelity.to_string(),
-                r.integrator.to_string(),
+                r.integrator_label(),
                 r.field_model.to_string(),
                 r.dt_s,
             )
@@ -370,7 +440,7 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
     }
 
     // The shipped path: firmware, plant and world per control tick.
-    let sim = simulator_run(&scene, &segments, &log)?;
+    let sim = best_of(|| simulator_run(&scene, &segments, &log))?;
     let mut sim_row = Row::of(name, &own, &sim, &errors(&sim, &reference), 0.0);
     sim_row.path = "simulator";
     sim_row.rtf_with_firmware = sim_row.rtf;
@@ -424,7 +494,7 @@ fn target(s: &SceneReport) -> Target {
             .map(|r| {
                 (
                     r.fidelity.to_string(),
-                    r.integrator.to_string(),
+                    r.integrator_label(),
                     r.field_model.to_string(),
                     r.dt_s,
                     r.rtf,
@@ -466,5 +536,39 @@ mod tests {
         assert_eq!(sim.snaps.len(), 1);
         let e = errors(&world, &sim);
         assert_eq!((e.pos_err_mm, e.switch_time_err_s), (0.0, Some(0.0)));
+    }
+
+    #[test]
+    fn the_simulator_steps_an_adaptive_world_as_the_replay_does() {
+        // The simulator advances the world in batches of a sample period,
+        // the replay in one call: their steps differ at the batch ends, so
+        // the two agree to the tolerance's order, not bit for bit.
+        let scene = crate::scenes::load("l-path").unwrap();
+        assert!(scene.adaptive.is_some());
+        let axes = [
+            Waveform::ZERO,
+            Waveform::square(10.0, 2.0, 0.0),
+            Waveform::square(10.0, 2.0, 180.0),
+        ];
+        let segments = [Segment {
+            duration_us: 2_000_000,
+            repeat: 1,
+            axes,
+        }];
+        let log = record(&segments).unwrap();
+        let sim = simulator_run(&scene, &segments, &log).unwrap();
+        let world = replay(&scene, &log, &Fidelity::of(&scene)).unwrap();
+        let moved = {
+            let m = &sim.end.modules[0];
+            (m.x_m - 0.02).hypot(m.y_m - 0.02)
+        };
+        let e = errors(&world, &sim);
+        assert!(moved > 1e-3, "the gait crawls: {moved} m");
+        assert!(e.pos_err_mm < 0.01, "{e:?} after {moved} m");
+        assert!(
+            sim.steps > 0 && sim.steps < log.currents.len() as u64 / 4,
+            "{}",
+            sim.steps
+        );
     }
 }

@@ -95,7 +95,7 @@ pub fn markdown(report: &Report) -> String {
                 "| {} | {} | {} | {} | {:.1e} | {:.0} | {:.0} | {} | {} | {} | {} | {} |\n",
                 r.path,
                 r.fidelity,
-                r.integrator,
+                r.integrator_label(),
                 r.field_model,
                 r.dt_s,
                 r.rtf,

@@ -180,6 +180,18 @@ impl Rig {
         )
     }
 
+    /// The field per ampere of each axis at `point_m` (T/A, global frame):
+    /// the field is linear in the currents, so `field_t` is
+    /// `Σ_a I_a per_amp[a]`.
+    pub fn per_amp(&self, point_m: [f64; 3], model: FieldModel) -> [[f64; 3]; 3] {
+        let unit = |a: usize| {
+            let mut i = [0.0; 3];
+            i[a] = 1.0;
+            self.field_t(i, point_m, model)
+        };
+        [unit(0), unit(1), unit(2)]
+    }
+
     /// Worst relative deviation `|B(p) - B(c)| / |B(c)|` of one axis' exact
     /// field from its value at the rig centre `c`, over a grid of
     /// `samples`³ points filling the box of full extents `box_m` centred on

@@ -162,7 +162,7 @@ pub fn row_velocities(
     // Solving for the centre keeps the residual drag symmetric between the
     // rows, so equal loads give exactly zero centre motion.
     let half = 0.5 * ext_rate;
-    let mut contacts = vec![
+    let rows = [
         Contact {
             capacity: friction.mu * load.front,
             a: 1.0,
@@ -174,12 +174,18 @@ pub fn row_velocities(
             b: -half,
         },
     ];
-    contacts.extend(extra.iter().map(|&capacity| Contact {
-        capacity,
-        a: 1.0,
-        b: 0.0,
-    }));
-    let centre = balance(friction, &contacts, force_y);
+    // The rows alone (the common case, called at every step) need no heap.
+    let centre = if extra.is_empty() {
+        balance(friction, &rows, force_y)
+    } else {
+        let mut contacts = rows.to_vec();
+        contacts.extend(extra.iter().map(|&capacity| Contact {
+            capacity,
+            a: 1.0,
+            b: 0.0,
+        }));
+        balance(friction, &contacts, force_y)
+    };
     (centre + half, centre - half)
 }
 

@@ -19,6 +19,7 @@
 //! the in-plane torque `m_net × B`. docs/robot-model.md states every
 //! modelling choice.
 
+pub mod adaptive;
 pub mod feet;
 pub mod pose;
 pub mod push;
@@ -83,6 +84,17 @@ pub enum StepError {
     /// The state became non-finite.
     #[error("module {0}: state is not finite")]
     NonFinite(usize),
+    /// The world holds a model the chosen stepping does not cover.
+    #[error("{0}")]
+    Unsupported(&'static str),
+    /// The error control shrank the step below its floor.
+    #[error("module {module}: the adaptive step fell below its floor at t = {t} s")]
+    StepUnderflow {
+        /// Index of the module.
+        module: usize,
+        /// Where (s).
+        t: f64,
+    },
 }
 
 /// One kirigami module in the world.
@@ -247,6 +259,9 @@ pub struct World {
     /// Global field at the centre of the workspace during the last step (T),
     /// recorded for scenes without a robot.
     pub field_centre: [f64; 3],
+    /// Error control when the scene asks for adaptive stepping
+    /// ([`adaptive`]); `None` steps at [`World::dt`].
+    pub adaptive: Option<adaptive::Tolerance>,
     /// The module-0 frame the cylinder is measured in: its initial pose.
     push_frame: Pose,
 }
@@ -332,6 +347,10 @@ impl World {
             wall,
             cylinder,
             field_centre: [0.0; 3],
+            adaptive: scene.adaptive.map(|a| adaptive::Tolerance {
+                tol: a.tol,
+                max_step_s: a.max_step_s,
+            }),
             push_frame,
         })
     }

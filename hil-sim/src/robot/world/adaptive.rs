@@ -1,0 +1,517 @@
+//! Error-controlled stepping of a crawling world over long intervals.
+//!
+//! The fixed-step world ([`World::step`]) advances the tilt angle with an
+//! integrator and then moves the body once per step from the step's
+//! extension change and end-of-step load: a first-order update that needs a
+//! short step everywhere, even while nothing moves. Here the tilt angle, the
+//! planar position and the heading of a module are one ODE,
+//! `y = [θa, ω, x, y, ψ]`, advanced by a linearly implicit Rosenbrock pair
+//! (Shampine and Reichelt's ode23s: second order, L-stable, with a
+//! third-order error estimate) whose step follows its own error estimate:
+//! short through a snap or a field edge, long while the field is steady.
+//!
+//! What it covers: modules on the ground, with or without friction, at
+//! dynamic fidelity; no water, wall or cylinder (those scenes keep the
+//! fixed-step world). The coils' field is linear in their currents, so the
+//! caller gives the currents as a function of time and the field per ampere
+//! of each axis as a function of position; the latter is held over a step,
+//! and taken again once the body has moved more than the position
+//! tolerance (the body moves micrometres in a step).
+//! The stiff tilt block of the Jacobian and the heading's own derivative
+//! are analytic; the weak couplings between blocks are left out, as a
+//! W-method allows.
+
+use crate::robot::unit::dynamics::{acceleration, acceleration_jacobian};
+use crate::robot::unit::UnitState;
+use crate::scene::Fidelity;
+
+use super::feet::{self, Friction};
+use super::{Module, Pose, StepError, World};
+
+/// The coil currents (A per axis) at a time (s).
+pub type Currents<'a> = &'a dyn Fn(f64) -> [f64; 3];
+
+/// The field per ampere of each axis (T/A, global frame) at a global
+/// position (m).
+pub type PerAmp<'a> = &'a dyn Fn([f64; 3]) -> [[f64; 3]; 3];
+
+/// Settings of the error control.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerance {
+    /// Allowed local error per step, relative to each component's scale:
+    /// 1 rad for θa and ψ, the facet side for the position, and 1 rad times
+    /// the rate at which damping removes ω for ω.
+    pub tol: f64,
+    /// Longest step (s): a field change shorter than this could otherwise
+    /// be stepped over unseen.
+    pub max_step_s: f64,
+}
+
+impl Default for Tolerance {
+    fn default() -> Self {
+        Tolerance {
+            tol: 1e-6,
+            max_step_s: 1e-2,
+        }
+    }
+}
+
+/// Steps taken and refused, over every module.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Accepted steps.
+    pub accepted: u64,
+    /// Steps refused by the error control and retried shorter.
+    pub rejected: u64,
+}
+
+/// Shortest step before the error control gives up (s).
+const MIN_STEP_S: f64 = 1e-12;
+
+/// Why a world cannot be stepped here, if it cannot.
+pub fn unsupported(world: &World) -> Option<&'static str> {
+    if world.fidelity != Fidelity::Dynamic {
+        Some("adaptive stepping needs fidelity `dynamic`")
+    } else if world.water.is_some() {
+        Some("adaptive stepping does not model water")
+    } else if world.wall.is_some() {
+        Some("adaptive stepping does not model a wall")
+    } else if world.cylinder.is_some() {
+        Some("adaptive stepping does not model a cylinder")
+    } else {
+        None
+    }
+}
+
+/// Per-module step sizes carried from one call to the next.
+#[derive(Debug, Clone, Default)]
+pub struct Stepper {
+    next: Vec<f64>,
+    total: Stats,
+}
+
+impl Stepper {
+    /// Steps taken and refused over every call so far.
+    pub fn total(&self) -> Stats {
+        self.total
+    }
+
+    /// Advances `world` to `t_end` (s) under the field of `currents` through
+    /// `per_amp`.
+    pub fn advance(
+        &mut self,
+        world: &mut World,
+        t_end: f64,
+        currents: Currents<'_>,
+        per_amp: PerAmp<'_>,
+        tol: &Tolerance,
+    ) -> Result<Stats, StepError> {
+        if let Some(why) = unsupported(world) {
+            return Err(StepError::Unsupported(why));
+        }
+        if !(tol.tol.is_finite() && tol.tol > 0.0 && tol.max_step_s > 0.0) {
+            return Err(StepError::InvalidStep(tol.max_step_s));
+        }
+        let t0 = world.time;
+        if !(t_end.is_finite() && t_end > t0) {
+            return Err(StepError::InvalidStep(t_end - t0));
+        }
+        self.next
+            .resize(world.modules.len(), 1e-4f64.min(tol.max_step_s));
+        let mut stats = Stats::default();
+        let (friction, drag) = (world.friction, world.rotation_drag);
+        for (i, m) in world.modules.iter_mut().enumerate() {
+            let ode = ModuleOde {
+                m,
+                friction,
+                drag,
+                currents,
+            };
+            let mut y = ode.state();
+            let (mut t, mut h) = (t0, self.next[i]);
+            let mut snaps = Vec::new();
+            let mut tracker = ode.m.tracker;
+            // The field per ampere is taken again once the body has moved
+            // more than the position tolerance from where it was last
+            // taken: the exact map costs more than the rest of a step.
+            let moved = tol.tol * ode.m.unit.params.lx_m;
+            let mut units_at = [y[2], y[3]];
+            let mut units = per_amp([y[2], y[3], 0.0]);
+            while t_end - t > 1e-12 * (t_end - t0) {
+                let h_try = h.min(tol.max_step_s).min(t_end - t);
+                if (y[2] - units_at[0]).hypot(y[3] - units_at[1]) > moved {
+                    units_at = [y[2], y[3]];
+                    units = per_amp([y[2], y[3], 0.0]);
+                }
+                let b = mul(&units, currents(t));
+                if !b.iter().all(|v| v.is_finite()) {
+                    return Err(StepError::NonFiniteField {
+                        at: [y[2], y[3], 0.0],
+                        b,
+                    });
+                }
+                let (y1, err) = ode.ros23(t, &y, h_try, &units);
+                if !y1.iter().all(|v| v.is_finite()) {
+                    if h_try <= MIN_STEP_S {
+                        return Err(StepError::NonFinite(i));
+                    }
+                    h = 0.2 * h_try;
+                    stats.rejected += 1;
+                    continue;
+                }
+                let norm = ode.error_norm(&err, tol.tol);
+                if norm > 1.0 {
+                    if h_try <= MIN_STEP_S {
+                        return Err(StepError::StepUnderflow { module: i, t });
+                    }
+                    h = h_try * (0.9 * norm.powf(-1.0 / 3.0)).max(0.2);
+                    stats.rejected += 1;
+                    continue;
+                }
+                // A snap: its time by linear interpolation of θa in the step.
+                let level = tracker.level();
+                if let Some(snap) = tracker.update(y1[0]) {
+                    let f = ((level - y[0]) / (y1[0] - y[0])).clamp(0.0, 1.0);
+                    snaps.push((t + f * h_try, snap));
+                }
+                y = y1;
+                t += h_try;
+                stats.accepted += 1;
+                let grow = if norm > 0.0 {
+                    0.9 * norm.powf(-1.0 / 3.0)
+                } else {
+                    5.0
+                };
+                // Keep the step the controller wanted, not the one cut
+                // short by the end of the interval.
+                if h_try == h.min(tol.max_step_s) {
+                    h = h_try * grow.clamp(0.2, 5.0);
+                }
+            }
+            self.next[i] = h;
+            let field = mul(&per_amp([y[2], y[3], 0.0]), currents(t_end));
+            if !field.iter().all(|v| v.is_finite()) {
+                return Err(StepError::NonFiniteField {
+                    at: [y[2], y[3], 0.0],
+                    b: field,
+                });
+            }
+            m.tracker = tracker;
+            m.snaps.extend(snaps);
+            m.tilt = UnitState {
+                theta_a: y[0],
+                omega: y[1],
+            };
+            if !m.pinned {
+                m.pose = Pose {
+                    x: y[2],
+                    y: y[3],
+                    psi: y[4],
+                };
+            }
+            m.velocity = [0.0; 2];
+            m.field = field;
+            m.in_water = false;
+        }
+        world.time = t_end;
+        self.total.accepted += stats.accepted;
+        self.total.rejected += stats.rejected;
+        Ok(stats)
+    }
+}
+
+/// Σ_a I_a u_a: the field of currents `i` from fields per ampere `u`.
+fn mul(u: &[[f64; 3]; 3], i: [f64; 3]) -> [f64; 3] {
+    let mut b = [0.0; 3];
+    for (ua, ia) in u.iter().zip(i) {
+        for k in 0..3 {
+            b[k] += ua[k] * ia;
+        }
+    }
+    b
+}
+
+/// One module's ODE in `[θa, ω, x, y, ψ]`.
+struct ModuleOde<'a, 'f> {
+    m: &'a Module,
+    friction: Option<Friction>,
+    drag: f64,
+    currents: Currents<'f>,
+}
+
+impl ModuleOde<'_, '_> {
+    fn state(&self) -> [f64; 5] {
+        let m = self.m;
+        [m.tilt.theta_a, m.tilt.omega, m.pose.x, m.pose.y, m.pose.psi]
+    }
+
+    /// Body-frame field at time `t` for heading `psi`.
+    fn body_field(&self, t: f64, psi: f64, units: &[[f64; 3]; 3]) -> [f64; 3] {
+        let pose = Pose {
+            x: 0.0,
+            y: 0.0,
+            psi,
+        };
+        pose.to_body(mul(units, (self.currents)(t)))
+    }
+
+    /// The Coulomb torque holding the heading (N m) on the ground.
+    fn hold(&self) -> f64 {
+        self.friction.map_or(0.0, |fr| {
+            fr.mu * self.m.weight() * 0.5 * self.m.row_spacing()
+        })
+    }
+
+    /// ψ' (rad/s) for net moment `mn` under body field `b`, and its
+    /// derivative with respect to ψ (the body field turns with −ψ).
+    fn yaw_rate(&self, mn: [f64; 2], b: [f64; 3]) -> (f64, f64) {
+        let tau = mn[0] * b[1] - mn[1] * b[0];
+        let net = tau.abs() - self.hold();
+        if net > 0.0 {
+            let dtau = -mn[0] * b[0] - mn[1] * b[1];
+            (tau.signum() * net / self.drag, dtau / self.drag)
+        } else {
+            (0.0, 0.0)
+        }
+    }
+
+    fn derivative(&self, t: f64, y: &[f64; 5], units: &[[f64; 3]; 3]) -> [f64; 5] {
+        let m = self.m;
+        let b = self.body_field(t, y[4], units);
+        let s = UnitState {
+            theta_a: y[0],
+            omega: y[1],
+        };
+        if !b.iter().chain(y).all(|v| v.is_finite()) {
+            // Refused by the caller's finiteness check; the friction solve
+            // is not given NaN.
+            return [f64::NAN; 5];
+        }
+        let acc = acceleration(&m.unit, s, [b[0], b[1]], 0.0);
+        if m.pinned {
+            return [y[1], acc, 0.0, 0.0, 0.0];
+        }
+        let mn = m.unit.net_moment(y[0]);
+        let (mut vx, mut vy) = (0.0, 0.0);
+        if let Some(fr) = self.friction {
+            let load = feet::support(m.weight(), mn[1] * b[2], m.row_spacing());
+            // d(2 Lx sin θa)/dt.
+            let ext_rate = 2.0 * m.unit.params.lx_m * y[0].cos() * y[1];
+            let (vf, vr) = feet::row_velocities(&fr, load, ext_rate, 0.0, &[]);
+            let g = Pose {
+                x: 0.0,
+                y: 0.0,
+                psi: y[4],
+            }
+            .to_global([0.0, 0.5 * (vf + vr), 0.0]);
+            (vx, vy) = (g[0], g[1]);
+        }
+        [y[1], acc, vx, vy, self.yaw_rate(mn, b).0]
+    }
+
+    /// The blocks of the Jacobian kept: ∂(θa'')/∂(θa, ω) and ∂ψ'/∂ψ.
+    fn jacobian(&self, t: f64, y: &[f64; 5], units: &[[f64; 3]; 3]) -> ([f64; 2], f64) {
+        let b = self.body_field(t, y[4], units);
+        let s = UnitState {
+            theta_a: y[0],
+            omega: y[1],
+        };
+        let tilt = acceleration_jacobian(&self.m.unit, s, [b[0], b[1]]);
+        let dpsi = if self.m.pinned {
+            0.0
+        } else {
+            self.yaw_rate(self.m.unit.net_moment(y[0]), b).1
+        };
+        (tilt, dpsi)
+    }
+
+    /// One ode23s step of `h` from `(t, y)`: the new state and the error
+    /// estimate.
+    fn ros23(&self, t: f64, y: &[f64; 5], h: f64, units: &[[f64; 3]; 3]) -> ([f64; 5], [f64; 5]) {
+        let d = 1.0 / (2.0 + std::f64::consts::SQRT_2);
+        let e32 = 6.0 + std::f64::consts::SQRT_2;
+        let (jt, jpsi) = self.jacobian(t, y, units);
+        let hd = h * d;
+        // W = I − h d J, block diagonal: the tilt block, ψ, and identity for
+        // x and y.
+        let (a, b, c, dd) = (1.0, -hd, -hd * jt[0], 1.0 - hd * jt[1]);
+        let det = a * dd - b * c;
+        let wpsi = 1.0 - hd * jpsi;
+        let solve = |r: [f64; 5]| -> [f64; 5] {
+            [
+                (dd * r[0] - b * r[1]) / det,
+                (a * r[1] - c * r[0]) / det,
+                r[2],
+                r[3],
+                r[4] / wpsi,
+            ]
+        };
+        let f0 = self.derivative(t, y, units);
+        let k1 = solve(f0);
+        let y_half = add(y, &k1, 0.5 * h);
+        let f1 = self.derivative(t + 0.5 * h, &y_half, units);
+        let mut r = [0.0; 5];
+        for i in 0..5 {
+            r[i] = f1[i] - k1[i];
+        }
+        let s = solve(r);
+        let mut k2 = [0.0; 5];
+        for i in 0..5 {
+            k2[i] = s[i] + k1[i];
+        }
+        let y1 = add(y, &k2, h);
+        let f2 = self.derivative(t + h, &y1, units);
+        for i in 0..5 {
+            r[i] = f2[i] - e32 * (k2[i] - f1[i]) - 2.0 * (k1[i] - f0[i]);
+        }
+        let k3 = solve(r);
+        let mut err = [0.0; 5];
+        for i in 0..5 {
+            err[i] = h / 6.0 * (k1[i] - 2.0 * k2[i] + k3[i]);
+        }
+        (y1, err)
+    }
+
+    /// The largest component of `err` over its allowed size.
+    fn error_norm(&self, err: &[f64; 5], tol: f64) -> f64 {
+        let p = &self.m.unit.params;
+        let scale = [1.0, p.damping / p.inertia, p.lx_m, p.lx_m, 1.0];
+        err.iter()
+            .zip(scale)
+            .map(|(e, s)| e.abs() / (tol * s))
+            .fold(0.0, f64::max)
+    }
+}
+
+fn add(y: &[f64; 5], k: &[f64; 5], h: f64) -> [f64; 5] {
+    let mut out = *y;
+    for i in 0..5 {
+        out[i] += h * k[i];
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Scene;
+
+    /// A YS module on the ground with friction, at the workspace centre.
+    fn crawler(extra: &str) -> World {
+        let text = format!(
+            "name = \"t\"\nmodels = [\"robot\", \"friction\"]\nadaptive = {{ tol = 1e-6 }}\n{extra}\n[[robot]]\npreset = \"ys\"\n"
+        );
+        World::from_scene(&Scene::from_toml(&text).unwrap()).unwrap()
+    }
+
+    /// One millitesla per ampere on each axis, everywhere.
+    fn per_amp(_p: [f64; 3]) -> [[f64; 3]; 3] {
+        [[1e-3, 0.0, 0.0], [0.0, 1e-3, 0.0], [0.0, 0.0, 1e-3]]
+    }
+
+    /// The crawl gait of the study in "amperes" = mT: By and Bz square
+    /// waves of 10 mT at 2 Hz in antiphase, edges smoothed over 20 ms as
+    /// the firmware's slew limit does.
+    fn crawl(t: f64) -> [f64; 3] {
+        let phase = (2.0 * t).fract();
+        let edge = |x: f64| (x / 0.02).clamp(0.0, 1.0);
+        let s = if phase < 0.5 {
+            -1.0 + 2.0 * edge(phase)
+        } else {
+            1.0 - 2.0 * edge(phase - 0.5)
+        };
+        [0.0, 10.0 * s, -10.0 * s]
+    }
+
+    fn advance(world: &mut World, t_end: f64, currents: Currents<'_>, tol: f64) -> Stats {
+        let tol = Tolerance {
+            tol,
+            ..Tolerance::default()
+        };
+        Stepper::default()
+            .advance(world, t_end, currents, &per_amp, &tol)
+            .unwrap()
+    }
+
+    #[test]
+    fn at_rest_without_a_field_nothing_moves_and_the_steps_grow() {
+        let mut w = crawler("");
+        let before = (w.modules[0].pose, w.modules[0].tilt);
+        let stats = advance(&mut w, 2.0, &|_| [0.0; 3], 1e-6);
+        assert_eq!((w.modules[0].pose, w.modules[0].tilt), before);
+        assert_eq!(w.time, 2.0);
+        // The longest step is 10 ms: 200 of them, plus the growth from the
+        // first 0.1 ms step.
+        assert!(stats.accepted <= 210, "{stats:?}");
+    }
+
+    #[test]
+    fn a_crawl_converges_as_the_tolerance_shrinks() {
+        let y_at = |tol: f64| {
+            let mut w = crawler("");
+            advance(&mut w, 2.0, &crawl, tol);
+            w.modules[0].pose.y
+        };
+        let fine = y_at(1e-8);
+        let (coarse, mid) = ((y_at(1e-5) - fine).abs(), (y_at(1e-7) - fine).abs());
+        assert!(fine.abs() > 1e-3, "the gait crawls: {fine} m");
+        assert!(mid < coarse, "{mid} m off at 1e-7, {coarse} m at 1e-5");
+    }
+
+    #[test]
+    fn a_crawl_agrees_with_the_fixed_step_world_at_a_fine_step() {
+        let mut adaptive = crawler("");
+        advance(&mut adaptive, 2.0, &crawl, 1e-7);
+        let dt = 5e-6;
+        let mut fixed = crawler(&format!("integrator = {{ method = \"rk4\" }}\ndt_s = {dt}"));
+        fixed.adaptive = None;
+        while fixed.time < 2.0 - 1e-9 {
+            // The field at the middle of each step.
+            let i = crawl(fixed.time + 0.5 * dt);
+            let field = [1e-3 * i[0], 1e-3 * i[1], 1e-3 * i[2]];
+            fixed.step(dt, &|_| field).unwrap();
+        }
+        let (a, f) = (adaptive.modules[0].pose, fixed.modules[0].pose);
+        let moved = f.x.hypot(f.y);
+        let apart = (a.x - f.x).hypot(a.y - f.y);
+        // Two discretisations of one model: the fixed step converges only
+        // to first order where the unit leaves its end stop, so they differ
+        // by a fraction of a per cent of the distance crawled.
+        assert!(moved > 1e-3, "the gait crawls: {moved} m");
+        assert!(apart < 0.01 * moved, "{apart} m apart after {moved} m");
+        assert_eq!((a.psi, f.psi), (0.0, 0.0));
+    }
+
+    #[test]
+    fn a_snap_is_located_and_recorded() {
+        let mut w = crawler("");
+        // +By 24 mT from t = 0.1 s opens the YS unit.
+        let step = |t: f64| if t < 0.1 { [0.0; 3] } else { [0.0, 24.0, 0.0] };
+        advance(&mut w, 0.5, &step, 1e-6);
+        let snaps = &w.modules[0].snaps;
+        assert_eq!(snaps.len(), 1, "{snaps:?}");
+        assert!(snaps[0].0 > 0.1 && snaps[0].0 < 0.15, "{snaps:?}");
+        assert_eq!(w.modules[0].phase(), crate::robot::unit::Phase::Open);
+    }
+
+    #[test]
+    fn what_it_does_not_cover_is_refused_and_bad_input_is_named() {
+        let text = "name = \"w\"\nmodels = [\"robot\", \"water\"]\n[[robot]]\n";
+        let mut w = World::from_scene(&Scene::from_toml(text).unwrap()).unwrap();
+        let r =
+            Stepper::default().advance(&mut w, 1.0, &|_| [0.0; 3], &per_amp, &Tolerance::default());
+        assert!(matches!(r, Err(StepError::Unsupported(_))), "{r:?}");
+        let mut w = crawler("");
+        let nan = |_t: f64| [f64::NAN, 0.0, 0.0];
+        let r = Stepper::default().advance(&mut w, 1.0, &nan, &per_amp, &Tolerance::default());
+        assert!(matches!(r, Err(StepError::NonFiniteField { .. })), "{r:?}");
+        let r = Stepper::default().advance(
+            &mut w,
+            -1.0,
+            &|_| [0.0; 3],
+            &per_amp,
+            &Tolerance::default(),
+        );
+        assert!(matches!(r, Err(StepError::InvalidStep(_))), "{r:?}");
+    }
+}
