@@ -350,3 +350,89 @@ fn a_million_seconds_of_the_coil_plant_do_not_drift() {
     }
     assert!((plant.current() - exact).abs() <= 1e-9 * v / r);
 }
+
+#[test]
+fn adaptive_stepping_at_every_field_limit_and_tolerance_extreme_stays_finite() {
+    use helmsman_sim::robot::world::adaptive::{Stepper, Tolerance};
+    let limits = helmsman_protocol::limits::FIELD_LIMIT_MT;
+    let rig = Rig::default();
+    let per_amp = |p: [f64; 3]| rig.per_amp(p, FieldModel::Exact);
+    let levels = [-1.0, 0.0, 1.0];
+    for tol in [1e-9, 1e-4, 0.5] {
+        for state in ["0", "1"] {
+            for sx in levels {
+                for sy in levels {
+                    for sz in levels {
+                        let mt = [
+                            sx * f64::from(limits[0]),
+                            sy * f64::from(limits[1]),
+                            sz * f64::from(limits[2]),
+                        ];
+                        let on = rig.currents_for_mt(mt);
+                        // Switched on at 10 ms: a step in the field.
+                        let currents = |t: f64| if t < 0.01 { [0.0; 3] } else { on };
+                        let mut world = World::from_scene(&crawl_scene(state)).unwrap();
+                        let t = Tolerance {
+                            tol,
+                            ..Tolerance::default()
+                        };
+                        Stepper::default()
+                            .advance(&mut world, 0.05, &currents, &per_amp, &t)
+                            .unwrap_or_else(|e| panic!("tol {tol}, {mt:?} from [{state}]: {e}"));
+                        let m = &world.modules[0];
+                        let all = [m.tilt.theta_a, m.tilt.omega, m.pose.x, m.pose.y, m.pose.psi];
+                        assert!(all.iter().all(|v| v.is_finite()), "{mt:?}: {all:?}");
+                        assert!(
+                            (-0.05..FRAC_PI_2 + 0.05).contains(&m.tilt.theta_a),
+                            "tol {tol}, {mt:?} from [{state}]: θa {}",
+                            m.tilt.theta_a
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn adaptive_stepping_over_an_hour_of_crawling_stays_bounded() {
+    use helmsman_sim::robot::world::adaptive::{Stepper, Tolerance};
+    let rig = Rig::default();
+    let per_amp = |p: [f64; 3]| rig.per_amp(p, FieldModel::Uniform);
+    // By and Bz at 10 mT, 2 Hz, in antiphase: the crawl gait, for an hour.
+    let amps = rig.currents_for_mt([0.0, 10.0, 10.0]);
+    let currents = |t: f64| {
+        let s = if (2.0 * t).fract() < 0.5 { 1.0 } else { -1.0 };
+        [0.0, s * amps[1], -s * amps[2]]
+    };
+    let mut world = World::from_scene(&crawl_scene("0")).unwrap();
+    let mut stepper = Stepper::default();
+    let tol = Tolerance {
+        tol: 1e-3,
+        ..Tolerance::default()
+    };
+    for minute in 1..=60 {
+        stepper
+            .advance(
+                &mut world,
+                60.0 * f64::from(minute),
+                &currents,
+                &per_amp,
+                &tol,
+            )
+            .unwrap_or_else(|e| panic!("minute {minute}: {e}"));
+        let m = &world.modules[0];
+        let all = [m.tilt.theta_a, m.tilt.omega, m.pose.x, m.pose.y, m.pose.psi];
+        assert!(
+            all.iter().all(|v| v.is_finite()),
+            "minute {minute}: {all:?}"
+        );
+        assert!((-0.05..FRAC_PI_2 + 0.05).contains(&m.tilt.theta_a));
+    }
+    // It went somewhere, at a bounded speed (the gait's own stride bounds
+    // it: two strides of at most the unit's full extension per period).
+    let m = &world.modules[0];
+    let travelled = (m.pose.x - 0.02).hypot(m.pose.y - 0.01);
+    let bound = 3600.0 * 2.0 * 2.0 * 2.0 * m.unit.params.lx_m;
+    assert!(travelled > 0.0 && travelled < bound, "{travelled} m");
+}
