@@ -72,8 +72,12 @@ impl Method {
 
 /// The method the waveform engine uses. Chosen from the measurements in
 /// `BENCHMARKS.md`: the degree-7 polynomial meets the error budget with a
-/// margin of ten (the 1024-entry table only by 1.6), costs no more than the
-/// table on the host and needs no table in flash.
+/// margin of ten (the 1024-entry table only by 1.6) and needs no table in
+/// flash. It is not the cheapest: per 3-axis sample it takes 46
+/// instructions on the Cortex-M4F against a table's 31, and 1804 against
+/// 870 on the soft-float Cortex-M3 (instruction counts under QEMU, crate
+/// `firmware/cycles`). On the host, criterion runs on a shared machine put
+/// it between a table's time and twice that.
 pub const DEFAULT: Method = Method::Poly7;
 
 /// `sin(2 pi phase / 2^32)` by the [`DEFAULT`] method.

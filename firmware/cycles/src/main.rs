@@ -73,11 +73,11 @@ fn main() -> ! {
     // The variant's cost means something only if it computes the same.
     assert!(
         whatif::matches_poly7(),
-        "the i32 fold differs from poly7-minimax"
+        "the i64 fold differs from poly7-minimax"
     );
-    let variant = sines::cost_of(&mut counter, whatif::poly7_i32_fold, empty);
+    let variant = sines::cost_of(&mut counter, whatif::poly7_i64_fold, empty);
     hprintln!(
-        "| poly7-minimax, fold in i32 (not in the firmware; same bits) | {} | {} |",
+        "| poly7-minimax, former fold in i64 (not in the firmware; same bits) | {} | {} |",
         Tenths(variant.sines),
         Tenths(variant.with_loop)
     );
