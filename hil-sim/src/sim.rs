@@ -97,6 +97,9 @@ pub struct Simulator {
     /// been advanced over yet, and the stepper's memory of its step sizes.
     pending: Vec<[f64; 3]>,
     stepper: Stepper,
+    /// Control ticks per step of a fixed-step world whose step is a whole
+    /// number of ticks (else 1: the world is stepped every tick).
+    world_ticks: usize,
 }
 
 impl Simulator {
@@ -113,6 +116,15 @@ impl Simulator {
             scene::FieldModel::Exact => coil::FieldModel::Exact,
         };
         let dt_s = 1.0 / f64::from(config.tick_hz);
+        let ratio = world.dt / dt_s;
+        let world_ticks = if world.adaptive.is_none()
+            && ratio >= 2.0
+            && (ratio - ratio.round()).abs() < 1e-9 * ratio
+        {
+            ratio.round() as usize
+        } else {
+            1
+        };
         Ok(Simulator {
             device: Device::new(config, IDENTITY),
             plants: rig.plants(),
@@ -128,6 +140,7 @@ impl Simulator {
             current_log: None,
             pending: Vec::new(),
             stepper: Stepper::default(),
+            world_ticks,
         })
     }
 
@@ -243,24 +256,43 @@ impl Simulator {
         settled
     }
 
-    /// Advances an adaptively stepped world over the ticks it has not seen,
-    /// under their currents, each held over its tick as the fixed-step world
-    /// holds them.
+    /// Advances the world over the ticks it has not seen yet. An adaptive
+    /// world takes them in one call under their currents, each held over
+    /// its tick; a fixed-step world whose step spans several ticks takes one
+    /// step (shorter at the end of a run) under the currents of the first,
+    /// as the benchmark's replay of a recorded run does.
     fn sync_world(&mut self) {
         let (Some(world), n) = (self.world.as_mut(), self.pending.len()) else {
             return;
         };
-        let Some(tol) = world.adaptive.filter(|_| n > 0) else {
+        if n == 0 {
             return;
-        };
+        }
         let (t0, dt) = (world.time, self.dt_s);
-        let pending = &self.pending;
-        let currents =
-            |t: f64| pending[(((t - t0) / dt + 1e-6).floor().max(0.0) as usize).min(n - 1)];
-        let (rig, model) = (&self.rig, self.field_model);
-        let per_amp = |p: [f64; 3]| rig.per_amp(p, model);
-        let end = t0 + n as f64 * dt;
-        if let Err(e) = self.stepper.advance(world, end, &currents, &per_amp, &tol) {
+        let result = if let Some(tol) = world.adaptive {
+            let pending = &self.pending;
+            let currents =
+                |t: f64| pending[(((t - t0) / dt + 1e-6).floor().max(0.0) as usize).min(n - 1)];
+            let (rig, model) = (&self.rig, self.field_model);
+            let per_amp = |p: [f64; 3]| rig.per_amp(p, model);
+            let end = t0 + n as f64 * dt;
+            self.stepper
+                .advance(world, end, &currents, &per_amp, &tol)
+                .map(|_| ())
+        } else {
+            let (rig, model, currents) = (&self.rig, self.field_model, self.pending[0]);
+            // A whole step is the scene's own, not n ticks summed, so that
+            // the world does not split it in two by rounding.
+            let h = if n == self.world_ticks {
+                world.dt
+            } else {
+                n as f64 * dt
+            };
+            world.step(h, &|p| rig.field_t(currents, p, model))
+        };
+        if let Err(e) = result {
+            // The robot model gave up; the device and the coils go on, as
+            // a board's would, and the failure is kept to report.
             self.world = None;
             self.world_error = Some(e.to_string());
         }
@@ -277,9 +309,17 @@ impl Simulator {
         if let Some(log) = self.current_log.as_mut() {
             log.push(currents);
         }
-        if self.world.as_ref().is_some_and(|w| w.adaptive.is_some()) {
+        let batched = self.world_ticks > 1;
+        if self
+            .world
+            .as_ref()
+            .is_some_and(|w| w.adaptive.is_some() || batched)
+        {
             // Applied in batches by `sync_world`.
             self.pending.push(currents);
+            if batched && self.pending.len() == self.world_ticks {
+                self.sync_world();
+            }
         } else if let Some(world) = self.world.as_mut() {
             let (rig, model) = (&self.rig, self.field_model);
             if let Err(e) = world.step(self.dt_s, &|p| rig.field_t(currents, p, model)) {

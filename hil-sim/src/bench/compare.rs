@@ -223,9 +223,22 @@ impl Row {
     }
 }
 
+/// Relative difference of real-time factors below which two rows count as
+/// equally fast: the best-of-N CPU times of one row moved by a few per cent
+/// between runs of the bench on a shared machine, so a smaller difference
+/// does not say which row is faster.
+pub const TIMING_NOISE: f64 = 0.1;
+
+/// Whether a row at (`rtf2`, `e2`) dominates one at (`rtf`, `err`): at least
+/// as accurate and, within [`TIMING_NOISE`], at least as fast, and better
+/// in one of the two beyond that noise.
+pub fn dominates((rtf2, e2): (f64, f64), (rtf, err): (f64, f64)) -> bool {
+    let k = 1.0 + TIMING_NOISE;
+    e2 <= err && rtf2 * k >= rtf && (e2 < err || rtf2 > rtf * k)
+}
+
 /// Marks the rows on the Pareto front of (rtf up, error by `metric` down):
-/// a row is on it when no other finished row is at least as fast and as
-/// accurate and strictly better in one.
+/// a row is on it when no other finished row [`dominates`] it.
 pub fn mark_pareto(rows: &mut [Row], metric: Metric) {
     let points: Vec<(f64, f64)> = rows.iter().map(|r| (r.rtf, r.error_by(metric))).collect();
     for (i, row) in rows.iter_mut().enumerate() {
@@ -235,7 +248,7 @@ pub fn mark_pareto(rows: &mut [Row], metric: Metric) {
             && !points
                 .iter()
                 .enumerate()
-                .any(|(j, &(r2, e2))| j != i && r2 >= rtf && e2 <= err && (r2 > rtf || e2 < err));
+                .any(|(j, &other)| j != i && dominates(other, (rtf, err)));
     }
 }
 
@@ -287,6 +300,23 @@ mod tests {
         mark_pareto(&mut rows, Metric::PosErrMm);
         let front: Vec<bool> = rows.iter().map(|r| r.pareto).collect();
         assert_eq!(front, [true, true, false, true, false]);
+    }
+
+    #[test]
+    fn rows_as_accurate_and_within_the_timing_noise_are_a_tie() {
+        // Same error, 5 % apart: both on the front.
+        let mut rows = vec![row(100.0, 1.0), row(105.0, 1.0)];
+        mark_pareto(&mut rows, Metric::PosErrMm);
+        assert!(rows.iter().all(|r| r.pareto));
+        // Same error, 50 % apart: the slower is dominated.
+        let mut rows = vec![row(100.0, 1.0), row(150.0, 1.0)];
+        mark_pareto(&mut rows, Metric::PosErrMm);
+        assert_eq!([rows[0].pareto, rows[1].pareto], [false, true]);
+        // More accurate and within the noise: the faster-looking row is
+        // dominated, its speed is not an advantage that was measured.
+        let mut rows = vec![row(105.0, 1.0), row(100.0, 0.5)];
+        mark_pareto(&mut rows, Metric::PosErrMm);
+        assert_eq!([rows[0].pareto, rows[1].pareto], [false, true]);
     }
 
     #[test]

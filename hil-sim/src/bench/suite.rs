@@ -539,6 +539,23 @@ mod tests {
     }
 
     #[test]
+    fn a_world_step_of_several_ticks_is_the_replay_bit_for_bit() {
+        let mut scene = crate::scenes::load("switching").unwrap();
+        scene.dt_s = 5e-4;
+        let segments = [Segment {
+            duration_us: 200_000,
+            repeat: 1,
+            axes: [Waveform::ZERO, Waveform::constant(24.0), Waveform::ZERO],
+        }];
+        let log = record(&segments).unwrap();
+        let sim = simulator_run(&scene, &segments, &log).unwrap();
+        let world = replay(&scene, &log, &Fidelity::of(&scene)).unwrap();
+        assert_eq!(world.end, sim.end);
+        assert_eq!(world.snaps, sim.snaps);
+        assert_eq!(sim.snaps.len(), 1);
+    }
+
+    #[test]
     fn the_simulator_steps_an_adaptive_world_as_the_replay_does() {
         // The simulator advances the world in batches of a sample period,
         // the replay in one call: their steps differ at the batch ends, so
