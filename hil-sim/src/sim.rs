@@ -84,6 +84,12 @@ pub struct Simulator {
     tick: u64,
     dt_s: f64,
     sample_every: u64,
+    /// The tick of the next recorded sample (a multiple of `sample_every`).
+    next_sample: u64,
+    /// Ticks between [`Simulator::drive`]'s heartbeats, and the tick of the
+    /// next one (the smallest multiple of it not before the current tick).
+    heartbeat_every: u64,
+    next_heartbeat: u64,
     records: Vec<Record>,
     /// Sequence numbers of [`Simulator::drive`]'s heartbeats, kept apart
     /// from [`Simulator::start_program`]'s (which count up from 1).
@@ -116,6 +122,7 @@ impl Simulator {
             scene::FieldModel::Exact => coil::FieldModel::Exact,
         };
         let dt_s = 1.0 / f64::from(config.tick_hz);
+        let sample_every = ((SAMPLE_PERIOD_S / dt_s).round() as u64).max(1);
         let ratio = world.dt / dt_s;
         let world_ticks = if world.adaptive.is_none()
             && ratio >= 2.0
@@ -133,7 +140,10 @@ impl Simulator {
             world: has_world.then_some(world),
             tick: 0,
             dt_s,
-            sample_every: ((SAMPLE_PERIOD_S / dt_s).round() as u64).max(1),
+            sample_every,
+            next_sample: sample_every,
+            heartbeat_every: ((HEARTBEAT_PERIOD_S * f64::from(config.tick_hz)) as u64).max(1),
+            next_heartbeat: 0,
             records: Vec::new(),
             heartbeat_seq: 0x8000,
             world_error: None,
@@ -218,17 +228,20 @@ impl Simulator {
     /// every frame the device sends read and dropped. Offline runs use this
     /// so that the device's link watchdog sees a live host.
     pub fn drive(&mut self, ticks: u64) {
-        self.drive_ticks(ticks);
+        self.drive_ticks(ticks, false);
         self.sync_world();
     }
 
-    /// [`Simulator::drive`] without bringing the world up to date.
-    fn drive_ticks(&mut self, ticks: u64) {
+    /// [`Simulator::drive`] without bringing the world up to date, stopping
+    /// early when `until_idle` and the device is idle or faulted; returns
+    /// whether it stopped so.
+    fn drive_ticks(&mut self, ticks: u64, until_idle: bool) -> bool {
         use helmsman_protocol::{frame, HostMessage};
-        let every = ((HEARTBEAT_PERIOD_S * f64::from(self.tick_hz())) as u64).max(1);
         let mut wire = [0u8; MAX_FRAME_LEN];
         for _ in 0..ticks {
-            if self.tick % every == 0 {
+            // The step keeps `next_heartbeat` the first multiple of the
+            // period from the current tick on: no division per tick.
+            if self.tick == self.next_heartbeat {
                 self.heartbeat_seq = self.heartbeat_seq.wrapping_add(1);
                 if let Ok(n) = frame::encode(self.heartbeat_seq, &HostMessage::Heartbeat, &mut wire)
                 {
@@ -237,21 +250,18 @@ impl Simulator {
             }
             self.step();
             while self.pop_tx(&mut wire).is_some() {}
+            if until_idle && matches!(self.device.state(), State::Idle | State::Faulted) {
+                return true;
+            }
         }
+        false
     }
 
     /// Drives the rig (see [`Simulator::drive`]) until the device is idle or
     /// faulted (a program has ended and ramped down), or `max_ticks` have
     /// passed; returns whether it settled.
     pub fn run_until_idle(&mut self, max_ticks: u64) -> bool {
-        let mut settled = false;
-        for _ in 0..max_ticks {
-            self.drive_ticks(1);
-            if matches!(self.device.state(), State::Idle | State::Faulted) {
-                settled = true;
-                break;
-            }
-        }
+        let settled = self.drive_ticks(max_ticks, true);
         self.sync_world();
         settled
     }
@@ -330,7 +340,11 @@ impl Simulator {
             }
         }
         self.tick += 1;
-        if self.tick % self.sample_every == 0 {
+        if self.tick > self.next_heartbeat {
+            self.next_heartbeat += self.heartbeat_every;
+        }
+        if self.tick == self.next_sample {
+            self.next_sample += self.sample_every;
             self.sync_world();
             let b = self
                 .rig
