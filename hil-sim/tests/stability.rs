@@ -146,38 +146,47 @@ fn crawl_scene(state: &str) -> Scene {
     .unwrap()
 }
 
+/// Every combination of each axis at −limit, 0 and +limit (mT).
+fn limit_combinations() -> Vec<[f64; 3]> {
+    let limits = helmsman_protocol::limits::FIELD_LIMIT_MT.map(f64::from);
+    let levels = [-1.0, 0.0, 1.0];
+    let mut all = Vec::new();
+    for sx in levels {
+        for sy in levels {
+            for sz in levels {
+                all.push([sx * limits[0], sy * limits[1], sz * limits[2]]);
+            }
+        }
+    }
+    all
+}
+
+/// Module 0 of `world` is finite and θa within reach of the stops.
+fn assert_sane(world: &World, what: &str) {
+    let m = &world.modules[0];
+    let all = [m.tilt.theta_a, m.tilt.omega, m.pose.x, m.pose.y, m.pose.psi];
+    assert!(all.iter().all(|v| v.is_finite()), "{what}: {all:?}");
+    assert!(
+        (-0.05..FRAC_PI_2 + 0.05).contains(&m.tilt.theta_a),
+        "{what}: θa {} beyond the stops",
+        m.tilt.theta_a
+    );
+}
+
 #[test]
 fn every_field_at_its_limits_and_their_combinations_stays_finite() {
-    let limits = helmsman_protocol::limits::FIELD_LIMIT_MT;
     let rig = Rig::default();
-    let levels = [-1.0, 0.0, 1.0];
     for state in ["0", "1"] {
-        for sx in levels {
-            for sy in levels {
-                for sz in levels {
-                    let mt = [
-                        sx * f64::from(limits[0]),
-                        sy * f64::from(limits[1]),
-                        sz * f64::from(limits[2]),
-                    ];
-                    let currents = rig.currents_for_mt(mt);
-                    // The exact map at the workspace's corner is finite too.
-                    let corner = rig.field_t(currents, [0.06, 0.04, 0.02], FieldModel::Exact);
-                    assert!(corner.iter().all(|v| v.is_finite()), "{mt:?}");
-                    let mut world = World::from_scene(&crawl_scene(state)).unwrap();
-                    world
-                        .step(0.03, &|p| rig.field_t(currents, p, FieldModel::Exact))
-                        .unwrap_or_else(|e| panic!("{mt:?} from [{state}]: {e}"));
-                    let m = &world.modules[0];
-                    let all = [m.tilt.theta_a, m.tilt.omega, m.pose.x, m.pose.y, m.pose.psi];
-                    assert!(all.iter().all(|v| v.is_finite()), "{mt:?}: {all:?}");
-                    assert!(
-                        (-0.05..FRAC_PI_2 + 0.05).contains(&m.tilt.theta_a),
-                        "{mt:?}: θa {} beyond the stops",
-                        m.tilt.theta_a
-                    );
-                }
-            }
+        for mt in limit_combinations() {
+            let currents = rig.currents_for_mt(mt);
+            // The exact map at the workspace's corner is finite too.
+            let corner = rig.field_t(currents, [0.06, 0.04, 0.02], FieldModel::Exact);
+            assert!(corner.iter().all(|v| v.is_finite()), "{mt:?}");
+            let mut world = World::from_scene(&crawl_scene(state)).unwrap();
+            world
+                .step(0.03, &|p| rig.field_t(currents, p, FieldModel::Exact))
+                .unwrap_or_else(|e| panic!("{mt:?} from [{state}]: {e}"));
+            assert_sane(&world, &format!("{mt:?} from [{state}]"));
         }
     }
 }
@@ -354,41 +363,24 @@ fn a_million_seconds_of_the_coil_plant_do_not_drift() {
 #[test]
 fn adaptive_stepping_at_every_field_limit_and_tolerance_extreme_stays_finite() {
     use helmsman_sim::robot::world::adaptive::{Stepper, Tolerance};
-    let limits = helmsman_protocol::limits::FIELD_LIMIT_MT;
     let rig = Rig::default();
     let per_amp = |p: [f64; 3]| rig.per_amp(p, FieldModel::Exact);
-    let levels = [-1.0, 0.0, 1.0];
     for tol in [1e-9, 1e-4, 0.5] {
         for state in ["0", "1"] {
-            for sx in levels {
-                for sy in levels {
-                    for sz in levels {
-                        let mt = [
-                            sx * f64::from(limits[0]),
-                            sy * f64::from(limits[1]),
-                            sz * f64::from(limits[2]),
-                        ];
-                        let on = rig.currents_for_mt(mt);
-                        // Switched on at 10 ms: a step in the field.
-                        let currents = |t: f64| if t < 0.01 { [0.0; 3] } else { on };
-                        let mut world = World::from_scene(&crawl_scene(state)).unwrap();
-                        let t = Tolerance {
-                            tol,
-                            ..Tolerance::default()
-                        };
-                        Stepper::default()
-                            .advance(&mut world, 0.05, &currents, &per_amp, &t)
-                            .unwrap_or_else(|e| panic!("tol {tol}, {mt:?} from [{state}]: {e}"));
-                        let m = &world.modules[0];
-                        let all = [m.tilt.theta_a, m.tilt.omega, m.pose.x, m.pose.y, m.pose.psi];
-                        assert!(all.iter().all(|v| v.is_finite()), "{mt:?}: {all:?}");
-                        assert!(
-                            (-0.05..FRAC_PI_2 + 0.05).contains(&m.tilt.theta_a),
-                            "tol {tol}, {mt:?} from [{state}]: θa {}",
-                            m.tilt.theta_a
-                        );
-                    }
-                }
+            for mt in limit_combinations() {
+                let on = rig.currents_for_mt(mt);
+                // Switched on at 10 ms: a step in the field.
+                let currents = |t: f64| if t < 0.01 { [0.0; 3] } else { on };
+                let mut world = World::from_scene(&crawl_scene(state)).unwrap();
+                let t = Tolerance {
+                    tol,
+                    ..Tolerance::default()
+                };
+                let what = format!("tol {tol}, {mt:?} from [{state}]");
+                Stepper::default()
+                    .advance(&mut world, 0.05, &currents, &per_amp, &t)
+                    .unwrap_or_else(|e| panic!("{what}: {e}"));
+                assert_sane(&world, &what);
             }
         }
     }
@@ -421,13 +413,7 @@ fn adaptive_stepping_over_an_hour_of_crawling_stays_bounded() {
                 &tol,
             )
             .unwrap_or_else(|e| panic!("minute {minute}: {e}"));
-        let m = &world.modules[0];
-        let all = [m.tilt.theta_a, m.tilt.omega, m.pose.x, m.pose.y, m.pose.psi];
-        assert!(
-            all.iter().all(|v| v.is_finite()),
-            "minute {minute}: {all:?}"
-        );
-        assert!((-0.05..FRAC_PI_2 + 0.05).contains(&m.tilt.theta_a));
+        assert_sane(&world, &format!("minute {minute}"));
     }
     // It went somewhere, at a bounded speed (the gait's own stride bounds
     // it: two strides of at most the unit's full extension per period).

@@ -1,7 +1,7 @@
 //! The world stepped directly under the field of recorded coil currents, at
 //! a chosen fidelity.
 
-use super::clock::Stopwatch;
+use super::clock::{Elapsed, Stopwatch};
 
 use serde::Serialize;
 
@@ -107,6 +107,26 @@ pub struct Outcome {
     pub steps: u64,
 }
 
+impl Outcome {
+    /// The outcome of a run that left `world`, without an energy balance.
+    pub fn of(world: &World, sim_s: f64, took: Elapsed, steps: u64) -> Outcome {
+        let mut snaps = Vec::new();
+        for (m, module) in world.modules.iter().enumerate() {
+            snaps.extend(module.snaps.iter().map(|&(t, s)| (m, t, s)));
+        }
+        snaps.sort_by(|a, b| a.1.total_cmp(&b.1));
+        Outcome {
+            end: world.sample(),
+            snaps,
+            energy_drift: None,
+            sim_s,
+            wall_s: took.wall_s,
+            cpu_s: took.cpu_s,
+            steps,
+        }
+    }
+}
+
 /// The field function of the world at world step `i` of length `dt`: the
 /// currents of the control tick that step starts in, held over the step
 /// (what the simulator does at the control tick).
@@ -152,21 +172,9 @@ pub fn replay(scene: &Scene, log: &CoilLog, fidelity: &Fidelity) -> Result<Outco
             balance.add(&world, &before, h);
         }
     }
-    let took = started.elapsed();
-    let mut snaps = Vec::new();
-    for (m, module) in world.modules.iter().enumerate() {
-        snaps.extend(module.snaps.iter().map(|&(t, s)| (m, t, s)));
-    }
-    snaps.sort_by(|a, b| a.1.total_cmp(&b.1));
-    Ok(Outcome {
-        end: world.sample(),
-        snaps,
-        energy_drift: keep_balance.then(|| balance.worst()),
-        sim_s: total,
-        wall_s: took.wall_s,
-        cpu_s: took.cpu_s,
-        steps,
-    })
+    let mut outcome = Outcome::of(&world, total, started.elapsed(), steps);
+    outcome.energy_drift = keep_balance.then(|| balance.worst());
+    Ok(outcome)
 }
 
 /// Steps `scene`, which asks for adaptive stepping, with the
@@ -190,21 +198,12 @@ fn replay_adaptive(scene: &Scene, log: &CoilLog) -> Result<Outcome, StepError> {
     let started = Stopwatch::start();
     let stats =
         Stepper::default().advance(&mut world, log.duration_s(), &currents, &per_amp, &tol)?;
-    let took = started.elapsed();
-    let mut snaps = Vec::new();
-    for (m, module) in world.modules.iter().enumerate() {
-        snaps.extend(module.snaps.iter().map(|&(t, s)| (m, t, s)));
-    }
-    snaps.sort_by(|a, b| a.1.total_cmp(&b.1));
-    Ok(Outcome {
-        end: world.sample(),
-        snaps,
-        energy_drift: None,
-        sim_s: log.duration_s(),
-        wall_s: took.wall_s,
-        cpu_s: took.cpu_s,
-        steps: stats.accepted,
-    })
+    Ok(Outcome::of(
+        &world,
+        log.duration_s(),
+        started.elapsed(),
+        stats.accepted,
+    ))
 }
 
 /// The energy balance of each module's tilt angle over a step in which the

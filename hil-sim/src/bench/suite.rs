@@ -6,11 +6,10 @@
 use serde::Serialize;
 
 use crate::integrate::{Integrator, Sdirk2};
-use crate::robot::world::World;
 use crate::scene::{self, Scene};
 use crate::sim::Simulator;
 
-use super::clock::{Elapsed, Stopwatch};
+use super::clock::Stopwatch;
 use super::coil_log::{self, CoilLog};
 use super::compare::{self, errors, mark_pareto, Errors, Metric, Row};
 use super::order::{self, Order};
@@ -226,26 +225,12 @@ pub fn simulator_run(
     let world = sim
         .world()
         .ok_or_else(|| anyhow::anyhow!("scene {} has no world", scene.name))?;
-    let mut outcome = outcome_of(world, log.duration_s(), took);
-    outcome.steps = sim.adaptive_steps().accepted;
-    Ok(outcome)
-}
-
-fn outcome_of(world: &World, sim_s: f64, took: Elapsed) -> Outcome {
-    let mut snaps = Vec::new();
-    for (m, module) in world.modules.iter().enumerate() {
-        snaps.extend(module.snaps.iter().map(|&(t, s)| (m, t, s)));
-    }
-    snaps.sort_by(|a, b| a.1.total_cmp(&b.1));
-    Outcome {
-        end: world.sample(),
-        snaps,
-        energy_drift: None,
-        sim_s,
-        wall_s: took.wall_s,
-        cpu_s: took.cpu_s,
-        steps: 0,
-    }
+    Ok(Outcome::of(
+        world,
+        log.duration_s(),
+        took,
+        sim.adaptive_steps().accepted,
+    ))
 }
 
 /// The reference fidelity: dynamic, the exact field, RK4 (the higher
