@@ -137,11 +137,16 @@ impl Stepper {
             let moved = tol.tol * ode.m.unit.params.lx_m;
             let mut units_at = [y[2], y[3]];
             let mut units = per_amp([y[2], y[3], 0.0]);
+            // The derivative at (t, y): the last stage of an accepted step
+            // is the first of the next (the pair is "first same as last"),
+            // and a refused step starts again from the same point.
+            let mut f_here = None;
             while t_end - t > 1e-12 * (t_end - t0) {
                 let h_try = h.min(tol.max_step_s).min(t_end - t);
                 if (y[2] - units_at[0]).hypot(y[3] - units_at[1]) > moved {
                     units_at = [y[2], y[3]];
                     units = per_amp([y[2], y[3], 0.0]);
+                    f_here = None;
                 }
                 let b = mul(&units, currents(t));
                 if !b.iter().all(|v| v.is_finite()) {
@@ -150,7 +155,8 @@ impl Stepper {
                         b,
                     });
                 }
-                let (y1, err) = ode.ros23(t, &y, h_try, &units);
+                let f0 = *f_here.get_or_insert_with(|| ode.derivative(t, &y, &units));
+                let (y1, err, f1) = ode.ros23(t, &y, f0, h_try, &units);
                 if !y1.iter().all(|v| v.is_finite()) {
                     if h_try <= MIN_STEP_S {
                         return Err(StepError::NonFinite(i));
@@ -176,6 +182,7 @@ impl Stepper {
                 }
                 y = y1;
                 t += h_try;
+                f_here = Some(f1);
                 stats.accepted += 1;
                 let grow = if norm > 0.0 {
                     0.9 * norm.powf(-1.0 / 3.0)
@@ -325,9 +332,17 @@ impl ModuleOde<'_, '_> {
         (tilt, dpsi)
     }
 
-    /// One ode23s step of `h` from `(t, y)`: the new state and the error
-    /// estimate.
-    fn ros23(&self, t: f64, y: &[f64; 5], h: f64, units: &[[f64; 3]; 3]) -> ([f64; 5], [f64; 5]) {
+    /// One ode23s step of `h` from `(t, y)`, where the derivative is `f0`:
+    /// the new state, the error estimate and the derivative at the new
+    /// state.
+    fn ros23(
+        &self,
+        t: f64,
+        y: &[f64; 5],
+        f0: [f64; 5],
+        h: f64,
+        units: &[[f64; 3]; 3],
+    ) -> ([f64; 5], [f64; 5], [f64; 5]) {
         let d = 1.0 / (2.0 + std::f64::consts::SQRT_2);
         let e32 = 6.0 + std::f64::consts::SQRT_2;
         let (jt, jpsi) = self.jacobian(t, y, units);
@@ -346,7 +361,6 @@ impl ModuleOde<'_, '_> {
                 r[4] / wpsi,
             ]
         };
-        let f0 = self.derivative(t, y, units);
         let k1 = solve(f0);
         let y_half = add(y, &k1, 0.5 * h);
         let f1 = self.derivative(t + 0.5 * h, &y_half, units);
@@ -369,7 +383,7 @@ impl ModuleOde<'_, '_> {
         for i in 0..5 {
             err[i] = h / 6.0 * (k1[i] - 2.0 * k2[i] + k3[i]);
         }
-        (y1, err)
+        (y1, err, f2)
     }
 
     /// The largest component of `err` over its allowed size.
