@@ -43,6 +43,11 @@ impl Outbox {
         }
     }
 
+    /// Whether nothing is queued.
+    pub fn is_empty(&self) -> bool {
+        self.replies.is_empty() && self.faults.is_empty() && self.telemetry.is_none()
+    }
+
     /// Frames dropped because a queue was full (or replaced, for telemetry).
     pub fn dropped(&self) -> u32 {
         self.dropped
@@ -94,6 +99,11 @@ impl Outbox {
     /// Encodes the next frame into `out`; its length, or `None` if nothing
     /// is queued.
     pub fn pop(&mut self, out: &mut [u8; MAX_FRAME_LEN]) -> Option<usize> {
+        // Asked at every tick and nearly always empty: answer that without
+        // moving a message-sized `Option` out of each queue.
+        if self.is_empty() {
+            return None;
+        }
         loop {
             let (seq, message) = if let Some(r) = self.replies.pop_front() {
                 r
