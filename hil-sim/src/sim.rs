@@ -217,10 +217,20 @@ impl Simulator {
 
     /// Advances `ticks` control ticks.
     pub fn advance(&mut self, ticks: u64) {
+        self.advance_batched(ticks);
+        self.sync_world();
+    }
+
+    /// Advances `ticks` control ticks, leaving the world's batch open: the
+    /// world catches up at the next recorded sample (every
+    /// [`SAMPLE_PERIOD_S`]) or at the next call that brings it up to date.
+    /// For a caller that advances a tick at a time and reads the world only
+    /// through the records, as `hil-sim serve` does: the world then takes
+    /// the same steps as in one long run, not one per call.
+    pub fn advance_batched(&mut self, ticks: u64) {
         for _ in 0..ticks {
             self.step();
         }
-        self.sync_world();
     }
 
     /// Advances `ticks` control ticks as a quiet host would keep the link:

@@ -13,10 +13,10 @@ use nix::time::{clock_gettime, ClockId};
 /// CPU time consumed by the calling thread so far (s).
 pub fn thread_cpu_s() -> f64 {
     // The thread CPU clock exists on every Linux; should it fail, the run
-    // reports zero CPU time, which no row can be mistaken for.
+    // reports NaN CPU time, and its row an rtf of zero.
     clock_gettime(ClockId::CLOCK_THREAD_CPUTIME_ID)
         .map(|t| t.tv_sec() as f64 + t.tv_nsec() as f64 * 1e-9)
-        .unwrap_or(0.0)
+        .unwrap_or(f64::NAN)
 }
 
 /// A running measurement.

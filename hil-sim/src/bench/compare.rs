@@ -151,8 +151,9 @@ impl Row {
             fidelity: fid.level_name(),
             integrator: fid.integrator_name(),
             field_model: fid.field_name(),
+            // The steps are counted over every module.
             dt_s: if fid.adaptive.is_some() {
-                run.sim_s / run.steps.max(1) as f64
+                run.sim_s * run.end.modules.len().max(1) as f64 / run.steps.max(1) as f64
             } else {
                 fid.dt_s
             },
@@ -161,7 +162,12 @@ impl Row {
             sim_s: run.sim_s,
             wall_s: run.wall_s,
             cpu_s: run.cpu_s,
-            rtf: run.sim_s / run.cpu_s.max(1e-9),
+            // A clock that failed (NaN) gives rtf 0, never the best row.
+            rtf: if run.cpu_s > 0.0 {
+                run.sim_s / run.cpu_s
+            } else {
+                0.0
+            },
             rtf_with_firmware: run.sim_s / (run.cpu_s + firmware_s_per_s * run.sim_s).max(1e-9),
             pos_err_mm: Some(errors.pos_err_mm),
             heading_err_deg: Some(errors.heading_err_deg),
@@ -232,6 +238,12 @@ pub const TIMING_NOISE: f64 = 0.1;
 /// Whether a row at (`rtf2`, `e2`) dominates one at (`rtf`, `err`): at least
 /// as accurate and, within [`TIMING_NOISE`], at least as fast, and better
 /// in one of the two beyond that noise.
+///
+/// With the noise allowance the relation is not transitive: a chain of rows
+/// each a little slower and a little more accurate than the last can leave
+/// only its end on the front, although that end is more than the noise
+/// slower than its start. Errors have no allowance: a row better in the
+/// last digits dominates.
 pub fn dominates((rtf2, e2): (f64, f64), (rtf, err): (f64, f64)) -> bool {
     let k = 1.0 + TIMING_NOISE;
     e2 <= err && rtf2 * k >= rtf && (e2 < err || rtf2 > rtf * k)

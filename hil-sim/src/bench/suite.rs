@@ -303,7 +303,11 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
         sim_s: log.duration_s(),
         wall_s: log.wall_s,
         cpu_s: log.cpu_s,
-        rtf: log.duration_s() / log.cpu_s.max(1e-9),
+        rtf: if log.cpu_s > 0.0 {
+            log.duration_s() / log.cpu_s
+        } else {
+            0.0
+        },
     };
     let firmware_s_per_s = log.cpu_s / log.duration_s();
 

@@ -108,7 +108,9 @@ fn serve(sim: &mut Simulator, link: &mut dyn Link, stop: &AtomicBool) -> anyhow:
             .saturating_sub(sim.tick())
             .min((tick_hz / 100.0) as u64);
         for _ in 0..ticks {
-            sim.advance(1);
+            // The world is read only through the records, which bring it
+            // up to date at every sample: it steps as in an offline run.
+            sim.advance_batched(1);
             // Send after every tick: the device keeps only its newest
             // unsent telemetry sample, so a pass of many ticks would
             // overwrite samples before they leave.

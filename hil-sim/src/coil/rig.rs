@@ -184,10 +184,11 @@ impl Rig {
     /// the field is linear in the currents, so `field_t` is
     /// `Σ_a I_a per_amp[a]`.
     pub fn per_amp(&self, point_m: [f64; 3], model: FieldModel) -> [[f64; 3]; 3] {
-        let unit = |a: usize| {
-            let mut i = [0.0; 3];
-            i[a] = 1.0;
-            self.field_t(i, point_m, model)
+        // Each axis on its own: `field_t` of a unit current vector would
+        // evaluate the exact field of the two idle axes too.
+        let unit = |a: usize| match model {
+            FieldModel::Uniform => scale(self.axes[a].normal(), self.t_per_a[a]),
+            FieldModel::Exact => self.axes[a].field_t(1.0, point_m),
         };
         [unit(0), unit(1), unit(2)]
     }

@@ -454,3 +454,22 @@ fn filament_stands_for_the_winding_section_to_about_a_tenth_of_a_percent() {
         assert!(shift.abs() < 2e-3 && shift != 0.0, "{}: {shift}", d.axis);
     }
 }
+
+#[test]
+fn the_field_per_ampere_combines_to_the_field() {
+    let rig = Rig::default();
+    let i = [1.7, -0.4, 2.9];
+    for model in [FieldModel::Uniform, FieldModel::Exact] {
+        for p in [[0.0; 3], [0.03, -0.02, 0.01]] {
+            let u = rig.per_amp(p, model);
+            let want = rig.field_t(i, p, model);
+            for k in 0..3 {
+                let got: f64 = (0..3).map(|a| u[a][k] * i[a]).sum();
+                assert!(
+                    (got - want[k]).abs() <= 1e-15 + 1e-12 * want[k].abs(),
+                    "{model:?} {p:?}"
+                );
+            }
+        }
+    }
+}

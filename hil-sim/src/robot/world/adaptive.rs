@@ -19,7 +19,13 @@
 //! tolerance (the body moves micrometres in a step).
 //! The stiff tilt block of the Jacobian and the heading's own derivative
 //! are analytic; the weak couplings between blocks are left out, as a
-//! W-method allows.
+//! W-method allows. The formula's term in the time derivative of the
+//! right-hand side is left out too: the currents are held over each control
+//! tick, so that derivative has no value between ticks. This keeps the
+//! step second order, but while the field changes the error estimate reads
+//! about half the true local error (a review measured 0.53 to 0.8 of it on
+//! a 50 Hz sine and a slewed edge, 1.01 under a steady field): the
+//! tolerance is then met to within a factor of about two.
 
 use crate::robot::unit::dynamics::{acceleration, acceleration_jacobian};
 use crate::robot::unit::UnitState;
@@ -142,6 +148,9 @@ impl Stepper {
             // and a refused step starts again from the same point.
             let mut f_here = None;
             while t_end - t > 1e-12 * (t_end - t0) {
+                // The floor grows with t: below a few ulps of t a step
+                // would not change it.
+                let floor = MIN_STEP_S.max(8.0 * f64::EPSILON * t.abs());
                 let h_try = h.min(tol.max_step_s).min(t_end - t);
                 if (y[2] - units_at[0]).hypot(y[3] - units_at[1]) > moved {
                     units_at = [y[2], y[3]];
@@ -158,7 +167,7 @@ impl Stepper {
                 let f0 = *f_here.get_or_insert_with(|| ode.derivative(t, &y, &units));
                 let (y1, err, f1) = ode.ros23(t, &y, f0, h_try, &units);
                 if !y1.iter().all(|v| v.is_finite()) {
-                    if h_try <= MIN_STEP_S {
+                    if h_try <= floor {
                         return Err(StepError::NonFinite(i));
                     }
                     h = 0.2 * h_try;
@@ -166,11 +175,17 @@ impl Stepper {
                     continue;
                 }
                 let norm = ode.error_norm(&err, tol.tol);
-                if norm > 1.0 {
-                    if h_try <= MIN_STEP_S {
+                if norm.is_nan() || norm > 1.0 {
+                    if h_try <= floor {
                         return Err(StepError::StepUnderflow { module: i, t });
                     }
-                    h = h_try * (0.9 * norm.powf(-1.0 / 3.0)).max(0.2);
+                    // A NaN estimate shrinks the step as far as allowed.
+                    let shrink = if norm.is_nan() {
+                        0.2
+                    } else {
+                        (0.9 * norm.powf(-1.0 / 3.0)).clamp(0.2, 1.0)
+                    };
+                    h = h_try * shrink;
                     stats.rejected += 1;
                     continue;
                 }
@@ -191,6 +206,9 @@ impl Stepper {
                 };
                 // Keep the step the controller wanted, not the one cut
                 // short by the end of the interval.
+                // The step may grow again right after a refusal: holding it
+                // there, as is common, cost no fewer steps here and moved
+                // the L path's final position by 0.04 mm (BENCHMARKS.md).
                 if h_try == h.min(tol.max_step_s) {
                     h = h_try * grow.clamp(0.2, 5.0);
                 }
@@ -386,14 +404,18 @@ impl ModuleOde<'_, '_> {
         (y1, err, f2)
     }
 
-    /// The largest component of `err` over its allowed size.
+    /// The largest component of `err` over its allowed size (NaN if any
+    /// component is NaN).
     fn error_norm(&self, err: &[f64; 5], tol: f64) -> f64 {
         let p = &self.m.unit.params;
         let scale = [1.0, p.damping / p.inertia, p.lx_m, p.lx_m, 1.0];
         err.iter()
             .zip(scale)
             .map(|(e, s)| e.abs() / (tol * s))
-            .fold(0.0, f64::max)
+            .fold(
+                0.0,
+                |worst, r| if r.is_nan() || r > worst { r } else { worst },
+            )
     }
 }
 
