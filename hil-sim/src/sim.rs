@@ -494,3 +494,50 @@ impl Simulator {
         Err(StartError::NoReply(name))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use helmsman_protocol::{Segment, Waveform};
+
+    #[test]
+    fn samples_fall_on_whole_periods_however_the_ticks_are_advanced() {
+        let scene = crate::scenes::load("coil-only").unwrap();
+        let mut sim = Simulator::new(&scene).unwrap();
+        // Calls of every size, and ones that end mid-period.
+        for n in [1, 7, 93, 250, 1, 1, 3000, 49] {
+            sim.drive(n);
+            sim.advance(n);
+            sim.advance_batched(n);
+        }
+        let every = sim.sample_every;
+        assert_eq!(sim.records().len() as u64, sim.tick() / every);
+        for (k, r) in sim.records().iter().enumerate() {
+            assert_eq!(r.tick, (k as u64 + 1) * every);
+        }
+    }
+
+    #[test]
+    fn a_driven_program_keeps_the_link_alive_through_its_heartbeats() {
+        // 5 s of a held field, driven for 3 s (six times the 0.5 s watchdog): only the
+        // heartbeats of `drive` keep the device from ramping down.
+        let scene = crate::scenes::load("coil-only").unwrap();
+        let mut sim = Simulator::new(&scene).unwrap();
+        let held = [Segment {
+            duration_us: 5_000_000,
+            repeat: 1,
+            axes: [Waveform::constant(10.0), Waveform::ZERO, Waveform::ZERO],
+        }];
+        sim.start_program(&held).unwrap();
+        for n in [1, 999, 1000, 1001, 7000, 20_000] {
+            sim.drive(n);
+        }
+        assert_eq!(sim.device().state(), State::Running);
+        assert!(sim.device().fault().is_none());
+        // Without them the same device falls silent and ramps down.
+        let mut quiet = Simulator::new(&scene).unwrap();
+        quiet.start_program(&held).unwrap();
+        quiet.advance(10_000);
+        assert_ne!(quiet.device().state(), State::Running);
+    }
+}
