@@ -519,8 +519,9 @@ mod tests {
 
     #[test]
     fn a_driven_program_keeps_the_link_alive_through_its_heartbeats() {
-        // 5 s of a held field, driven for 3 s (six times the 0.5 s watchdog): only the
-        // heartbeats of `drive` keep the device from ramping down.
+        // 5 s of a held field, driven for 3 s (six times the 0.5 s
+        // watchdog): only the heartbeats of `drive` keep the device from
+        // ramping down.
         let scene = crate::scenes::load("coil-only").unwrap();
         let mut sim = Simulator::new(&scene).unwrap();
         let held = [Segment {
