@@ -22,7 +22,7 @@ mod rk4;
 mod sdirk;
 
 pub use event::{advance, Advance, Crossing, EventFn};
-pub use linalg::{solve, spectral_radius};
+pub use linalg::{axpy, solve, spectral_radius};
 pub use rk4::{Rk4, RK4_STABILITY_LIMIT};
 pub use sdirk::{Sdirk2, MAX_SPLITS, SDIRK2_DEFAULT_MAX_DT};
 

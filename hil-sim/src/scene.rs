@@ -53,6 +53,19 @@ pub enum FieldModel {
     Exact,
 }
 
+impl From<FieldModel> for crate::coil::FieldModel {
+    fn from(m: FieldModel) -> Self {
+        match m {
+            FieldModel::Uniform => crate::coil::FieldModel::Uniform,
+            FieldModel::Exact => crate::coil::FieldModel::Exact,
+        }
+    }
+}
+
+/// The models adaptive stepping does not cover
+/// ([`crate::robot::world::adaptive`]): their scenes keep fixed steps.
+pub const NOT_STEPPED_ADAPTIVELY: [Model; 3] = [Model::Water, Model::Wall, Model::Cylinder];
+
 /// How the unit's tilt angle is advanced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -439,7 +452,7 @@ impl Scene {
             if self.fidelity != Fidelity::Dynamic {
                 return bad("adaptive stepping needs fidelity `dynamic`".into());
             }
-            for m in [Model::Water, Model::Wall, Model::Cylinder] {
+            for m in NOT_STEPPED_ADAPTIVELY {
                 if self.has(m) {
                     return bad(format!("adaptive stepping does not model `{m:?}`"));
                 }

@@ -104,7 +104,8 @@ pub struct Simulator {
     pending: Vec<[f64; 3]>,
     stepper: Stepper,
     /// Control ticks per step of a fixed-step world whose step is a whole
-    /// number of ticks (else 1: the world is stepped every tick).
+    /// number of ticks (else 1: the world is stepped every tick, splitting
+    /// the tick itself into its steps).
     world_ticks: usize,
 }
 
@@ -117,10 +118,7 @@ impl Simulator {
         let world = World::from_scene(scene)?;
         let has_world =
             !world.modules.is_empty() || world.cylinder.is_some() || world.wall.is_some();
-        let field_model = match scene.field_model {
-            scene::FieldModel::Uniform => coil::FieldModel::Uniform,
-            scene::FieldModel::Exact => coil::FieldModel::Exact,
-        };
+        let field_model = scene.field_model.into();
         let dt_s = 1.0 / f64::from(config.tick_hz);
         let sample_every = ((SAMPLE_PERIOD_S / dt_s).round() as u64).max(1);
         let ratio = world.dt / dt_s;
@@ -278,9 +276,9 @@ impl Simulator {
 
     /// Advances the world over the ticks it has not seen yet. An adaptive
     /// world takes them in one call under their currents, each held over
-    /// its tick; a fixed-step world whose step spans several ticks takes one
-    /// step (shorter at the end of a run) under the currents of the first,
-    /// as the benchmark's replay of a recorded run does.
+    /// its tick; a fixed-step world takes one call (one tick, or one step
+    /// of several ticks, shorter at the end of a run) under the currents of
+    /// the first, as the benchmark's replay of a recorded run does.
     fn sync_world(&mut self) {
         let (Some(world), n) = (self.world.as_mut(), self.pending.len()) else {
             return;
@@ -301,9 +299,10 @@ impl Simulator {
                 .map(|_| ())
         } else {
             let (rig, model, currents) = (&self.rig, self.field_model, self.pending[0]);
-            // A whole step is the scene's own, not n ticks summed, so that
-            // the world does not split it in two by rounding.
-            let h = if n == self.world_ticks {
+            // A whole step of several ticks is the scene's own, not n ticks
+            // summed, so that the world does not split it in two by
+            // rounding.
+            let h = if self.world_ticks > 1 && n == self.world_ticks {
                 world.dt
             } else {
                 n as f64 * dt
@@ -329,24 +328,12 @@ impl Simulator {
         if let Some(log) = self.current_log.as_mut() {
             log.push(currents);
         }
-        let batched = self.world_ticks > 1;
-        if self
-            .world
-            .as_ref()
-            .is_some_and(|w| w.adaptive.is_some() || batched)
-        {
-            // Applied in batches by `sync_world`.
+        if let Some(world) = &self.world {
+            // Applied by `sync_world`: a fixed-step world at once when its
+            // step is complete, an adaptive one in batches.
             self.pending.push(currents);
-            if batched && self.pending.len() == self.world_ticks {
+            if world.adaptive.is_none() && self.pending.len() == self.world_ticks {
                 self.sync_world();
-            }
-        } else if let Some(world) = self.world.as_mut() {
-            let (rig, model) = (&self.rig, self.field_model);
-            if let Err(e) = world.step(self.dt_s, &|p| rig.field_t(currents, p, model)) {
-                // The robot model gave up; the device and the coils go on,
-                // as a board's would, and the failure is kept to report.
-                self.world = None;
-                self.world_error = Some(e.to_string());
             }
         }
         self.tick += 1;

@@ -5,7 +5,7 @@ use super::clock::{Elapsed, Stopwatch};
 
 use serde::Serialize;
 
-use crate::coil::{self, Rig};
+use crate::coil::Rig;
 use crate::integrate::Integrator;
 use crate::robot::unit::dynamics::{acceleration, mechanical_energy};
 use crate::robot::unit::{Snap, UnitState};
@@ -144,10 +144,7 @@ pub fn replay(scene: &Scene, log: &CoilLog, fidelity: &Fidelity) -> Result<Outco
     }
     let mut world = World::from_scene(&scene).map_err(|_| StepError::InvalidStep(scene.dt_s))?;
     let rig = Rig::default();
-    let model = match fidelity.field_model {
-        scene::FieldModel::Uniform => coil::FieldModel::Uniform,
-        scene::FieldModel::Exact => coil::FieldModel::Exact,
-    };
+    let model = fidelity.field_model.into();
     let dt = fidelity.dt_s;
     let total = log.duration_s();
     let ratio = total / dt;
@@ -187,10 +184,7 @@ fn replay_adaptive(scene: &Scene, log: &CoilLog) -> Result<Outcome, StepError> {
         "the scene does not ask for adaptive stepping",
     ))?;
     let rig = Rig::default();
-    let model = match scene.field_model {
-        scene::FieldModel::Uniform => coil::FieldModel::Uniform,
-        scene::FieldModel::Exact => coil::FieldModel::Exact,
-    };
+    let model = scene.field_model.into();
     let tick_s = log.tick_s();
     let last = log.currents.len() - 1;
     let currents = |t: f64| log.currents[((t / tick_s + 1e-6).floor().max(0.0) as usize).min(last)];

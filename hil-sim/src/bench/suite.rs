@@ -245,38 +245,46 @@ fn reference_fidelity(dt: f64, integrator: Integrator) -> Fidelity {
     }
 }
 
-/// Whether adaptive stepping covers the models of `scene`.
-fn adaptive_covers(scene: &Scene) -> bool {
-    ![
-        scene::Model::Water,
-        scene::Model::Wall,
-        scene::Model::Cylinder,
-    ]
-    .iter()
-    .any(|m| scene.has(*m))
-}
-
 /// CPU time a row's runs add up to before its timing is taken as settled
 /// (s), and the most runs of one row.
 const TIMING_BUDGET_S: f64 = 0.3;
 const TIMING_RUNS: usize = 5;
 
+/// A run whose timing [`best_of`] keeps the fastest of.
+trait Timed {
+    /// Its CPU and wall-clock times (s).
+    fn times(&mut self) -> (&mut f64, &mut f64);
+}
+
+impl Timed for Outcome {
+    fn times(&mut self) -> (&mut f64, &mut f64) {
+        (&mut self.cpu_s, &mut self.wall_s)
+    }
+}
+
+impl Timed for CoilLog {
+    fn times(&mut self) -> (&mut f64, &mut f64) {
+        (&mut self.cpu_s, &mut self.wall_s)
+    }
+}
+
 /// Runs `run` once, then again while the runs have taken less than
 /// [`TIMING_BUDGET_S`] of CPU (at most [`TIMING_RUNS`] in all), and keeps the
 /// fastest. The runs are deterministic, so only the timing differs between
 /// them; the fastest is the one least disturbed by the rest of the machine.
-fn best_of<E>(mut run: impl FnMut() -> Result<Outcome, E>) -> Result<Outcome, E> {
+fn best_of<T: Timed, E>(mut run: impl FnMut() -> Result<T, E>) -> Result<T, E> {
     let mut best = run()?;
-    let mut spent = best.cpu_s;
+    let mut spent = *best.times().0;
     for _ in 1..TIMING_RUNS {
         if spent >= TIMING_BUDGET_S {
             break;
         }
-        let again = run()?;
-        spent += again.cpu_s;
-        if again.cpu_s < best.cpu_s {
-            best.cpu_s = again.cpu_s;
-            best.wall_s = again.wall_s;
+        let mut again = run()?;
+        let (cpu, wall) = again.times();
+        spent += *cpu;
+        let (best_cpu, best_wall) = best.times();
+        if *cpu < *best_cpu {
+            (*best_cpu, *best_wall) = (*cpu, *wall);
         }
     }
     Ok(best)
@@ -285,19 +293,7 @@ fn best_of<E>(mut run: impl FnMut() -> Result<Outcome, E>) -> Result<Outcome, E>
 /// Runs one scene.
 pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
     let (scene, segments) = scene_and_program(name)?;
-    let mut log = record(&segments)?;
-    // As for the rows (see `best_of`): the fastest of a few recordings.
-    let mut spent = log.cpu_s;
-    for _ in 1..TIMING_RUNS {
-        if spent >= TIMING_BUDGET_S {
-            break;
-        }
-        let again = record(&segments)?;
-        spent += again.cpu_s;
-        if again.cpu_s < log.cpu_s {
-            (log.cpu_s, log.wall_s) = (again.cpu_s, again.wall_s);
-        }
-    }
+    let log = best_of(|| record(&segments))?;
     let firmware = Firmware {
         tick_hz: log.tick_hz,
         sim_s: log.duration_s(),
@@ -368,7 +364,7 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
             }
         }
         // Error-controlled stepping, where the scene's models allow it.
-        if adaptive_covers(&scene) {
+        if !scene::NOT_STEPPED_ADAPTIVELY.iter().any(|m| scene.has(*m)) {
             for &tol in &plan.tolerances {
                 fids.push(Fidelity {
                     fidelity: scene::Fidelity::Dynamic,
@@ -506,22 +502,28 @@ mod tests {
     use super::*;
     use helmsman_protocol::{Segment, Waveform};
 
-    #[test]
-    fn replay_at_the_control_tick_is_the_simulator_bit_for_bit() {
-        let scene = crate::scenes::load("switching").unwrap();
+    /// The simulator and the replay of its recorded currents at the
+    /// scene's own fidelity, for 0.2 s of +By 24 mT (which snaps the unit
+    /// open, so that the comparison is not of idle runs).
+    fn simulator_and_replay_of_a_snap(scene: &Scene) -> (Outcome, Outcome, CoilLog) {
         let segments = [Segment {
             duration_us: 200_000,
             repeat: 1,
             axes: [Waveform::ZERO, Waveform::constant(24.0), Waveform::ZERO],
         }];
         let log = record(&segments).unwrap();
-        let sim = simulator_run(&scene, &segments, &log).unwrap();
-        let own = Fidelity::of(&scene);
-        assert_eq!(own.dt_s, log.tick_s());
-        let world = replay(&scene, &log, &own).unwrap();
+        let sim = simulator_run(scene, &segments, &log).unwrap();
+        let world = replay(scene, &log, &Fidelity::of(scene)).unwrap();
+        (sim, world, log)
+    }
+
+    #[test]
+    fn replay_at_the_control_tick_is_the_simulator_bit_for_bit() {
+        let scene = crate::scenes::load("switching").unwrap();
+        let (sim, world, log) = simulator_and_replay_of_a_snap(&scene);
+        assert_eq!(Fidelity::of(&scene).dt_s, log.tick_s());
         assert_eq!(world.end, sim.end);
         assert_eq!(world.snaps, sim.snaps);
-        // The field snapped the unit open: the comparison is not of idle runs.
         assert_eq!(sim.snaps.len(), 1);
         let e = errors(&world, &sim);
         assert_eq!((e.pos_err_mm, e.switch_time_err_s), (0.0, Some(0.0)));
@@ -531,14 +533,7 @@ mod tests {
     fn a_world_step_of_several_ticks_is_the_replay_bit_for_bit() {
         let mut scene = crate::scenes::load("switching").unwrap();
         scene.dt_s = 5e-4;
-        let segments = [Segment {
-            duration_us: 200_000,
-            repeat: 1,
-            axes: [Waveform::ZERO, Waveform::constant(24.0), Waveform::ZERO],
-        }];
-        let log = record(&segments).unwrap();
-        let sim = simulator_run(&scene, &segments, &log).unwrap();
-        let world = replay(&scene, &log, &Fidelity::of(&scene)).unwrap();
+        let (sim, world, _) = simulator_and_replay_of_a_snap(&scene);
         assert_eq!(world.end, sim.end);
         assert_eq!(world.snaps, sim.snaps);
         assert_eq!(sim.snaps.len(), 1);

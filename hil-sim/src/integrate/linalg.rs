@@ -72,3 +72,12 @@ pub fn spectral_radius<const N: usize>(a: &[[f64; N]; N]) -> f64 {
     }
     ((log_c + n.ln()) / f64::from(1u32 << SQUARINGS)).exp()
 }
+
+/// `a + h k`, componentwise: a stage's state from its start and slope.
+pub fn axpy<const N: usize>(a: &[f64; N], k: &[f64; N], h: f64) -> [f64; N] {
+    let mut o = *a;
+    for i in 0..N {
+        o[i] += h * k[i];
+    }
+    o
+}

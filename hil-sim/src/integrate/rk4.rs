@@ -1,6 +1,7 @@
 //! The classical explicit Runge–Kutta method of order 4.
 
-use super::{check_finite, check_step, linalg::spectral_radius, Error, Method, System};
+use super::linalg::{axpy, spectral_radius};
+use super::{check_finite, check_step, Error, Method, System};
 
 /// Largest accepted |λ| dt for [`Rk4`], λ the Jacobian's eigenvalue of
 /// largest modulus. RK4's stability region reaches 2.785 on the negative real
@@ -39,17 +40,10 @@ impl Method for Rk4 {
         dt: f64,
     ) -> Result<[f64; N], Error> {
         check_step(self.name(), dt, self.max_step(sys, t, x))?;
-        let add = |a: &[f64; N], k: &[f64; N], h: f64| {
-            let mut o = *a;
-            for i in 0..N {
-                o[i] += h * k[i];
-            }
-            o
-        };
         let k1 = sys.derivative(t, x);
-        let k2 = sys.derivative(t + 0.5 * dt, &add(x, &k1, 0.5 * dt));
-        let k3 = sys.derivative(t + 0.5 * dt, &add(x, &k2, 0.5 * dt));
-        let k4 = sys.derivative(t + dt, &add(x, &k3, dt));
+        let k2 = sys.derivative(t + 0.5 * dt, &axpy(x, &k1, 0.5 * dt));
+        let k3 = sys.derivative(t + 0.5 * dt, &axpy(x, &k2, 0.5 * dt));
+        let k4 = sys.derivative(t + dt, &axpy(x, &k3, dt));
         let mut out = *x;
         for i in 0..N {
             out[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);

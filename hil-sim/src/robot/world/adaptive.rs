@@ -27,6 +27,7 @@
 //! a 50 Hz sine and a slewed edge, 1.01 under a steady field): the
 //! tolerance is then met to within a factor of about two.
 
+use crate::integrate::axpy;
 use crate::robot::unit::dynamics::{acceleration, acceleration_jacobian};
 use crate::robot::unit::UnitState;
 use crate::scene::Fidelity;
@@ -205,10 +206,10 @@ impl Stepper {
                     5.0
                 };
                 // Keep the step the controller wanted, not the one cut
-                // short by the end of the interval.
-                // The step may grow again right after a refusal: holding it
-                // there, as is common, cost no fewer steps here and moved
-                // the L path's final position by 0.04 mm (BENCHMARKS.md).
+                // short by the end of the interval. It may grow again right
+                // after a refusal: holding it there, as is common, left the
+                // mean step as it was and moved the L path's final position
+                // by 0.04 mm (BENCHMARKS.md).
                 if h_try == h.min(tol.max_step_s) {
                     h = h_try * grow.clamp(0.2, 5.0);
                 }
@@ -380,7 +381,7 @@ impl ModuleOde<'_, '_> {
             ]
         };
         let k1 = solve(f0);
-        let y_half = add(y, &k1, 0.5 * h);
+        let y_half = axpy(y, &k1, 0.5 * h);
         let f1 = self.derivative(t + 0.5 * h, &y_half, units);
         let mut r = [0.0; 5];
         for i in 0..5 {
@@ -391,7 +392,7 @@ impl ModuleOde<'_, '_> {
         for i in 0..5 {
             k2[i] = s[i] + k1[i];
         }
-        let y1 = add(y, &k2, h);
+        let y1 = axpy(y, &k2, h);
         let f2 = self.derivative(t + h, &y1, units);
         for i in 0..5 {
             r[i] = f2[i] - e32 * (k2[i] - f1[i]) - 2.0 * (k1[i] - f0[i]);
@@ -417,14 +418,6 @@ impl ModuleOde<'_, '_> {
                 |worst, r| if r.is_nan() || r > worst { r } else { worst },
             )
     }
-}
-
-fn add(y: &[f64; 5], k: &[f64; 5], h: f64) -> [f64; 5] {
-    let mut out = *y;
-    for i in 0..5 {
-        out[i] += h * k[i];
-    }
-    out
 }
 
 #[cfg(test)]
