@@ -14,6 +14,7 @@ pub mod safety;
 pub mod sense;
 pub mod sequencer;
 pub mod sine;
+pub mod ticks;
 pub mod waveform;
 
 pub use config::{CoilParams, Config, Identity};

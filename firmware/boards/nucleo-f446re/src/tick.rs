@@ -13,6 +13,8 @@ use stm32f4xx_hal::prelude::*;
 use stm32f4xx_hal::rcc::Rcc;
 use stm32f4xx_hal::timer::{CounterHz, Event, Flag};
 
+use helmsman_firmware::ticks::TickCounter;
+
 /// Control ticks per second.
 pub const TICK_HZ: u32 = 10_000;
 
@@ -36,24 +38,18 @@ pub fn start(tim2: TIM2, rcc: &mut Rcc) {
     };
 }
 
-/// Widens the 32-bit interrupt count into a 64-bit tick.
-pub struct Clock {
-    seen: u32,
-    now: u64,
-}
+/// The device tick: the interrupt's count, widened to 64 bits.
+pub struct Clock(TickCounter);
 
 impl Clock {
     /// A clock at tick 0.
     pub const fn new() -> Self {
-        Clock { seen: 0, now: 0 }
+        Clock(TickCounter::new())
     }
 
     /// Ticks counted by the interrupt so far.
     pub fn now(&mut self) -> u64 {
-        let count = COUNT.load(Ordering::Relaxed);
-        self.now += u64::from(count.wrapping_sub(self.seen));
-        self.seen = count;
-        self.now
+        self.0.now(COUNT.load(Ordering::Relaxed))
     }
 }
 

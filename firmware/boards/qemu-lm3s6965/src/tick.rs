@@ -10,6 +10,8 @@ use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
 use cortex_m_rt::exception;
 
+use helmsman_firmware::ticks::TickCounter;
+
 /// Core clock of QEMU's lm3s6965evb after reset.
 pub const CORE_HZ: u32 = 12_500_000;
 
@@ -27,24 +29,18 @@ pub fn start(mut syst: SYST) {
     syst.enable_counter();
 }
 
-/// Widens the 32-bit interrupt count into a 64-bit tick.
-pub struct Clock {
-    seen: u32,
-    now: u64,
-}
+/// The device tick: the interrupt's count, widened to 64 bits.
+pub struct Clock(TickCounter);
 
 impl Clock {
     /// A clock at tick 0.
     pub const fn new() -> Self {
-        Clock { seen: 0, now: 0 }
+        Clock(TickCounter::new())
     }
 
     /// Ticks counted by the interrupt so far.
     pub fn now(&mut self) -> u64 {
-        let count = COUNT.load(Ordering::Relaxed);
-        self.now += u64::from(count.wrapping_sub(self.seen));
-        self.seen = count;
-        self.now
+        self.0.now(COUNT.load(Ordering::Relaxed))
     }
 }
 
