@@ -12,7 +12,30 @@ use std::time::Duration;
 
 use anyhow::{bail, Context, Result};
 
+use helmsman_protocol::Info;
+
+use crate::client::Client;
 use crate::paths;
+
+/// The backends are real-time processes: the tests of one binary start them
+/// one at a time, so that none of them is starved of the machine's cores.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+/// Starts `B` (one backend at a time), connects a client with the version
+/// handshake, and runs `check` on it; panics naming the backend, with its
+/// output, if any of it fails.
+pub fn with_connected<B: Backend>(check: impl FnOnce(Client, Info) -> Result<()>) {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let backend = B::start().unwrap_or_else(|e| panic!("{}: cannot start: {e:#}", B::NAME));
+    let result = Client::connect(backend.port()).and_then(|(client, info)| check(client, info));
+    if let Err(e) = result {
+        panic!(
+            "{}: {e:#}\n--- backend output ---\n{}",
+            B::NAME,
+            backend.log()
+        );
+    }
+}
 
 /// How long a backend may take to name its pty.
 const START_TIMEOUT: Duration = Duration::from_secs(20);

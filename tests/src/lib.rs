@@ -10,5 +10,5 @@ pub mod backend;
 pub mod client;
 pub mod paths;
 
-pub use backend::{Backend, HilSim, Qemu};
+pub use backend::{with_connected, Backend, HilSim, Qemu};
 pub use client::Client;

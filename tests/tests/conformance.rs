@@ -13,7 +13,6 @@
 //! binary (`cargo build -p helmsman-sim`). A missing piece fails the check
 //! with a message saying what to build or install; nothing is skipped.
 
-use std::sync::Mutex;
 use std::thread;
 use std::time::{Duration, Instant};
 
@@ -24,10 +23,7 @@ use helmsman_protocol::{
     Axis, DeviceMessage, Fault, HostMessage, Info, NackReason, Segment, Start, State, Status,
     Waveform, MAX_FRAME_LEN, PROTOCOL_VERSION,
 };
-use helmsman_tests::{Backend, Client, HilSim, Qemu};
-
-/// One check at a time, see the module docs.
-static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+use helmsman_tests::{with_connected, Backend, Client, HilSim, Qemu};
 
 /// A connected backend.
 struct Session {
@@ -37,12 +33,7 @@ struct Session {
 
 /// Starts `B`, connects, runs `check`, and fails with the backend's output.
 fn run<B: Backend>(check: fn(&mut Session) -> Result<()>) {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let backend = match B::start() {
-        Ok(b) => b,
-        Err(e) => panic!("{}: cannot start the backend: {e:#}", B::NAME),
-    };
-    let result = Client::connect(backend.port()).and_then(|(client, info)| {
+    with_connected::<B>(|client, info| {
         let mut session = Session { client, info };
         check(&mut session)?;
         ensure!(
@@ -52,13 +43,6 @@ fn run<B: Backend>(check: fn(&mut Session) -> Result<()>) {
         );
         Ok(())
     });
-    if let Err(e) = result {
-        panic!(
-            "{}: {e:#}\n--- backend output ---\n{}",
-            B::NAME,
-            backend.log()
-        );
-    }
 }
 
 macro_rules! suite {

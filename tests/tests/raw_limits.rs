@@ -7,7 +7,6 @@
 //! The QEMU variant needs the image of `scripts/build-firmware` and
 //! `qemu-system-arm`; without them it fails saying so.
 
-use std::sync::Mutex;
 use std::time::Duration;
 
 use anyhow::{ensure, Context, Result};
@@ -16,10 +15,7 @@ use helmsman_protocol::{
     Axis, DeviceMessage, Field, HostMessage, NackReason, Segment, Shape, Status, Waveform,
     MAX_FRAME_LEN,
 };
-use helmsman_tests::{Backend, Client, HilSim, Qemu};
-
-/// The backends are real-time processes: one at a time.
-static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+use helmsman_tests::{with_connected, Backend, Client, HilSim, Qemu};
 
 /// What must not change across a refused request.
 fn fingerprint(s: &Status) -> String {
@@ -346,18 +342,9 @@ fn every_hostile_request_is_refused_and_changes_nothing(
 }
 
 fn run<B: Backend>() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let backend = B::start().unwrap_or_else(|e| panic!("{}: cannot start: {e:#}", B::NAME));
-    let result = Client::connect(backend.port()).and_then(|(mut client, info)| {
+    with_connected::<B>(|mut client, info| {
         every_hostile_request_is_refused_and_changes_nothing(&mut client, &info)
     });
-    if let Err(e) = result {
-        panic!(
-            "{}: {e:#}\n--- backend output ---\n{}",
-            B::NAME,
-            backend.log()
-        );
-    }
 }
 
 #[test]
@@ -415,9 +402,7 @@ fn emergency_stop_latency(client: &mut Client) -> Result<u64> {
 }
 
 fn estop<B: Backend>() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    let backend = B::start().unwrap_or_else(|e| panic!("{}: cannot start: {e:#}", B::NAME));
-    let result = Client::connect(backend.port()).and_then(|(mut client, info)| {
+    with_connected::<B>(|mut client, info| {
         let ticks = emergency_stop_latency(&mut client)?;
         println!(
             "{}: emergency stop latched {ticks} ticks ({:.2} ms) after the status read before it",
@@ -426,13 +411,6 @@ fn estop<B: Backend>() {
         );
         Ok(())
     });
-    if let Err(e) = result {
-        panic!(
-            "{}: {e:#}\n--- backend output ---\n{}",
-            B::NAME,
-            backend.log()
-        );
-    }
 }
 
 #[test]
