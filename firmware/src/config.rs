@@ -81,10 +81,13 @@ impl CoilParams {
 /// takes 40 ms, well inside a 2 Hz crawling half-period.
 pub const DEFAULT_SLEW_MT_PER_S: f32 = 500.0;
 
+/// Default control ticks per second: the boards' control interrupt rate.
+pub const DEFAULT_TICK_HZ: u32 = 10_000;
+
 /// Static configuration of one device.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Config {
-    /// Control ticks per second (default 10 000).
+    /// Control ticks per second (default [`DEFAULT_TICK_HZ`]).
     pub tick_hz: u32,
     /// Peak field per axis, mT; never above `protocol::limits::FIELD_LIMIT_MT`
     /// (a higher value is lowered to it).
@@ -113,7 +116,7 @@ impl Default for Config {
     /// The reference rig of the physics brief §1 at 10 kHz.
     fn default() -> Self {
         Config {
-            tick_hz: 10_000,
+            tick_hz: DEFAULT_TICK_HZ,
             limits_mt: FIELD_LIMIT_MT,
             slew_mt_per_s: [DEFAULT_SLEW_MT_PER_S; 3],
             magnitude_limit_mt: None,

@@ -296,6 +296,13 @@ impl Default for CylinderSpec {
     }
 }
 
+/// The control tick of the boards (Hz): the firmware's default.
+pub const BOARD_TICK_HZ: u32 = helmsman_firmware::config::DEFAULT_TICK_HZ;
+
+/// The slowest control tick a scene may ask for (Hz): the current loop's
+/// 5 ms rise time is still five ticks, and the 10 ms sample ten.
+pub const MIN_TICK_HZ: u32 = 1_000;
+
 /// A scene: the models a demonstration needs and their parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -327,6 +334,13 @@ pub struct Scene {
     /// Covers modules on the ground at dynamic fidelity.
     #[serde(default)]
     pub adaptive: Option<AdaptiveSpec>,
+    /// Control ticks per second of the simulated device (default the
+    /// board's [`BOARD_TICK_HZ`]). Fewer ticks run the firmware core and the
+    /// coil plant less often: faster, with currents sampled more coarsely.
+    /// A multiple of 100 in [`MIN_TICK_HZ`]..=[`BOARD_TICK_HZ`], so that the
+    /// 10 ms sample period is a whole number of ticks.
+    #[serde(default = "defaults::tick_hz")]
+    pub tick_hz: u32,
     /// The modules (at most two).
     #[serde(default)]
     pub robot: Vec<RobotSpec>,
@@ -412,6 +426,7 @@ impl Scene {
             integrator: Integrator::default(),
             dt_s: defaults::dt_s(),
             adaptive: None,
+            tick_hz: BOARD_TICK_HZ,
             robot: Vec::new(),
             friction: FrictionSpec::default(),
             rotation: RotationSpec::default(),
@@ -437,6 +452,12 @@ impl Scene {
         };
         if !(self.dt_s.is_finite() && self.dt_s > 0.0) {
             return bad(format!("dt_s must be positive, got {}", self.dt_s));
+        }
+        if !(MIN_TICK_HZ..=BOARD_TICK_HZ).contains(&self.tick_hz) || self.tick_hz % 100 != 0 {
+            return bad(format!(
+                "tick_hz must be a multiple of 100 from {MIN_TICK_HZ} to {BOARD_TICK_HZ}, got {}",
+                self.tick_hz
+            ));
         }
         if let Some(a) = self.adaptive {
             if !(a.tol.is_finite() && a.tol > 0.0 && a.tol < 1.0) {
@@ -548,6 +569,11 @@ mod defaults {
     /// A tenth of a millisecond: resolves the snap-through and the 2 Hz gaits.
     pub fn dt_s() -> f64 {
         1.0e-4
+    }
+
+    /// The board's control tick.
+    pub fn tick_hz() -> u32 {
+        super::BOARD_TICK_HZ
     }
 
     /// The longest adaptive step: one sample period.

@@ -9,7 +9,7 @@
 use helmsman_firmware::{CoilParams, Config, Device, Identity};
 use helmsman_protocol::{Info, State, MAX_FRAME_LEN};
 
-use crate::coil::{self, AxisPlant};
+use crate::coil::{self, between::TickCurrents, AxisPlant};
 use crate::robot::world::adaptive::Stepper;
 use crate::robot::world::{Sample, World};
 use crate::scene::{self, Scene};
@@ -99,9 +99,13 @@ pub struct Simulator {
     /// The coil currents after every tick, while [`Simulator::log_currents`]
     /// asks for them (the benchmark replays worlds under them).
     current_log: Option<Vec<[f64; 3]>>,
-    /// With adaptive stepping: the currents of the ticks the world has not
-    /// been advanced over yet, and the stepper's memory of its step sizes.
+    /// The currents at the end of each tick the world has not been advanced
+    /// over yet (it sees them through [`TickCurrents`]), and the adaptive
+    /// stepper's memory of its step sizes.
     pending: Vec<[f64; 3]>,
+    /// The tick of `pending`'s first entry, and the currents at its start.
+    pending_first: u64,
+    before: [f64; 3],
     stepper: Stepper,
     /// Control ticks per step of a fixed-step world whose step is a whole
     /// number of ticks (else 1: the world is stepped every tick, splitting
@@ -114,7 +118,10 @@ impl Simulator {
     /// scene has modules or objects). Output is zero at power-on.
     pub fn new(scene: &Scene) -> Result<Simulator, scene::SceneError> {
         let rig = coil::Rig::default();
-        let config = device_config(&rig);
+        let config = Config {
+            tick_hz: scene.tick_hz,
+            ..device_config(&rig)
+        };
         let world = World::from_scene(scene)?;
         let has_world =
             !world.modules.is_empty() || world.cylinder.is_some() || world.wall.is_some();
@@ -147,6 +154,8 @@ impl Simulator {
             world_error: None,
             current_log: None,
             pending: Vec::new(),
+            pending_first: 0,
+            before: [0.0; 3],
             stepper: Stepper::default(),
             world_ticks,
         })
@@ -274,11 +283,12 @@ impl Simulator {
         settled
     }
 
-    /// Advances the world over the ticks it has not seen yet. An adaptive
-    /// world takes them in one call under their currents, each held over
-    /// its tick; a fixed-step world takes one call (one tick, or one step
-    /// of several ticks, shorter at the end of a run) under the currents of
-    /// the first, as the benchmark's replay of a recorded run does.
+    /// Advances the world over the ticks it has not seen yet, under their
+    /// currents seen as continuous in time ([`TickCurrents`]). An adaptive
+    /// world takes them in one call; a fixed-step world takes one call (one
+    /// tick, or one step of several ticks, shorter at the end of a run),
+    /// each sub-step under the currents at its midpoint, as the benchmark's
+    /// replay of a recorded run does.
     fn sync_world(&mut self) {
         let (Some(world), n) = (self.world.as_mut(), self.pending.len()) else {
             return;
@@ -286,28 +296,29 @@ impl Simulator {
         if n == 0 {
             return;
         }
-        let (t0, dt) = (world.time, self.dt_s);
+        let currents = TickCurrents {
+            tick_s: self.dt_s,
+            first: self.pending_first,
+            before: self.before,
+            after: &self.pending,
+        };
+        let (rig, model) = (&self.rig, self.field_model);
         let result = if let Some(tol) = world.adaptive {
-            let pending = &self.pending;
-            let currents =
-                |t: f64| pending[(((t - t0) / dt + 1e-6).floor().max(0.0) as usize).min(n - 1)];
-            let (rig, model) = (&self.rig, self.field_model);
             let per_amp = |p: [f64; 3]| rig.per_amp(p, model);
-            let end = t0 + n as f64 * dt;
+            let end = world.time + n as f64 * self.dt_s;
             self.stepper
-                .advance(world, end, &currents, &per_amp, &tol)
+                .advance(world, end, &|t| currents.at(t), &per_amp, &tol)
                 .map(|_| ())
         } else {
-            let (rig, model, currents) = (&self.rig, self.field_model, self.pending[0]);
             // A whole step of several ticks is the scene's own, not n ticks
             // summed, so that the world does not split it in two by
             // rounding.
             let h = if self.world_ticks > 1 && n == self.world_ticks {
                 world.dt
             } else {
-                n as f64 * dt
+                n as f64 * self.dt_s
             };
-            world.step(h, &|p| rig.field_t(currents, p, model))
+            world.step_in_time(h, &|p, t| rig.field_t(currents.at(t), p, model))
         };
         if let Err(e) = result {
             // The robot model gave up; the device and the coils go on, as
@@ -315,6 +326,7 @@ impl Simulator {
             self.world = None;
             self.world_error = Some(e.to_string());
         }
+        self.before = self.pending[n - 1];
         self.pending.clear();
     }
 
@@ -331,6 +343,9 @@ impl Simulator {
         if let Some(world) = &self.world {
             // Applied by `sync_world`: a fixed-step world at once when its
             // step is complete, an adaptive one in batches.
+            if self.pending.is_empty() {
+                self.pending_first = self.tick;
+            }
             self.pending.push(currents);
             if world.adaptive.is_none() && self.pending.len() == self.world_ticks {
                 self.sync_world();

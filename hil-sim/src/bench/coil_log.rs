@@ -12,6 +12,7 @@ use super::clock::Stopwatch;
 
 use helmsman_protocol::Segment;
 
+use crate::coil::between::TickCurrents;
 use crate::scene::SceneError;
 use crate::sim::{Simulator, StartError};
 
@@ -41,6 +42,17 @@ impl CoilLog {
     /// Control tick (s).
     pub fn tick_s(&self) -> f64 {
         1.0 / f64::from(self.tick_hz)
+    }
+
+    /// The recorded currents between ticks, as the simulator's world sees
+    /// them (from zero at power-on).
+    pub fn between(&self) -> TickCurrents<'_> {
+        TickCurrents {
+            tick_s: self.tick_s(),
+            first: 0,
+            before: [0.0; 3],
+            after: &self.currents,
+        }
     }
 }
 

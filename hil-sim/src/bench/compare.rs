@@ -108,6 +108,9 @@ pub struct Row {
     /// What was stepped: `world` (the world under recorded currents) or
     /// `simulator` (firmware core, coil plant and world per control tick).
     pub path: &'static str,
+    /// Control ticks per second of the currents: the recording's (the
+    /// board's) for world rows, the simulated device's for simulator rows.
+    pub tick_hz: u32,
     /// Simulated time (s).
     pub sim_s: f64,
     /// Wall-clock time (s).
@@ -159,6 +162,7 @@ impl Row {
             },
             tol: fid.adaptive,
             path: "world",
+            tick_hz: crate::scene::BOARD_TICK_HZ,
             sim_s: run.sim_s,
             wall_s: run.wall_s,
             cpu_s: run.cpu_s,
@@ -190,6 +194,7 @@ impl Row {
             dt_s: fid.dt_s,
             tol: fid.adaptive,
             path: "world",
+            tick_hz: crate::scene::BOARD_TICK_HZ,
             sim_s: 0.0,
             wall_s: 0.0,
             cpu_s: 0.0,

@@ -127,16 +127,10 @@ impl Outcome {
     }
 }
 
-/// The field function of the world at world step `i` of length `dt`: the
-/// currents of the control tick that step starts in, held over the step
-/// (what the simulator does at the control tick).
-fn currents_at(log: &CoilLog, i: u64, dt: f64) -> [f64; 3] {
-    let tick = (i as f64 * dt / log.tick_s() + 1e-6).floor() as usize;
-    log.currents[tick.min(log.currents.len() - 1)]
-}
-
 /// Steps `scene` at `fidelity` under the field of `log`'s currents from
-/// the log's first tick to its last.
+/// the log's first tick to its last: each step under the currents at its
+/// midpoint in time, linear between ticks ([`CoilLog::between`]), as the
+/// simulator steps its world.
 pub fn replay(scene: &Scene, log: &CoilLog, fidelity: &Fidelity) -> Result<Outcome, StepError> {
     let scene = fidelity.apply(scene);
     if scene.adaptive.is_some() {
@@ -153,6 +147,7 @@ pub fn replay(scene: &Scene, log: &CoilLog, fidelity: &Fidelity) -> Result<Outco
     } else {
         ratio.ceil() as u64
     };
+    let currents = log.between();
     let keep_balance = fidelity.fidelity == scene::Fidelity::Dynamic && world.cylinder.is_none();
     let mut balance = Balance::new(&world);
     let started = Stopwatch::start();
@@ -162,9 +157,8 @@ pub fn replay(scene: &Scene, log: &CoilLog, fidelity: &Fidelity) -> Result<Outco
         } else {
             dt
         };
-        let currents = currents_at(log, i, dt);
         let before = keep_balance.then(|| Balance::snapshot(&world));
-        world.step(h, &|p| rig.field_t(currents, p, model))?;
+        world.step_in_time(h, &|p, t| rig.field_t(currents.at(t), p, model))?;
         if let Some(before) = before {
             balance.add(&world, &before, h);
         }
@@ -175,9 +169,8 @@ pub fn replay(scene: &Scene, log: &CoilLog, fidelity: &Fidelity) -> Result<Outco
 }
 
 /// Steps `scene`, which asks for adaptive stepping, with the
-/// error-controlled stepper under the field of `log`'s currents, each held
-/// over its control tick as in [`replay`], from the log's first tick to its
-/// last, in one call.
+/// error-controlled stepper under the field of `log`'s currents, seen as in
+/// [`replay`], from the log's first tick to its last, in one call.
 fn replay_adaptive(scene: &Scene, log: &CoilLog) -> Result<Outcome, StepError> {
     let mut world = World::from_scene(scene).map_err(|_| StepError::InvalidStep(scene.dt_s))?;
     let tol = world.adaptive.ok_or(StepError::Unsupported(
@@ -185,13 +178,16 @@ fn replay_adaptive(scene: &Scene, log: &CoilLog) -> Result<Outcome, StepError> {
     ))?;
     let rig = Rig::default();
     let model = scene.field_model.into();
-    let tick_s = log.tick_s();
-    let last = log.currents.len() - 1;
-    let currents = |t: f64| log.currents[((t / tick_s + 1e-6).floor().max(0.0) as usize).min(last)];
+    let currents = log.between();
     let per_amp = |p: [f64; 3]| rig.per_amp(p, model);
     let started = Stopwatch::start();
-    let stats =
-        Stepper::default().advance(&mut world, log.duration_s(), &currents, &per_amp, &tol)?;
+    let stats = Stepper::default().advance(
+        &mut world,
+        log.duration_s(),
+        &|t| currents.at(t),
+        &per_amp,
+        &tol,
+    )?;
     Ok(Outcome::of(
         &world,
         log.duration_s(),

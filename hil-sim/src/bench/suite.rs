@@ -50,6 +50,8 @@ pub struct Plan {
     pub order_reference_dt: f64,
     /// Tolerances of the adaptive stepping rows (scenes it covers).
     pub tolerances: Vec<f64>,
+    /// Control ticks (Hz) of the simulator rows, beside the scene's own.
+    pub tick_rates: Vec<u32>,
 }
 
 impl Plan {
@@ -62,6 +64,7 @@ impl Plan {
             order_dts: vec![1.6e-3, 8e-4, 4e-4, 2e-4],
             order_reference_dt: 1e-5,
             tolerances: vec![1e-3, 1e-4, 1e-5, 1e-6],
+            tick_rates: vec![10_000, 5_000, 2_000, 1_000],
         }
     }
 
@@ -75,6 +78,7 @@ impl Plan {
             order_dts: vec![1.6e-3, 8e-4, 4e-4],
             order_reference_dt: 5e-5,
             tolerances: vec![1e-4],
+            tick_rates: Vec::new(),
         }
     }
 }
@@ -140,8 +144,9 @@ pub struct SceneReport {
     pub firmware: Firmware,
     /// The reference.
     pub reference: Reference,
-    /// The table, world path; the last row is the simulator path at the
-    /// scene's own fidelity.
+    /// The table: world path rows (under the currents recorded at the
+    /// board's tick), then the simulator path at the scene's own fidelity,
+    /// one row per control tick.
     pub rows: Vec<Row>,
     /// Whether the scene's own fidelity (world path) is on the front.
     pub default_on_front: bool,
@@ -159,12 +164,35 @@ pub struct Target {
     pub rtf: f64,
     /// Largest final-position error (mm).
     pub pos_err_mm: f64,
-    /// Rows (world path) that meet both.
-    pub met_by_world: Vec<(String, String, String, f64, f64, f64)>,
-    /// Rows that meet both counting the firmware path's cost.
-    pub met_with_firmware: Vec<(String, String, String, f64, f64, f64)>,
+    /// World-path rows that meet both.
+    pub met_by_world: Vec<TargetRow>,
+    /// World-path rows that meet both counting the firmware path's cost
+    /// (measured apart, at the board's tick).
+    pub met_with_firmware: Vec<TargetRow>,
+    /// Simulator rows (firmware, plant and world, measured together) that
+    /// meet both.
+    pub met_by_simulator: Vec<TargetRow>,
     /// The firmware path's own real-time factor.
     pub firmware_rtf: f64,
+}
+
+/// A row that meets the L-path target.
+#[derive(Debug, Clone, Serialize)]
+pub struct TargetRow {
+    /// Robot model level.
+    pub fidelity: String,
+    /// Integrator, with the tolerance of adaptive stepping.
+    pub integrator: String,
+    /// Field model.
+    pub field_model: String,
+    /// World step (s; the mean step with adaptive stepping).
+    pub dt_s: f64,
+    /// Control tick of the currents (Hz).
+    pub tick_hz: u32,
+    /// The real-time factor the target was judged by.
+    pub rtf: f64,
+    /// Final-position error (mm).
+    pub pos_err_mm: f64,
 }
 
 /// The whole report.
@@ -207,7 +235,8 @@ pub fn record(segments: &[helmsman_protocol::Segment]) -> anyhow::Result<CoilLog
 }
 
 /// Runs the shipped simulator on `scene` exactly as `hil-sim run` does and
-/// returns its end state; the same ticks as [`record`].
+/// returns its end state; as long as [`record`]'s run, at the scene's own
+/// control tick.
 pub fn simulator_run(
     scene: &Scene,
     segments: &[helmsman_protocol::Segment],
@@ -216,18 +245,19 @@ pub fn simulator_run(
     let started = Stopwatch::start();
     let mut sim = Simulator::new(scene)?;
     sim.start_program(segments)?;
-    let remaining = log.currents.len() as u64 - sim.tick();
     // Step for step the recorded run: the recording knows when the device
-    // went idle, so the simulator runs exactly as many ticks.
+    // went idle, so the simulator runs as long (the same ticks at the
+    // recording's tick; to the nearest tick at another).
+    let ticks = log.currents.len() as u64 * u64::from(sim.tick_hz()) / u64::from(log.tick_hz);
     #[allow(clippy::let_unit_value)]
-    let _ = sim.drive(remaining);
+    let _ = sim.drive(ticks.saturating_sub(sim.tick()));
     let took = started.elapsed();
     let world = sim
         .world()
         .ok_or_else(|| anyhow::anyhow!("scene {} has no world", scene.name))?;
     Ok(Outcome::of(
         world,
-        log.duration_s(),
+        sim.tick() as f64 / f64::from(sim.tick_hz()),
         took,
         sim.adaptive_steps().accepted,
     ))
@@ -424,12 +454,30 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
         });
     }
 
-    // The shipped path: firmware, plant and world per control tick.
-    let sim = best_of(|| simulator_run(&scene, &segments, &log))?;
-    let mut sim_row = Row::of(name, &own, &sim, &errors(&sim, &reference), 0.0);
-    sim_row.path = "simulator";
-    sim_row.rtf_with_firmware = sim_row.rtf;
-    rows.push(sim_row);
+    // The shipped path: firmware, plant and world per control tick, at the
+    // scene's own tick and the plan's others. They are measured, not put on
+    // a front: a slower tick's error against the reference does not shrink
+    // with the tick (BENCHMARKS.md), so a slower tick that lands closer does
+    // so by chance.
+    let mut ticks = plan.tick_rates.clone();
+    if !ticks.contains(&scene.tick_hz) {
+        ticks.push(scene.tick_hz);
+    }
+    for tick_hz in ticks {
+        let at_tick = Scene {
+            tick_hz,
+            ..scene.clone()
+        };
+        let mut row = match best_of(|| simulator_run(&at_tick, &segments, &log)) {
+            Ok(run) => Row::of(name, &own, &run, &errors(&run, &reference), 0.0),
+            Err(e) => Row::failed(name, &own, e.to_string()),
+        };
+        row.path = "simulator";
+        row.tick_hz = tick_hz;
+        row.rtf_with_firmware = row.rtf;
+        row.default = tick_hz == scene.tick_hz;
+        rows.push(row);
+    }
 
     Ok(SceneReport {
         scene: name.into(),
@@ -464,35 +512,28 @@ pub fn run(names: &[String], plan: &Plan, quick: bool) -> anyhow::Result<Report>
 fn target(s: &SceneReport) -> Target {
     const RTF: f64 = 1000.0;
     const POS_MM: f64 = 0.1;
-    let list = |with_firmware: bool| {
+    let list = |path: &str, rtf_of: fn(&Row) -> f64| {
         s.rows
             .iter()
-            .filter(|r| r.path == "world" && r.error.is_none())
-            .filter(|r| {
-                let rtf = if with_firmware {
-                    r.rtf_with_firmware
-                } else {
-                    r.rtf
-                };
-                rtf >= RTF && r.error_by(Metric::PosErrMm) <= POS_MM
-            })
-            .map(|r| {
-                (
-                    r.fidelity.to_string(),
-                    r.integrator_label(),
-                    r.field_model.to_string(),
-                    r.dt_s,
-                    r.rtf,
-                    r.pos_err_mm.unwrap_or(f64::NAN),
-                )
+            .filter(|r| r.path == path && r.error.is_none())
+            .filter(|r| rtf_of(r) >= RTF && r.error_by(Metric::PosErrMm) <= POS_MM)
+            .map(|r| TargetRow {
+                fidelity: r.fidelity.to_string(),
+                integrator: r.integrator_label(),
+                field_model: r.field_model.to_string(),
+                dt_s: r.dt_s,
+                tick_hz: r.tick_hz,
+                rtf: rtf_of(r),
+                pos_err_mm: r.pos_err_mm.unwrap_or(f64::NAN),
             })
             .collect()
     };
     Target {
         rtf: RTF,
         pos_err_mm: POS_MM,
-        met_by_world: list(false),
-        met_with_firmware: list(true),
+        met_by_world: list("world", |r| r.rtf),
+        met_with_firmware: list("world", |r| r.rtf_with_firmware),
+        met_by_simulator: list("simulator", |r| r.rtf),
         firmware_rtf: s.firmware.rtf,
     }
 }
@@ -540,12 +581,15 @@ mod tests {
     }
 
     #[test]
-    fn the_simulator_steps_an_adaptive_world_as_the_replay_does() {
-        // The simulator advances the world in batches of a sample period,
-        // the replay in one call: their steps differ at the batch ends, so
-        // the two agree to the tolerance's order, not bit for bit.
+    fn the_simulator_steps_an_adaptive_world_as_a_replay_in_batches_does() {
+        // The simulator advances the world once per sample period under the
+        // currents of the ticks since the last: the same calls on the
+        // recorded currents give the same world to the bit. The replay in
+        // one call takes other step ends, so it agrees only to the
+        // tolerance's order.
+        use crate::robot::world::{adaptive::Stepper, World};
         let scene = crate::scenes::load("l-path").unwrap();
-        assert!(scene.adaptive.is_some());
+        let tol = scene.adaptive.unwrap();
         let axes = [
             Waveform::ZERO,
             Waveform::square(10.0, 2.0, 0.0),
@@ -558,14 +602,39 @@ mod tests {
         }];
         let log = record(&segments).unwrap();
         let sim = simulator_run(&scene, &segments, &log).unwrap();
-        let world = replay(&scene, &log, &Fidelity::of(&scene)).unwrap();
+
+        let mut world = World::from_scene(&scene).unwrap();
+        let (rig, model) = (crate::coil::Rig::default(), scene.field_model.into());
+        let per_amp = |p: [f64; 3]| rig.per_amp(p, model);
+        let batch = (crate::sim::SAMPLE_PERIOD_S / log.tick_s()).round() as usize;
+        let mut stepper = Stepper::default();
+        for (k, chunk) in log.currents.chunks(batch).enumerate() {
+            let first = k * batch;
+            let currents = crate::coil::between::TickCurrents {
+                tick_s: log.tick_s(),
+                first: first as u64,
+                before: first.checked_sub(1).map_or([0.0; 3], |i| log.currents[i]),
+                after: chunk,
+            };
+            let end = world.time + chunk.len() as f64 * log.tick_s();
+            let tol = crate::robot::world::adaptive::Tolerance {
+                tol: tol.tol,
+                max_step_s: tol.max_step_s,
+            };
+            stepper
+                .advance(&mut world, end, &|t| currents.at(t), &per_amp, &tol)
+                .unwrap();
+        }
+        assert_eq!(world.sample(), sim.end);
+
+        let whole = replay(&scene, &log, &Fidelity::of(&scene)).unwrap();
         let moved = {
             let m = &sim.end.modules[0];
             (m.x_m - 0.02).hypot(m.y_m - 0.02)
         };
-        let e = errors(&world, &sim);
+        let e = errors(&whole, &sim);
         assert!(moved > 1e-3, "the gait crawls: {moved} m");
-        assert!(e.pos_err_mm < 0.01, "{e:?} after {moved} m");
+        assert!(e.pos_err_mm < 0.05, "{e:?} after {moved} m");
         assert!(
             sim.steps > 0 && sim.steps < log.currents.len() as u64 / 4,
             "{}",

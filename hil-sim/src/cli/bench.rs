@@ -69,14 +69,14 @@ pub fn markdown(report: &Report) -> String {
             sc.default_on_front,
         ));
         s.push_str(
-            "| path | fidelity | integrator | field | dt_s | rtf | rtf+fw | pos_err_mm | heading_err_deg | switch_time_err_s | energy_drift | front |\n\
-             |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+            "| path | tick_hz | fidelity | integrator | field | dt_s | rtf | rtf+fw | pos_err_mm | heading_err_deg | switch_time_err_s | energy_drift | front |\n\
+             |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         );
         for r in &sc.rows {
             if let Some(e) = &r.error {
                 s.push_str(&format!(
-                    "| {} | {} | {} | {} | {:.1e} | refused: {} | | | | | | |\n",
-                    r.path, r.fidelity, r.integrator, r.field_model, r.dt_s, e
+                    "| {} | {} | {} | {} | {} | {:.1e} | refused: {} | | | | | | |\n",
+                    r.path, r.tick_hz, r.fidelity, r.integrator, r.field_model, r.dt_s, e
                 ));
                 continue;
             }
@@ -92,8 +92,9 @@ pub fn markdown(report: &Report) -> String {
                 opt(r.switch_time_err_s)
             };
             s.push_str(&format!(
-                "| {} | {} | {} | {} | {:.1e} | {:.0} | {:.0} | {} | {} | {} | {} | {} |\n",
+                "| {} | {} | {} | {} | {} | {:.1e} | {:.0} | {:.0} | {} | {} | {} | {} | {} |\n",
                 r.path,
+                r.tick_hz,
                 r.fidelity,
                 r.integrator_label(),
                 r.field_model,
@@ -130,18 +131,24 @@ pub fn markdown(report: &Report) -> String {
     }
     if let Some(t) = &report.l_path_target {
         s.push_str(&format!(
-            "\n### L-path target (rtf >= {}, pos_err <= {} mm)\n\nfirmware path alone: rtf {:.0}\n\nmet by the world path: {}\n\nmet counting the firmware path: {}\n",
-            t.rtf,
-            t.pos_err_mm,
-            t.firmware_rtf,
-            t.met_by_world.len(),
-            t.met_with_firmware.len()
+            "\n### L-path target (rtf >= {}, pos_err <= {} mm)\n\nfirmware path alone: rtf {:.0}\n",
+            t.rtf, t.pos_err_mm, t.firmware_rtf,
         ));
-        for m in &t.met_by_world {
-            s.push_str(&format!(
-                "- {} {} {} dt {:.1e}: rtf {:.0}, pos_err {:.3} mm\n",
-                m.0, m.1, m.2, m.3, m.4, m.5
-            ));
+        for (what, rows) in [
+            ("the world path", &t.met_by_world),
+            (
+                "the world path counting the firmware path",
+                &t.met_with_firmware,
+            ),
+            ("the simulator", &t.met_by_simulator),
+        ] {
+            s.push_str(&format!("\nmet by {what}: {}\n", rows.len()));
+            for m in rows {
+                s.push_str(&format!(
+                    "- {} {} {} dt {:.1e} at {} Hz: rtf {:.0}, pos_err {:.3} mm\n",
+                    m.fidelity, m.integrator, m.field_model, m.dt_s, m.tick_hz, m.rtf, m.pos_err_mm
+                ));
+            }
         }
     }
     s

@@ -8,8 +8,12 @@
 //! - [`AxisPlant`]: `L dI/dt = V - R I` behind a voltage-limited driver,
 //!   integrated exactly.
 //!
+//! - [`between::TickCurrents`]: the currents between control ticks, as the
+//!   world sees them.
+//!
 //! Units are SI inside (m, A, T, ohm, H, V, s); the CLI speaks mm and mT.
 
+pub mod between;
 mod cel;
 pub mod circular;
 mod pair;

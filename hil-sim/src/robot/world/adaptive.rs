@@ -19,13 +19,13 @@
 //! tolerance (the body moves micrometres in a step).
 //! The stiff tilt block of the Jacobian and the heading's own derivative
 //! are analytic; the weak couplings between blocks are left out, as a
-//! W-method allows. The formula's term in the time derivative of the
-//! right-hand side is left out too: the currents are held over each control
-//! tick, so that derivative has no value between ticks. This keeps the
-//! step second order, but while the field changes the error estimate reads
-//! about half the true local error (a review measured 0.53 to 0.8 of it on
-//! a 50 Hz sine and a slewed edge, 1.01 under a steady field): the
-//! tolerance is then met to within a factor of about two.
+//! W-method allows. The currents are continuous in time (straight between
+//! control ticks, [`crate::coil::between`]), and the formula's term in the
+//! time derivative of the right-hand side is taken by the secant over the
+//! step: one more evaluation of the right-hand side per step, for an error
+//! estimate that sees the field change (without it, the estimate read about
+//! half the true local error while the field ramped, and the steps were
+//! half as long for the same error, BENCHMARKS.md).
 
 use crate::integrate::axpy;
 use crate::robot::unit::dynamics::{acceleration, acceleration_jacobian};
@@ -380,7 +380,18 @@ impl ModuleOde<'_, '_> {
                 r[4] / wpsi,
             ]
         };
-        let k1 = solve(f0);
+        // The time derivative of the right-hand side (the currents change
+        // along their straight lines), by the secant over the step.
+        let ft = self.derivative(t + h, y, units);
+        let mut hdt = [0.0; 5];
+        for i in 0..5 {
+            hdt[i] = d * (ft[i] - f0[i]);
+        }
+        let mut r0 = [0.0; 5];
+        for i in 0..5 {
+            r0[i] = f0[i] + hdt[i];
+        }
+        let k1 = solve(r0);
         let y_half = axpy(y, &k1, 0.5 * h);
         let f1 = self.derivative(t + 0.5 * h, &y_half, units);
         let mut r = [0.0; 5];
@@ -395,7 +406,7 @@ impl ModuleOde<'_, '_> {
         let y1 = axpy(y, &k2, h);
         let f2 = self.derivative(t + h, &y1, units);
         for i in 0..5 {
-            r[i] = f2[i] - e32 * (k2[i] - f1[i]) - 2.0 * (k1[i] - f0[i]);
+            r[i] = f2[i] - e32 * (k2[i] - f1[i]) - 2.0 * (k1[i] - f0[i]) + hdt[i];
         }
         let k3 = solve(r);
         let mut err = [0.0; 5];

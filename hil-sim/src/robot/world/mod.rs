@@ -13,7 +13,7 @@
 //! turns the global field into each module's body frame with its heading.
 //!
 //! Per step and module: the field at the module's centre is held over the
-//! step; the tilt angle is advanced (the unit's dynamics plus the wall's
+//! step ([`World::step_in_time`] takes it at the step's midpoint in time); the tilt angle is advanced (the unit's dynamics plus the wall's
 //! force, with snaps located as events); then the body translates (feet on
 //! the ground, paddles in water, or the coupled push model) and turns under
 //! the in-plane torque `m_net × B`. docs/robot-model.md states every
@@ -373,6 +373,17 @@ impl World {
     /// into equal sub-steps no longer than it; the field is evaluated at the
     /// start of each sub-step.
     pub fn step(&mut self, dt: f64, field: &dyn Fn([f64; 3]) -> [f64; 3]) -> Result<(), StepError> {
+        self.step_in_time(dt, &|p, _| field(p))
+    }
+
+    /// [`World::step`] under a field that changes in time,
+    /// `field(position, t)`: each sub-step takes it at the sub-step's
+    /// midpoint in time (the position at its start).
+    pub fn step_in_time(
+        &mut self,
+        dt: f64,
+        field: &dyn Fn([f64; 3], f64) -> [f64; 3],
+    ) -> Result<(), StepError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(StepError::InvalidStep(dt));
         }
@@ -385,7 +396,8 @@ impl World {
         let n = (dt / self.dt).ceil().max(1.0) as usize;
         let h = dt / n as f64;
         for _ in 0..n {
-            self.substep(h, field)?;
+            let mid = self.time + 0.5 * h;
+            self.substep(h, &|p| field(p, mid))?;
         }
         Ok(())
     }
