@@ -109,11 +109,45 @@ pub fn balance(friction: &Friction, contacts: &[Contact], force: f64) -> f64 {
         + friction.v_slip;
     let tol = 1e-12 * friction.v_slip;
     let (mut lo, mut hi) = (-span, span);
-    let mut v = contacts
-        .iter()
-        .max_by(|x, y| x.capacity.total_cmp(&y.capacity))
-        .map_or(0.0, |k| -k.b / k.a)
-        .clamp(lo, hi);
+    // Narrowed by the residual's sign at each contact's sticking point:
+    // the root lies near the sticking point of a row that holds, and the
+    // residual is nearly flat between sticking points, so a bracket as wide
+    // as the residual drag's would leave Newton's steps to its bisection.
+    // It starts at the largest contact's sticking point inside the bracket.
+    let mut start = None;
+    let mut largest = f64::NEG_INFINITY;
+    for k in contacts {
+        let p = -k.b / k.a;
+        if !(p > lo && p < hi) {
+            continue;
+        }
+        let (r, _) = g(p);
+        if r == 0.0 {
+            return p;
+        }
+        if k.capacity > largest {
+            largest = k.capacity;
+            start = Some((k, p, r));
+        }
+        if r > 0.0 {
+            hi = p;
+        } else {
+            lo = p;
+        }
+    }
+    // If that contact can hold the rest of the balance, the root is where
+    // its own term cancels the rest as the rest stands at its sticking point
+    // (exact if the rest did not change with v): Newton's steps then only
+    // correct for the rest's change, where from the sticking point itself
+    // they would creep up the flat part of its tanh.
+    let mut v = match start {
+        Some((k, p, r)) if r.abs() < k.capacity => {
+            p + friction.v_slip / k.a * (-r / k.capacity).atanh()
+        }
+        Some((_, p, _)) => p,
+        None => 0.0,
+    }
+    .clamp(lo, hi);
     let (mut step, mut last_step) = (hi - lo, hi - lo);
     for _ in 0..200 {
         let (r, slope) = g(v);
