@@ -41,9 +41,10 @@ impl Gains {
 pub struct CurrentLoop {
     gains: Gains,
     r_ohm: f32,
-    l_h: f32,
     v_max: f32,
-    dt: f32,
+    /// `L / dt` and `ki dt`, taken once: the tick has no division.
+    l_per_dt: f32,
+    ki_dt: f32,
     feed_forward: bool,
     integral: f32,
     prev_ref: f32,
@@ -55,12 +56,13 @@ impl CurrentLoop {
     /// `rise_time_s`, feed-forward on. Parameters should be sanitized
     /// (positive and finite).
     pub fn new(coil: &CoilParams, rise_time_s: f32, dt: f32) -> CurrentLoop {
+        let gains = Gains::for_coil(coil, rise_time_s);
         CurrentLoop {
-            gains: Gains::for_coil(coil, rise_time_s),
+            gains,
             r_ohm: coil.r_ohm,
-            l_h: coil.l_h,
             v_max: coil.v_max,
-            dt,
+            l_per_dt: coil.l_h / dt,
+            ki_dt: gains.ki * dt,
             feed_forward: true,
             integral: 0.0,
             prev_ref: 0.0,
@@ -97,7 +99,7 @@ impl CurrentLoop {
         if !self.feed_forward {
             return 0.0;
         }
-        self.r_ohm * i_ref + self.l_h * (i_ref - self.prev_ref) / self.dt
+        self.r_ohm * i_ref + self.l_per_dt * (i_ref - self.prev_ref)
     }
 
     /// One tick: the voltage to apply for current setpoint `i_ref` A given
@@ -113,7 +115,7 @@ impl CurrentLoop {
         let pushes_out =
             (unclipped > self.v_max && error > 0.0) || (unclipped < -self.v_max && error < 0.0);
         if !pushes_out {
-            self.integral += self.gains.ki * error * self.dt;
+            self.integral += self.ki_dt * error;
             // The integrator alone never needs more than the driver has.
             self.integral = self.integral.clamp(-self.v_max, self.v_max);
         }

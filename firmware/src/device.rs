@@ -66,6 +66,8 @@ pub struct Device<const N: usize> {
     mode: Mode,
     sequencer: Sequencer,
     limiter: Limiter,
+    /// Amperes per millitesla of each axis, `1 / mt_per_a` taken once.
+    a_per_mt: [f32; 3],
     loops: [CurrentLoop; 3],
     supervisor: Supervisor,
     watchdog: Watchdog,
@@ -96,6 +98,11 @@ impl<const N: usize> Device<N> {
             mode: Mode::Idle,
             sequencer: Sequencer::new(config.tick_hz),
             limiter: Limiter::new(&config),
+            a_per_mt: [
+                1.0 / c[0].mt_per_a,
+                1.0 / c[1].mt_per_a,
+                1.0 / c[2].mt_per_a,
+            ],
             loops: [
                 CurrentLoop::new(&c[0], tr, dt),
                 CurrentLoop::new(&c[1], tr, dt),
@@ -272,7 +279,7 @@ impl<const N: usize> Device<N> {
                 segments,
                 checksum,
             } => {
-                if self.mode == Mode::Program {
+                if matches!(self.mode, Mode::Program) {
                     Err(NackReason::Busy)
                 } else {
                     self.programs.begin(*id, *segments, *checksum)
@@ -282,7 +289,7 @@ impl<const N: usize> Device<N> {
                 self.programs.segment(&self.config, *index, segment)
             }
             HostMessage::ProgramCommit { id } => {
-                if self.mode == Mode::Program {
+                if matches!(self.mode, Mode::Program) {
                     Err(NackReason::Busy)
                 } else {
                     self.programs.commit(*id)
@@ -324,7 +331,7 @@ impl<const N: usize> Device<N> {
 
     fn run(&mut self, now: u64, id: u32, start: Start) -> Result<(), NackReason> {
         self.refuse_if_faulted()?;
-        if self.mode == Mode::Program {
+        if matches!(self.mode, Mode::Program) {
             return Err(NackReason::Busy);
         }
         if self.programs.program(id).is_none() {
@@ -342,7 +349,7 @@ impl<const N: usize> Device<N> {
 
     fn stop(&mut self) {
         self.sequencer.cancel();
-        if self.mode != Mode::Idle {
+        if !matches!(self.mode, Mode::Idle) {
             self.mode = Mode::RampingDown;
         }
     }
@@ -453,7 +460,7 @@ impl<const N: usize> Device<N> {
         } else {
             self.limiter.step(target)
         };
-        if self.mode == Mode::RampingDown && self.limiter.is_zero() {
+        if matches!(self.mode, Mode::RampingDown) && self.limiter.is_zero() {
             self.mode = Mode::Idle;
         }
 
@@ -461,17 +468,18 @@ impl<const N: usize> Device<N> {
             setpoint_mt: setpoint,
             ..Output::default()
         };
-        for ((r, s), coil) in out
+        for ((r, s), k) in out
             .current_ref_a
             .iter_mut()
             .zip(setpoint)
-            .zip(&self.config.coils)
+            .zip(self.a_per_mt)
         {
-            *r = s / coil.mt_per_a;
+            *r = s * k;
         }
         let sense = self.config.current_sense;
         let current = if sense { measured_a } else { out.current_ref_a };
-        let driving = !self.hard_zero && (self.mode != Mode::Idle || !self.limiter.is_zero());
+        let driving =
+            !self.hard_zero && (!matches!(self.mode, Mode::Idle) || !self.limiter.is_zero());
         for (i, l) in self.loops.iter_mut().enumerate() {
             out.voltage_v[i] = if !driving {
                 l.reset();

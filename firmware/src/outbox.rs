@@ -44,6 +44,7 @@ impl Outbox {
     }
 
     /// Whether nothing is queued.
+    #[inline]
     pub fn is_empty(&self) -> bool {
         self.replies.is_empty() && self.faults.is_empty() && self.telemetry.is_none()
     }
@@ -98,12 +99,19 @@ impl Outbox {
 
     /// Encodes the next frame into `out`; its length, or `None` if nothing
     /// is queued.
+    #[inline]
     pub fn pop(&mut self, out: &mut [u8; MAX_FRAME_LEN]) -> Option<usize> {
-        // Asked at every tick and nearly always empty: answer that without
-        // moving a message-sized `Option` out of each queue.
+        // Asked at every tick and nearly always empty: answer that inline,
+        // without the frame of the function that moves a message-sized
+        // `Option` out of each queue.
         if self.is_empty() {
             return None;
         }
+        self.pop_queued(out)
+    }
+
+    #[inline(never)]
+    fn pop_queued(&mut self, out: &mut [u8; MAX_FRAME_LEN]) -> Option<usize> {
         loop {
             let (seq, message) = if let Some(r) = self.replies.pop_front() {
                 r

@@ -45,8 +45,8 @@ pub struct Thermal {
     rise_k: f32,
     /// `1 - exp(-dt / tau)`.
     alpha: f32,
-    r_ohm: f32,
-    r_th: f32,
+    /// Steady rise per ampere squared, `R Rth` (K/A²).
+    k_per_a2: f32,
     limit_k: f32,
 }
 
@@ -56,15 +56,14 @@ impl Thermal {
         Thermal {
             rise_k: 0.0,
             alpha: -libm::expm1f(-dt / coil.thermal_tau_s),
-            r_ohm: coil.r_ohm,
-            r_th: coil.thermal_r_k_per_w,
+            k_per_a2: coil.r_ohm * coil.thermal_r_k_per_w,
             limit_k: coil.temp_rise_limit_k,
         }
     }
 
     /// One tick at current `i` A; returns whether the limit is exceeded.
     pub fn update(&mut self, i: f32) -> bool {
-        let steady = i * i * self.r_ohm * self.r_th;
+        let steady = i * i * self.k_per_a2;
         if steady.is_finite() {
             self.rise_k += (steady - self.rise_k) * self.alpha;
         }

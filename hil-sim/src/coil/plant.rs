@@ -15,6 +15,8 @@ pub struct AxisPlant {
     v_supply_v: f64,
     current_a: f64,
     applied_v: f64,
+    /// `1 / R`: a multiplication per step instead of a division.
+    conductance: f64,
     /// The last step and its weight `1 - e^(-dt/τ)`: a rig steps at one
     /// control period, so the exponential is taken once, not every tick.
     last_step: Option<(f64, f64)>,
@@ -40,6 +42,7 @@ impl AxisPlant {
             v_supply_v,
             current_a: 0.0,
             applied_v: 0.0,
+            conductance: 1.0 / r_ohm,
             last_step: None,
         }
     }
@@ -54,23 +57,23 @@ impl AxisPlant {
         let v = if v_command.is_nan() {
             0.0
         } else {
-            v_command.clamp(-self.v_supply_v, self.v_supply_v)
+            v_command.max(-self.v_supply_v).min(self.v_supply_v)
         };
         self.applied_v = v;
-        if !(dt_s.is_finite() && dt_s > 0.0) {
-            return v;
-        }
-        let i_inf = v / self.r_ohm;
         // 1 - e^(-x) by expm1 keeps tiny steps exact instead of rounding to 0.
+        // The step is checked when it is new: a cached one was valid.
         let w = match self.last_step {
             Some((dt, w)) if dt == dt_s => w,
             _ => {
+                if !(dt_s.is_finite() && dt_s > 0.0) {
+                    return v;
+                }
                 let w = -(-dt_s / self.tau_s()).exp_m1();
                 self.last_step = Some((dt_s, w));
                 w
             }
         };
-        self.current_a += (i_inf - self.current_a) * w;
+        self.current_a += (v * self.conductance - self.current_a) * w;
         v
     }
 

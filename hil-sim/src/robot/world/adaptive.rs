@@ -335,6 +335,33 @@ impl ModuleOde<'_, '_> {
         [y[1], acc, vx, vy, self.yaw_rate(mn, b).0]
     }
 
+    /// The derivative at `(t, y)` where it is `f` at an earlier time, for
+    /// the step's time-derivative term: the tilt and the heading taken
+    /// again, the position's rates kept (they change with time only through
+    /// the rows' loads, and their friction solve is most of the cost of a
+    /// derivative).
+    fn derivative_later(
+        &self,
+        t: f64,
+        y: &[f64; 5],
+        units: &[[f64; 3]; 3],
+        f: &[f64; 5],
+    ) -> [f64; 5] {
+        let m = self.m;
+        let b = self.body_field(t, y[4], units);
+        let s = UnitState {
+            theta_a: y[0],
+            omega: y[1],
+        };
+        let acc = acceleration(&m.unit, s, [b[0], b[1]], 0.0);
+        let yaw = if m.pinned {
+            0.0
+        } else {
+            self.yaw_rate(m.unit.net_moment(y[0]), b).0
+        };
+        [y[1], acc, f[2], f[3], yaw]
+    }
+
     /// The blocks of the Jacobian kept: ∂(θa'')/∂(θa, ω) and ∂ψ'/∂ψ.
     fn jacobian(&self, t: f64, y: &[f64; 5], units: &[[f64; 3]; 3]) -> ([f64; 2], f64) {
         let b = self.body_field(t, y[4], units);
@@ -382,7 +409,7 @@ impl ModuleOde<'_, '_> {
         };
         // The time derivative of the right-hand side (the currents change
         // along their straight lines), by the secant over the step.
-        let ft = self.derivative(t + h, y, units);
+        let ft = self.derivative_later(t + h, y, units, &f0);
         let mut hdt = [0.0; 5];
         for i in 0..5 {
             hdt[i] = d * (ft[i] - f0[i]);
