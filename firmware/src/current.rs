@@ -36,6 +36,18 @@ impl Gains {
     }
 }
 
+/// `x` clipped to `±limit` (`limit` > 0); NaN stays NaN, as with `clamp`,
+/// which also checks its bounds' order on every call.
+fn clip(x: f32, limit: f32) -> f32 {
+    if x > limit {
+        limit
+    } else if x < -limit {
+        -limit
+    } else {
+        x
+    }
+}
+
 /// The current loop of one axis.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CurrentLoop {
@@ -109,15 +121,14 @@ impl CurrentLoop {
         let ff = self.feed_forward(i_ref);
         self.prev_ref = i_ref;
         let unclipped = ff + self.gains.kp * error + self.integral;
-        let v = unclipped.clamp(-self.v_max, self.v_max);
+        let (above, below) = (unclipped > self.v_max, unclipped < -self.v_max);
+        let v = clip(unclipped, self.v_max);
         self.saturated = v != unclipped;
         // Integrate unless saturated with an error that pushes further out.
-        let pushes_out =
-            (unclipped > self.v_max && error > 0.0) || (unclipped < -self.v_max && error < 0.0);
+        let pushes_out = (above && error > 0.0) || (below && error < 0.0);
         if !pushes_out {
-            self.integral += self.ki_dt * error;
             // The integrator alone never needs more than the driver has.
-            self.integral = self.integral.clamp(-self.v_max, self.v_max);
+            self.integral = clip(self.integral + self.ki_dt * error, self.v_max);
         }
         if v.is_finite() {
             v
@@ -131,7 +142,7 @@ impl CurrentLoop {
     pub fn open_loop(&mut self, i_ref: f32) -> f32 {
         let ff = self.feed_forward(i_ref);
         self.prev_ref = i_ref;
-        let v = ff.clamp(-self.v_max, self.v_max);
+        let v = clip(ff, self.v_max);
         self.saturated = v != ff;
         if v.is_finite() {
             v

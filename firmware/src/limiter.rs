@@ -110,7 +110,9 @@ impl Limiter {
             } else {
                 0.0
             };
-            t[i] = v.clamp(-self.limits[i], self.limits[i]);
+            // `v` is finite here, so min and max clamp it (without
+            // `clamp`'s check that the bounds are ordered: they are).
+            t[i] = v.max(-self.limits[i]).min(self.limits[i]);
         }
         if let Some(m) = self.magnitude {
             let norm = libm::sqrtf(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
@@ -123,13 +125,13 @@ impl Limiter {
         }
         let mut next = self.setpoint;
         for i in 0..3 {
-            let d = (t[i] - self.setpoint[i]).clamp(-self.step[i], self.step[i]);
+            let e = t[i] - self.setpoint[i];
             // Land exactly on the target when within one step, so a ramp
             // down ends at exactly zero.
-            next[i] = if (t[i] - self.setpoint[i]).abs() <= self.step[i] {
+            next[i] = if e.abs() <= self.step[i] {
                 t[i]
             } else {
-                self.setpoint[i] + d
+                self.setpoint[i] + self.step[i].copysign(e)
             };
         }
         if let Some(m) = self.magnitude {
