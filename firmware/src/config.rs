@@ -54,22 +54,45 @@ impl CoilParams {
         }
     }
 
-    /// Replaces every non-finite or non-positive value by the reference
-    /// value, so that no later division can be by zero.
+    /// Replaces every value outside its range in [`CoilParams::RANGES`]
+    /// (non-finite and non-positive values included) by the reference
+    /// value, so that no later division by a parameter, or reciprocal of
+    /// one taken once, can overflow.
     pub fn sanitized(self) -> CoilParams {
         let r = CoilParams::REFERENCE;
-        let pos = |v: f32, d: f32| if v.is_finite() && v > 0.0 { v } else { d };
+        let [mt, ohm, h, v, i, rth, tau, rise] = CoilParams::RANGES;
+        let within = |v: f32, (lo, hi): (f32, f32), d: f32| {
+            if v >= lo && v <= hi {
+                v
+            } else {
+                d
+            }
+        };
         CoilParams {
-            mt_per_a: pos(self.mt_per_a, r.mt_per_a),
-            r_ohm: pos(self.r_ohm, r.r_ohm),
-            l_h: pos(self.l_h, r.l_h),
-            v_max: pos(self.v_max, r.v_max),
-            i_max: pos(self.i_max, r.i_max),
-            thermal_r_k_per_w: pos(self.thermal_r_k_per_w, r.thermal_r_k_per_w),
-            thermal_tau_s: pos(self.thermal_tau_s, r.thermal_tau_s),
-            temp_rise_limit_k: pos(self.temp_rise_limit_k, r.temp_rise_limit_k),
+            mt_per_a: within(self.mt_per_a, mt, r.mt_per_a),
+            r_ohm: within(self.r_ohm, ohm, r.r_ohm),
+            l_h: within(self.l_h, h, r.l_h),
+            v_max: within(self.v_max, v, r.v_max),
+            i_max: within(self.i_max, i, r.i_max),
+            thermal_r_k_per_w: within(self.thermal_r_k_per_w, rth, r.thermal_r_k_per_w),
+            thermal_tau_s: within(self.thermal_tau_s, tau, r.thermal_tau_s),
+            temp_rise_limit_k: within(self.temp_rise_limit_k, rise, r.temp_rise_limit_k),
         }
     }
+
+    /// The accepted range of each parameter, in field order: wide enough
+    /// for any coil pair on a bench, narrow enough that the device's
+    /// reciprocals and products of them stay finite in `f32`.
+    pub const RANGES: [(f32, f32); 8] = [
+        (1e-3, 1e3), // mt_per_a
+        (1e-3, 1e3), // r_ohm
+        (1e-6, 1e1), // l_h
+        (1e-1, 1e4), // v_max
+        (1e-3, 1e4), // i_max
+        (1e-4, 1e3), // thermal_r_k_per_w
+        (1e-3, 1e6), // thermal_tau_s
+        (1e-2, 1e3), // temp_rise_limit_k
+    ];
 }
 
 /// Default slew limit on every axis, mT/s.
@@ -200,4 +223,90 @@ pub struct Identity {
     pub version: &'static str,
     /// Capability bits, `helmsman_protocol::Info::CAP_*`.
     pub capabilities: u32,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Device;
+
+    #[test]
+    fn parameters_out_of_range_take_the_reference_value() {
+        let r = CoilParams::REFERENCE;
+        let absurd = CoilParams {
+            mt_per_a: 1e-30,
+            r_ohm: f32::NAN,
+            l_h: 1e30,
+            v_max: -1.0,
+            i_max: 0.0,
+            thermal_r_k_per_w: f32::INFINITY,
+            thermal_tau_s: 1e9,
+            temp_rise_limit_k: 1e-9,
+        };
+        assert_eq!(absurd.sanitized(), r);
+        // The reference and the ends of each range are kept.
+        assert_eq!(r.sanitized(), r);
+        let [mt, ..] = CoilParams::RANGES;
+        for v in [mt.0, mt.1] {
+            let c = CoilParams { mt_per_a: v, ..r };
+            assert_eq!(c.sanitized(), c);
+        }
+    }
+
+    fn out_driven(d: &Device<4>) -> bool {
+        d.status().setpoint_mt.iter().all(|&b| b > 0.0)
+    }
+
+    #[test]
+    fn a_device_at_the_ends_of_the_ranges_stays_finite() {
+        // The reciprocals and products the device takes once are finite at
+        // every corner of the ranges, so a tick's outputs are too.
+        let [mt, ohm, h, v, i, rth, tau, rise] = CoilParams::RANGES;
+        for corner in 0..256u32 {
+            let pick =
+                |bit: u32, (lo, hi): (f32, f32)| if corner >> bit & 1 == 0 { lo } else { hi };
+            let coil = CoilParams {
+                mt_per_a: pick(0, mt),
+                r_ohm: pick(1, ohm),
+                l_h: pick(2, h),
+                v_max: pick(3, v),
+                i_max: pick(4, i),
+                thermal_r_k_per_w: pick(5, rth),
+                thermal_tau_s: pick(6, tau),
+                temp_rise_limit_k: pick(7, rise),
+            };
+            let config = Config {
+                coils: [coil; 3],
+                ..Config::default()
+            };
+            let identity = Identity {
+                firmware: "t",
+                version: "0",
+                capabilities: 0,
+            };
+            let mut d = Device::<4>::new(config, identity);
+            // Hold 1 mT on every axis, so that the current loops and the
+            // thermal model run.
+            let mut wire = [0u8; helmsman_protocol::MAX_FRAME_LEN];
+            let hold = helmsman_protocol::HostMessage::SetWaveforms {
+                axes: [helmsman_protocol::Waveform::constant(1.0); 3],
+            };
+            let n = helmsman_protocol::frame::encode(1, &hold, &mut wire).unwrap();
+            d.receive(0, &wire[..n]);
+            for now in 0..3 {
+                let out = d.tick(now, [0.0; 3]);
+                let all = out
+                    .setpoint_mt
+                    .iter()
+                    .chain(&out.current_ref_a)
+                    .chain(&out.voltage_v);
+                assert!(
+                    all.clone().all(|x| x.is_finite()),
+                    "corner {corner}: {out:?}"
+                );
+            }
+            assert!(out_driven(&d), "corner {corner}: not holding");
+            assert!(d.status().temperature_rise_k.iter().all(|t| t.is_finite()));
+        }
+    }
 }

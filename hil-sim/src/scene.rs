@@ -699,4 +699,18 @@ mod tests {
             assert!(names.iter().any(|n| n == want), "missing scene {want}");
         }
     }
+
+    #[test]
+    fn the_control_tick_is_checked() {
+        let base = "name = \"t\"\n";
+        assert_eq!(Scene::from_toml(base).unwrap().tick_hz, BOARD_TICK_HZ);
+        for ok in [1_000, 2_500, 10_000] {
+            let s = Scene::from_toml(&format!("{base}tick_hz = {ok}\n")).unwrap();
+            assert_eq!(s.tick_hz, ok);
+        }
+        for bad in [0, 999, 1_050, 10_100, 50_000] {
+            let e = Scene::from_toml(&format!("{base}tick_hz = {bad}\n")).unwrap_err();
+            assert!(e.to_string().contains("tick_hz"), "{bad}: {e}");
+        }
+    }
 }

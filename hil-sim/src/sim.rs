@@ -543,4 +543,56 @@ mod tests {
         quiet.advance(10_000);
         assert_ne!(quiet.device().state(), State::Running);
     }
+
+    #[test]
+    fn a_slower_tick_plays_the_same_program_in_the_same_time() {
+        // A ramp then a held field, at the board's tick and at 1 kHz: the
+        // records fall every 10 ms at both, the program ends at the same
+        // time, and the field follows the same ramp to within what one
+        // slower tick of the slew limit and the current loop's lag allow.
+        let program = [
+            Segment {
+                duration_us: 100_000,
+                repeat: 1,
+                axes: [Waveform::ZERO, Waveform::constant(20.0), Waveform::ZERO],
+            },
+            Segment {
+                duration_us: 200_000,
+                repeat: 1,
+                axes: [Waveform::ZERO, Waveform::ZERO, Waveform::constant(-10.0)],
+            },
+        ];
+        let run = |tick_hz: u32| {
+            let scene = Scene {
+                tick_hz,
+                ..crate::scenes::load("coil-only").unwrap()
+            };
+            let mut sim = Simulator::new(&scene).unwrap();
+            assert_eq!(sim.tick_hz(), tick_hz);
+            sim.start_program(&program).unwrap();
+            assert!(sim.run_until_idle(u64::from(tick_hz)));
+            let end_s = sim.tick() as f64 / f64::from(tick_hz);
+            (end_s, sim.records().to_vec())
+        };
+        let (fast_end, fast) = run(10_000);
+        let (slow_end, slow) = run(1_000);
+        assert!(
+            (fast_end - slow_end).abs() < 0.02,
+            "{fast_end} s vs {slow_end} s"
+        );
+        for (a, b) in fast.iter().zip(&slow) {
+            assert_eq!(a.tick * 1_000 / 10_000, b.tick, "a record every 10 ms");
+            for axis in 0..3 {
+                let (fa, fb) = (a.field_mt[axis], b.field_mt[axis]);
+                // 500 mT/s: 0.5 mT per 1 ms tick, and the loops' lag.
+                assert!(
+                    (fa - fb).abs() < 1.5,
+                    "t {} s axis {axis}: {fa} vs {fb}",
+                    b.tick
+                );
+            }
+        }
+        let peak = |r: &[Record]| r.iter().map(|r| r.field_mt[1]).fold(0.0, f64::max);
+        assert!(peak(&fast) > 19.0 && peak(&slow) > 19.0);
+    }
 }

@@ -248,7 +248,8 @@ pub fn simulator_run(
     // Step for step the recorded run: the recording knows when the device
     // went idle, so the simulator runs as long (the same ticks at the
     // recording's tick; to the nearest tick at another).
-    let ticks = log.currents.len() as u64 * u64::from(sim.tick_hz()) / u64::from(log.tick_hz);
+    let (hz, log_hz) = (u64::from(sim.tick_hz()), u64::from(log.tick_hz));
+    let ticks = (log.currents.len() as u64 * hz + log_hz / 2) / log_hz;
     #[allow(clippy::let_unit_value)]
     let _ = sim.drive(ticks.saturating_sub(sim.tick()));
     let took = started.elapsed();

@@ -29,9 +29,9 @@ impl TickCurrents<'_> {
         let Some(last) = self.after.len().checked_sub(1) else {
             return self.before;
         };
-        // Time in ticks from the run's start, then the tick and how far
-        // into it (taken from the absolute time, so that two callers with
-        // runs starting at different ticks agree to the last bit).
+        // The tick and how far into it, from the absolute time, so that two
+        // callers with runs starting at different ticks agree to the last
+        // bit inside a tick they share.
         let x = t / self.tick_s;
         let k = ((x.floor() - self.first as f64).max(0.0) as usize).min(last);
         let f = (x - (self.first + k as u64) as f64).clamp(0.0, 1.0);
@@ -41,7 +41,10 @@ impl TickCurrents<'_> {
             self.after[k - 1]
         };
         let b = self.after[k];
-        [0, 1, 2].map(|i| a[i] + (b[i] - a[i]) * f)
+        // Weighted, not `a + (b - a) f`: exact at both ends of the tick,
+        // so that a run's last value is its last current to the bit, as the
+        // next run's `before` is.
+        [0, 1, 2].map(|i| a[i] * (1.0 - f) + b[i] * f)
     }
 }
 
@@ -49,13 +52,15 @@ impl TickCurrents<'_> {
 mod tests {
     use super::*;
 
-    const RUN: [[f64; 3]; 3] = [[1.0, 0.0, -1.0], [3.0, 0.0, -1.0], [3.0, 2.0, 0.0]];
+    /// Currents that are not small integers, so that rounding shows.
+    const RUN: [[f64; 3]; 3] = [[0.29, 0.0, -1.1], [3.3, 0.7, -1.1], [3.3, 2.9, 0.1]];
+    const BEFORE: [f64; 3] = [0.1, -0.3, 0.7];
 
     fn run(first: u64) -> TickCurrents<'static> {
         TickCurrents {
-            tick_s: 1e-3,
+            tick_s: 1e-4,
             first,
-            before: [0.0; 3],
+            before: BEFORE,
             after: &RUN,
         }
     }
@@ -63,48 +68,66 @@ mod tests {
     #[test]
     fn tick_boundaries_take_the_values_at_the_ends_of_ticks() {
         let c = run(0);
-        assert_eq!(c.at(0.0), [0.0; 3]);
-        assert_eq!(c.at(1e-3), RUN[0]);
-        assert_eq!(c.at(2e-3), RUN[1]);
-        assert_eq!(c.at(3e-3), RUN[2]);
+        assert_eq!(c.at(0.0), BEFORE);
+        for (k, want) in RUN.iter().enumerate() {
+            let got = c.at((k + 1) as f64 * 1e-4);
+            for (g, w) in got.iter().zip(want) {
+                assert!((g - w).abs() < 1e-15, "tick {k}: {got:?}");
+            }
+        }
+        // Past the end of the run, its last current exactly.
+        assert_eq!(c.at(3.5e-4), RUN[2]);
+        assert_eq!(c.at(1.0), RUN[2]);
     }
 
     #[test]
     fn within_a_tick_the_current_is_the_straight_line() {
         let c = run(0);
-        assert_eq!(c.at(0.5e-3), [0.5, 0.0, -0.5]);
-        let q = c.at(2.25e-3);
-        for (got, want) in q.iter().zip([3.0, 0.5, -0.75]) {
-            assert!((got - want).abs() < 1e-12, "{q:?}");
+        for (t, f, a, b) in [
+            (0.5e-4, 0.5, BEFORE, RUN[0]),
+            (2.25e-4, 0.25, RUN[1], RUN[2]),
+        ] {
+            let got = c.at(t);
+            for i in 0..3 {
+                let want = a[i] + (b[i] - a[i]) * f;
+                assert!((got[i] - want).abs() < 1e-12, "t {t}: {got:?}");
+            }
         }
     }
 
     #[test]
-    fn outside_the_run_the_ends_are_held() {
+    fn before_the_run_its_start_is_held() {
         let c = run(10);
-        assert_eq!(c.at(0.0), [0.0; 3]);
-        assert_eq!(c.at(10e-3), [0.0; 3]);
-        assert_eq!(c.at(1.0), RUN[2]);
+        assert_eq!(c.at(0.0), BEFORE);
+        assert_eq!(c.at(10e-4), BEFORE);
         let empty = TickCurrents {
             after: &[],
             ..run(0)
         };
-        assert_eq!(empty.at(5e-3), [0.0; 3]);
+        assert_eq!(empty.at(5e-4), BEFORE);
     }
 
     #[test]
     fn a_run_split_in_two_gives_the_same_currents_to_the_bit() {
         // What the simulator does with its batches, against one run over
-        // the whole recording.
+        // the whole recording: the first part ends on the value the second
+        // starts from, and inside the second both agree.
         let whole = run(0);
+        let first = TickCurrents {
+            after: &RUN[..1],
+            ..run(0)
+        };
         let second = TickCurrents {
-            tick_s: 1e-3,
+            tick_s: 1e-4,
             first: 1,
             before: RUN[0],
             after: &RUN[1..],
         };
+        assert_eq!(first.at(1e-4), RUN[0]);
+        assert_eq!(first.at(1e-4 * (1.0 + 1e-15)), RUN[0]);
+        assert_eq!(second.at(1e-4), RUN[0]);
         for i in 0..=200 {
-            let t = 1e-3 + i as f64 * 1e-5;
+            let t = 1e-4 + i as f64 * 1e-6;
             assert_eq!(whole.at(t), second.at(t), "t {t}");
         }
     }
