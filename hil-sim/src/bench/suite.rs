@@ -277,9 +277,11 @@ fn reference_fidelity(dt: f64, integrator: Integrator) -> Fidelity {
 }
 
 /// CPU time a row's runs add up to before its timing is taken as settled
-/// (s), and the most runs of one row.
+/// (s), and the most runs of one row. Rows of a few milliseconds are run up
+/// to twenty times: with five, the best of them still moved by 20 % between
+/// runs of the bench, enough to move a default on or off its front.
 const TIMING_BUDGET_S: f64 = 0.3;
-const TIMING_RUNS: usize = 5;
+const TIMING_RUNS: usize = 20;
 
 /// A run whose timing [`best_of`] keeps the fastest of.
 trait Timed {
