@@ -43,9 +43,9 @@ impl Coils {
     /// Applies `voltage_v` for one tick, clipped to the driver's supply as
     /// an H-bridge would.
     pub fn step(&mut self, voltage_v: [f32; 3]) {
-        for i in 0..3 {
-            let v = if voltage_v[i].is_finite() {
-                voltage_v[i].clamp(-self.v_max[i], self.v_max[i])
+        for (i, command) in voltage_v.into_iter().enumerate() {
+            let v = if command.is_finite() {
+                command.clamp(-self.v_max[i], self.v_max[i])
             } else {
                 0.0
             };
