@@ -75,10 +75,11 @@ fn start_then_close(mut client: Client, trial: u32, run_for: Duration) -> Result
     Ok((st.tick, rate))
 }
 
-/// After the device must have ramped down: reopen and read what it says.
+/// After the device must have ramped down: reopen and read what it says
+/// once it has run the bound's ticks since the last frame.
 fn reconnect_and_check(port: &str, trial: u32, last_frame: u64) -> Result<(Client, u64)> {
     let (mut client, info) = Client::connect(port)?;
-    let st = client.status()?;
+    let mut st = client.status()?;
     let fault = st
         .fault
         .with_context(|| format!("trial {trial}: no fault latched: {st:?}"))?;
@@ -86,9 +87,26 @@ fn reconnect_and_check(port: &str, trial: u32, last_frame: u64) -> Result<(Clien
         fault.fault == Fault::LinkLost,
         "trial {trial}: latched {fault:?}"
     );
+    // The bound is in device ticks. A guest that ran slower than the pace
+    // the wait assumed may be reached before the bound: then ask again
+    // until the device has run that long (the wall clock only limits the
+    // asking).
+    let bound = last_frame + bound_ticks(&info);
+    let asked = std::time::Instant::now();
+    while st.tick < bound && asked.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(20));
+        st = client.status()?;
+    }
+    ensure!(
+        st.tick >= bound,
+        "trial {trial}: the device ran only to tick {} of {bound} in 10 s",
+        st.tick
+    );
     ensure!(
         st.state == State::Faulted && st.setpoint_mt == [0.0; 3],
-        "trial {trial}: on reconnect {st:?}"
+        "trial {trial}: on reconnect {st:?}, {} ticks after the last frame (bound {})",
+        st.tick - last_frame,
+        bound_ticks(&info)
     );
     let watchdog = u64::from(info.watchdog_ms) * u64::from(info.tick_hz) / 1000;
     ensure!(
