@@ -587,7 +587,7 @@ mod tests {
                 // 500 mT/s: 0.5 mT per 1 ms tick, and the loops' lag.
                 assert!(
                     (fa - fb).abs() < 1.5,
-                    "t {} s axis {axis}: {fa} vs {fb}",
+                    "tick {} at 1 kHz, axis {axis}: {fa} vs {fb}",
                     b.tick
                 );
             }

@@ -302,6 +302,33 @@ impl ModuleOde<'_, '_> {
     }
 
     fn derivative(&self, t: f64, y: &[f64; 5], units: &[[f64; 3]; 3]) -> [f64; 5] {
+        self.rates(t, y, units, None)
+    }
+
+    /// The derivative at `(t, y)` where it is `f` at an earlier time, for
+    /// the step's time-derivative term: the tilt and the heading taken
+    /// again, the position's rates kept (they change with time only through
+    /// the rows' loads, and their friction solve is most of the cost of a
+    /// derivative).
+    fn derivative_later(
+        &self,
+        t: f64,
+        y: &[f64; 5],
+        units: &[[f64; 3]; 3],
+        f: &[f64; 5],
+    ) -> [f64; 5] {
+        self.rates(t, y, units, Some([f[2], f[3]]))
+    }
+
+    /// The derivative at `(t, y)`, with the position's rates `kept` if
+    /// given, else from the feet's friction balance.
+    fn rates(
+        &self,
+        t: f64,
+        y: &[f64; 5],
+        units: &[[f64; 3]; 3],
+        kept: Option<[f64; 2]>,
+    ) -> [f64; 5] {
         let m = self.m;
         let b = self.body_field(t, y[4], units);
         let s = UnitState {
@@ -318,48 +345,28 @@ impl ModuleOde<'_, '_> {
             return [y[1], acc, 0.0, 0.0, 0.0];
         }
         let mn = m.unit.net_moment(y[0]);
-        let (mut vx, mut vy) = (0.0, 0.0);
-        if let Some(fr) = self.friction {
-            let load = feet::support(m.weight(), mn[1] * b[2], m.row_spacing());
-            // d(2 Lx sin θa)/dt.
-            let ext_rate = 2.0 * m.unit.params.lx_m * y[0].cos() * y[1];
-            let (vf, vr) = feet::row_velocities(&fr, load, ext_rate, 0.0, &[]);
-            let g = Pose {
-                x: 0.0,
-                y: 0.0,
-                psi: y[4],
-            }
-            .to_global([0.0, 0.5 * (vf + vr), 0.0]);
-            (vx, vy) = (g[0], g[1]);
-        }
+        let [vx, vy] = kept.unwrap_or_else(|| self.centre_velocity(y, mn, b));
         [y[1], acc, vx, vy, self.yaw_rate(mn, b).0]
     }
 
-    /// The derivative at `(t, y)` where it is `f` at an earlier time, for
-    /// the step's time-derivative term: the tilt and the heading taken
-    /// again, the position's rates kept (they change with time only through
-    /// the rows' loads, and their friction solve is most of the cost of a
-    /// derivative).
-    fn derivative_later(
-        &self,
-        t: f64,
-        y: &[f64; 5],
-        units: &[[f64; 3]; 3],
-        f: &[f64; 5],
-    ) -> [f64; 5] {
+    /// The centre's velocity (m/s, global) from the feet's friction balance
+    /// for net moment `mn` under body field `b` (zero without friction).
+    fn centre_velocity(&self, y: &[f64; 5], mn: [f64; 2], b: [f64; 3]) -> [f64; 2] {
+        let Some(fr) = self.friction else {
+            return [0.0; 2];
+        };
         let m = self.m;
-        let b = self.body_field(t, y[4], units);
-        let s = UnitState {
-            theta_a: y[0],
-            omega: y[1],
-        };
-        let acc = acceleration(&m.unit, s, [b[0], b[1]], 0.0);
-        let yaw = if m.pinned {
-            0.0
-        } else {
-            self.yaw_rate(m.unit.net_moment(y[0]), b).0
-        };
-        [y[1], acc, f[2], f[3], yaw]
+        let load = feet::support(m.weight(), mn[1] * b[2], m.row_spacing());
+        // d(2 Lx sin θa)/dt.
+        let ext_rate = 2.0 * m.unit.params.lx_m * y[0].cos() * y[1];
+        let (vf, vr) = feet::row_velocities(&fr, load, ext_rate, 0.0, &[]);
+        let g = Pose {
+            x: 0.0,
+            y: 0.0,
+            psi: y[4],
+        }
+        .to_global([0.0, 0.5 * (vf + vr), 0.0]);
+        [g[0], g[1]]
     }
 
     /// The blocks of the Jacobian kept: ∂(θa'')/∂(θa, ω) and ∂ψ'/∂ψ.
