@@ -11,6 +11,7 @@
 //! of saturation (conditional integration): no wind-up, no overshoot on
 //! recovery.
 
+use crate::clip::clip;
 use crate::config::CoilParams;
 
 /// `ln 9`: the 10-90 % rise time of a first-order lag is `tau ln 9`.
@@ -33,18 +34,6 @@ impl Gains {
             kp: coil.l_h / tau,
             ki: coil.r_ohm / tau,
         }
-    }
-}
-
-/// `x` clipped to `±limit` (`limit` > 0); NaN stays NaN, as with `clamp`,
-/// which also checks its bounds' order on every call.
-fn clip(x: f32, limit: f32) -> f32 {
-    if x > limit {
-        limit
-    } else if x < -limit {
-        -limit
-    } else {
-        x
     }
 }
 

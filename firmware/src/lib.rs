@@ -2,6 +2,7 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
+mod clip;
 pub mod config;
 pub mod current;
 pub mod device;

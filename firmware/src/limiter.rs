@@ -9,6 +9,7 @@
 
 use helmsman_protocol::{Axis, NackReason, Segment, Waveform};
 
+use crate::clip::clip;
 use crate::config::Config;
 
 /// Checks three waveforms against the device's limits: per axis the
@@ -110,9 +111,7 @@ impl Limiter {
             } else {
                 0.0
             };
-            // `v` is finite here, so min and max clamp it (without
-            // `clamp`'s check that the bounds are ordered: they are).
-            t[i] = v.max(-self.limits[i]).min(self.limits[i]);
+            t[i] = clip(v, self.limits[i]);
         }
         if let Some(m) = self.magnitude {
             let norm = libm::sqrtf(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
