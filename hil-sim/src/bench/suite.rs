@@ -592,7 +592,7 @@ mod tests {
         // tolerance's order.
         use crate::robot::world::{adaptive::Stepper, World};
         let scene = crate::scenes::load("l-path").unwrap();
-        let tol = scene.adaptive.unwrap();
+        assert!(scene.adaptive.is_some());
         let axes = [
             Waveform::ZERO,
             Waveform::square(10.0, 2.0, 0.0),
@@ -607,6 +607,7 @@ mod tests {
         let sim = simulator_run(&scene, &segments, &log).unwrap();
 
         let mut world = World::from_scene(&scene).unwrap();
+        let tol = world.adaptive.unwrap();
         let (rig, model) = (crate::coil::Rig::default(), scene.field_model.into());
         let per_amp = |p: [f64; 3]| rig.per_amp(p, model);
         let batch = (crate::sim::SAMPLE_PERIOD_S / log.tick_s()).round() as usize;
@@ -620,10 +621,6 @@ mod tests {
                 after: chunk,
             };
             let end = world.time + chunk.len() as f64 * log.tick_s();
-            let tol = crate::robot::world::adaptive::Tolerance {
-                tol: tol.tol,
-                max_step_s: tol.max_step_s,
-            };
             stepper
                 .advance(&mut world, end, &|t| currents.at(t), &per_amp, &tol)
                 .unwrap();

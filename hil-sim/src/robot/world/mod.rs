@@ -13,11 +13,12 @@
 //! turns the global field into each module's body frame with its heading.
 //!
 //! Per step and module: the field at the module's centre is held over the
-//! step ([`World::step_in_time`] takes it at the step's midpoint in time); the tilt angle is advanced (the unit's dynamics plus the wall's
-//! force, with snaps located as events); then the body translates (feet on
-//! the ground, paddles in water, or the coupled push model) and turns under
-//! the in-plane torque `m_net × B`. docs/robot-model.md states every
-//! modelling choice.
+//! step ([`World::step_in_time`] takes it at the step's midpoint in time);
+//! the tilt angle is advanced (the unit's dynamics plus the wall's force,
+//! with snaps located as events); then the body translates (feet on the
+//! ground, paddles in water, or the coupled push model) and turns under the
+//! in-plane torque `m_net × B`. docs/robot-model.md states every modelling
+//! choice.
 
 pub mod adaptive;
 pub mod feet;
