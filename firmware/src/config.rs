@@ -253,10 +253,6 @@ mod tests {
         }
     }
 
-    fn out_driven(d: &Device<4>) -> bool {
-        d.status().setpoint_mt.iter().all(|&b| b > 0.0)
-    }
-
     #[test]
     fn a_device_at_the_ends_of_the_ranges_stays_finite() {
         // The reciprocals and products the device takes once are finite at
@@ -295,17 +291,15 @@ mod tests {
             d.receive(0, &wire[..n]);
             for now in 0..3 {
                 let out = d.tick(now, [0.0; 3]);
-                let all = out
+                let mut all = out
                     .setpoint_mt
                     .iter()
                     .chain(&out.current_ref_a)
                     .chain(&out.voltage_v);
-                assert!(
-                    all.clone().all(|x| x.is_finite()),
-                    "corner {corner}: {out:?}"
-                );
+                assert!(all.all(|x| x.is_finite()), "corner {corner}: {out:?}");
             }
-            assert!(out_driven(&d), "corner {corner}: not holding");
+            let holding = d.status().setpoint_mt.iter().all(|&b| b > 0.0);
+            assert!(holding, "corner {corner}: not holding");
             assert!(d.status().temperature_rise_k.iter().all(|t| t.is_finite()));
         }
     }
