@@ -91,7 +91,8 @@ fn reconnect_and_check(port: &str, trial: u32, last_frame: u64) -> Result<(Clien
     // the wait assumed may be reached before the bound: then ask again
     // until the device has run that long (the wall clock only limits the
     // asking).
-    let bound = last_frame + bound_ticks(&info);
+    let allowed = bound_ticks(&info);
+    let bound = last_frame + allowed;
     let asked = std::time::Instant::now();
     while st.tick < bound && asked.elapsed() < Duration::from_secs(10) {
         std::thread::sleep(Duration::from_millis(20));
@@ -106,7 +107,7 @@ fn reconnect_and_check(port: &str, trial: u32, last_frame: u64) -> Result<(Clien
         st.state == State::Faulted && st.setpoint_mt == [0.0; 3],
         "trial {trial}: on reconnect {st:?}, {} ticks after the last frame (bound {})",
         st.tick - last_frame,
-        bound_ticks(&info)
+        allowed
     );
     let watchdog = u64::from(info.watchdog_ms) * u64::from(info.tick_hz) / 1000;
     ensure!(
