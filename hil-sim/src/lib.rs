@@ -13,6 +13,7 @@
 pub mod bench;
 pub mod cli;
 pub mod coil;
+pub mod ideal;
 pub mod integrate;
 pub mod output;
 pub mod plot;

@@ -173,6 +173,13 @@ pub struct FrictionSpec {
     /// Slip velocity of the regularised Coulomb law, mm/s: below it friction
     /// grows linearly with velocity (stick), above it saturates (slip).
     pub slip_velocity_mm_s: f64,
+    /// The sheet's in-plane inertia: the centre's velocity is a state that
+    /// only the rows' friction accelerates (`m dv/dt = ΣF`), so a fast
+    /// extension (a snap) moves the rows apart about a centre that keeps
+    /// its momentum. Off, the sheet is massless in its plane: the friction
+    /// forces balance at every instant (valid while the extension changes
+    /// slower than friction can accelerate the body, `μ g`).
+    pub inertia: bool,
 }
 
 impl Default for FrictionSpec {
@@ -180,6 +187,7 @@ impl Default for FrictionSpec {
         FrictionSpec {
             mu: 0.4,
             slip_velocity_mm_s: 0.05,
+            inertia: false,
         }
     }
 }
@@ -472,6 +480,9 @@ impl Scene {
             }
             if self.fidelity != Fidelity::Dynamic {
                 return bad("adaptive stepping needs fidelity `dynamic`".into());
+            }
+            if self.friction.inertia {
+                return bad("adaptive stepping does not model `friction.inertia`".into());
             }
             for m in NOT_STEPPED_ADAPTIVELY {
                 if self.has(m) {

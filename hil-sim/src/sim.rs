@@ -118,9 +118,22 @@ impl Simulator {
     /// scene has modules or objects). Output is zero at power-on.
     pub fn new(scene: &Scene) -> Result<Simulator, scene::SceneError> {
         let rig = coil::Rig::default();
+        let config = device_config(&rig);
+        Simulator::with_rig(scene, rig, config)
+    }
+
+    /// A rig running `scene` on the coils of `rig`, its device configured by
+    /// `config` (the scene's `tick_hz` replaces the config's): for runs on
+    /// other hardware, such as coils of another inductance or a device with
+    /// other slew limits. Output is zero at power-on.
+    pub fn with_rig(
+        scene: &Scene,
+        rig: coil::Rig,
+        config: Config,
+    ) -> Result<Simulator, scene::SceneError> {
         let config = Config {
             tick_hz: scene.tick_hz,
-            ..device_config(&rig)
+            ..config
         };
         let world = World::from_scene(scene)?;
         let has_world =

@@ -161,9 +161,13 @@ fn demo1_rotation_fields_do_not_switch() {
 fn demo2_crawl_direction_flips_with_phase() {
     let forward = crawl_by_bz(CRAWL_MT, CRAWL_MT, 0.0, 4.0);
     let backward = crawl_by_bz(CRAWL_MT, CRAWL_MT, 180.0, 4.0);
-    // Phase 0 toward +Y, phase pi toward -Y, by a useful distance.
-    assert!(forward > 5e-3, "phase 0: {forward}");
-    assert!(backward < -5e-3, "phase pi: {backward}");
+    // Phase 0 toward +Y, phase pi toward -Y. Under ideal steps the unit
+    // opens and closes in milliseconds, faster than friction can move the
+    // body (at most mu g), so the rows fly apart about a centre that keeps
+    // its momentum and most of each stroke is lost: a few tenths of a mm
+    // per period (docs/robot-model.md §6).
+    assert!(forward > 0.5e-3, "phase 0: {forward}");
+    assert!(backward < -0.5e-3, "phase pi: {backward}");
     // The model's mirror symmetry makes the two equal and opposite.
     assert!(
         (forward + backward).abs() < 1e-3 * forward,
@@ -214,19 +218,52 @@ fn demo3_no_rotation_in_state_0() {
     assert!(w.sample().modules[0].psi_rad.abs() < 1e-9);
 }
 
-/// The L path under a field map (see [`run_mapped`]).
+/// The device's default slew limit (mT/s): the edges the robot sees
+/// through the rig, without the coils' lag.
+const SLEW_MT_PER_S: f64 = 500.0;
+
+/// As [`run_mapped`], with each axis of the field moving from `last` (mT,
+/// updated) toward `f(t)` by at most [`SLEW_MT_PER_S`]: the field as the
+/// device's limiter shapes it.
+fn run_slewed(
+    world: &mut World,
+    duration: f64,
+    f: &dyn Fn(f64) -> [f64; 3],
+    last: &mut [f64; 3],
+    map: &dyn Fn([f64; 3], [f64; 3]) -> [f64; 3],
+) {
+    let n = (duration / DT).round() as usize;
+    let max = SLEW_MT_PER_S * DT;
+    for k in 0..n {
+        let target = f(k as f64 * DT);
+        for (b, t) in last.iter_mut().zip(target) {
+            *b += (t - *b).clamp(-max, max);
+        }
+        let b = last.map(|v| v * 1e-3);
+        world.step(DT, &|p| map(b, p)).unwrap();
+    }
+}
+
+/// The L path under a field map (see [`run_mapped`]), with the edges of
+/// the device's slew limit. The legs use the quarter-period gait (Bz a
+/// quarter period late: toward body -Y), the gait that crawls through a
+/// slew-limited rig (docs/robot-model.md §8), and the coils rest at zero
+/// before each switch so that no Bz tips the unit while it snaps.
 fn l_path(map: &dyn Fn([f64; 3], [f64; 3]) -> [f64; 3]) {
     let mut w = world("l-path");
-    let run = |w: &mut World, d: f64, f: &dyn Fn(f64) -> [f64; 3]| run_mapped(w, d, f, map, |_| {});
+    let mut last = [0.0; 3];
+    let mut run =
+        |w: &mut World, d: f64, f: &dyn Fn(f64) -> [f64; 3]| run_slewed(w, d, f, &mut last, map);
     let start = w.sample().modules[0].clone();
-    // Crawl down: By + Bz, phase pi.
-    run(&mut w, 2.0, &|t| {
+    // Crawl down: By + Bz, Bz a quarter period late.
+    run(&mut w, 2.5, &|t| {
         [
             0.0,
             square(t, CRAWL_MT, CRAWL_HZ, 0.0),
-            square(t, CRAWL_MT, CRAWL_HZ, 180.0),
+            square(t, CRAWL_MT, CRAWL_HZ, -90.0),
         ]
     });
+    run(&mut w, 0.25, &|_| [0.0; 3]);
     let corner = w.sample().modules[0].clone();
     assert!(corner.y_m < start.y_m - 10e-3, "down: {corner:?}");
     assert!((corner.x_m - start.x_m).abs() < 1e-6);
@@ -245,13 +282,18 @@ fn l_path(map: &dyn Fn([f64; 3], [f64; 3]) -> [f64; 3]) {
     assert!((body_y[0] - 1.0).abs() < 1e-3, "{body_y:?}");
     run(&mut w, 0.5, &|_| [-SWITCH_MT, 0.0, 0.0]);
     assert_eq!(state(&w, 0), 0);
-    // Crawl left with Bx + Bz (phase pi): the same gait in the body frame.
+    run(&mut w, 0.25, &|_| [0.0; 3]);
+    // The snaps moved the centre by much less than a leg: the body keeps
+    // its momentum while the rows fly apart.
     let before = w.sample().modules[0].clone();
-    run(&mut w, 2.0, &|t| {
+    let shift = (before.x_m - corner.x_m).hypot(before.y_m - corner.y_m);
+    assert!(shift < 0.5e-3, "the corner moved the robot {shift} m");
+    // Crawl left with Bx + Bz: the same gait in the body frame.
+    run(&mut w, 2.5, &|t| {
         [
             square(t, CRAWL_MT, CRAWL_HZ, 0.0),
             0.0,
-            square(t, CRAWL_MT, CRAWL_HZ, 180.0),
+            square(t, CRAWL_MT, CRAWL_HZ, -90.0),
         ]
     });
     let end = w.sample().modules[0].clone();

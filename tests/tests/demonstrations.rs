@@ -121,34 +121,57 @@ fn switching_is_bistable_and_holds_at_zero_field() {
 }
 
 #[test]
-fn crawl_direction_flips_with_phase_and_one_axis_goes_nowhere() {
+fn crawl_through_the_rig_by_its_quarter_period_gait() {
     let r = Run::of("crawl");
-    // 4 s phase 0, 4 s phase pi, 2 s By alone, 2 s Bz alone, at 2 Hz. Net
-    // motion is measured over whole periods, one period after each change
-    // (the unit swings by its extension within a period).
+    // 4 s phase 0, 4 s phase pi, 2 s By alone, 2 s Bz alone, then 4 s with
+    // Bz a quarter period early and 4 s with it a quarter period late, at
+    // 2 Hz. Net motion is measured over whole periods, one period after each
+    // change (the unit swings by its extension within a period).
     let per_period = |a: f64, b: f64| r.delta("m0_y_mm", a, b) / ((b - a) * 2.0);
-    let forward = per_period(1.0, 4.0);
-    let back = per_period(5.0, 8.0);
+    let in_phase = per_period(1.0, 4.0);
+    let antiphase = per_period(5.0, 8.0);
     let y_alone = per_period(8.5, 10.0);
     let z_alone = per_period(10.5, 12.0);
+    let forward = per_period(13.0, 16.0);
+    let back = per_period(17.0, 20.0);
+    // At most one extension per period: the rows cannot step further than
+    // the unit opens. The quarter-period gait gets most of it.
+    let extension = r
+        .trajectory
+        .f64s("m0_ext_mm")
+        .iter()
+        .fold(0.0f64, |a, &b| a.max(b));
     assert!(
-        forward > 0.05,
-        "phase 0 crawls toward +Y: {forward} mm/period"
+        forward > 0.5 * extension && forward < extension,
+        "Bz early crawls toward +Y by most of the extension {extension} mm: {forward} mm/period"
     );
-    assert!(back < -0.05, "phase pi crawls toward -Y: {back} mm/period");
     assert!(
         (forward + back).abs() < 0.1 * forward,
-        "the two phases are mirror images: {forward} and {back}"
+        "Bz late crawls as far toward -Y: {forward} and {back} mm/period"
     );
     for (what, d) in [("By alone", y_alone), ("Bz alone", z_alone)] {
         assert!(
-            d.abs() < 0.02 * forward,
-            "{what} moved {d} mm/period (forward {forward})"
+            d.abs() < 0.05 * forward,
+            "{what} moved {d} mm/period (crawl {forward})"
+        );
+    }
+    // Documented miss (docs/robot-model.md §8): the study's in-phase and
+    // antiphase gaits retrace their field path through the slew-limited
+    // coils and move the model's robot by a few per cent of the crawl. If
+    // this starts failing, the model has changed: update the test and the
+    // docs.
+    for (what, d) in [("phase 0", in_phase), ("phase pi", antiphase)] {
+        assert!(
+            d.abs() < 0.1 * forward,
+            "documented miss: {what} moved {d} mm/period (crawl {forward})"
         );
     }
     // Crawling along body Y does not turn it.
-    assert!(r.delta("m0_psi_deg", 0.0, 12.0).abs() < 1.0);
-    eprintln!("crawl: {forward:.3} mm per period through the coils");
+    assert!(r.delta("m0_psi_deg", 0.0, 20.0).abs() < 1.0);
+    eprintln!(
+        "crawl: {forward:.3} mm per period with Bz a quarter period early, \
+         {in_phase:.3} in phase, extension {extension:.2} mm"
+    );
 }
 
 #[test]
@@ -163,25 +186,61 @@ fn rotation_in_state_one_reaches_360_degrees() {
 #[test]
 fn l_path_goes_down_turns_clockwise_and_goes_left() {
     let r = Run::of("l-path");
-    // Crawl (phase pi, 0-4 s), +By switch (4-5 s), +Bx turn (5-6.5 s),
-    // -Bx switch back (6.5-7.5 s), crawl with Bx+Bz (7.5-11.5 s).
-    let down = r.delta("m0_y_mm", 0.0, 4.0);
-    assert!(down < -0.5, "first leg goes down (-y): {down} mm");
-    assert!(r.delta("m0_x_mm", 0.0, 4.0).abs() < 0.1 * down.abs());
-    assert_eq!(r.value("m0_state", 4.9), 1.0, "+By 24 mT switches to [1]");
-    let turn = r.delta("m0_psi_deg", 4.0, 6.4);
+    // Crawl down (0-2.5 s), rest (to 2.75 s), +By switch (to 3.75 s), +Bx
+    // turn (to 5.25 s), -Bx switch back (to 6.25 s), rest (to 6.5 s), crawl
+    // left with Bx+Bz (to 9 s).
+    let (x, y) = (r.trajectory.f64s("m0_x_mm"), r.trajectory.f64s("m0_y_mm"));
+    let at = |t: f64| {
+        let i = r.at(t);
+        (x[i], y[i])
+    };
+    let (start, corner_in, corner_out, end) = (at(0.0), at(2.7), at(6.45), at(9.4));
+    let down = corner_in.1 - start.1;
+    let across = corner_in.0 - start.0;
     assert!(
-        (turn + 90.0).abs() < 10.0,
-        "turn is 90 deg clockwise: {turn}"
+        down < -10.0,
+        "first leg goes down (-y) 10 mm or more: {down} mm"
+    );
+    assert!(
+        across.abs() < 0.1 * down.abs(),
+        "first leg is straight: {across} mm across {down} mm"
+    );
+    assert_eq!(r.value("m0_state", 3.7), 1.0, "+By 24 mT switches to [1]");
+    let turn = r.delta("m0_psi_deg", 2.7, 6.45);
+    assert!(
+        (turn + 90.0).abs() < 5.0,
+        "turn is 90 +- 5 deg clockwise: {turn}"
     );
     assert_eq!(
-        r.value("m0_state", 7.4),
+        r.value("m0_state", 6.2),
         0.0,
         "-Bx 24 mT switches back to [0]"
     );
-    let left = r.delta("m0_x_mm", 7.5, 11.5);
-    assert!(left < -0.5, "second leg goes left (-x): {left} mm");
-    assert!(r.delta("m0_y_mm", 7.5, 11.5).abs() < 0.1 * left.abs());
+    let left = end.0 - corner_out.0;
+    let drift = end.1 - corner_out.1;
+    assert!(
+        left < -10.0,
+        "second leg goes left (-x) 10 mm or more: {left} mm"
+    );
+    assert!(
+        drift.abs() < 0.1 * left.abs(),
+        "second leg is straight: {drift} mm across {left} mm"
+    );
+    // The snaps at the corner move the centre by much less than a leg: the
+    // body keeps its momentum while the rows fly apart (docs/robot-model.md
+    // §6, the body's inertia).
+    let corner = (corner_out.0 - corner_in.0).hypot(corner_out.1 - corner_in.1);
+    assert!(
+        corner < 0.1 * left.abs().min(down.abs()),
+        "the corner moves the robot {corner} mm"
+    );
+    // The whole path stays in the 120 x 80 mm workspace.
+    for (xi, yi) in x.iter().zip(&y) {
+        assert!(xi.abs() <= 60.0 && yi.abs() <= 40.0, "({xi}, {yi}) mm");
+    }
+    eprintln!(
+        "l-path: down {down:.1} mm, turn {turn:.1} deg, left {left:.1} mm, corner {corner:.2} mm"
+    );
 }
 
 #[test]

@@ -85,6 +85,8 @@ pub fn unsupported(world: &World) -> Option<&'static str> {
         Some("adaptive stepping does not model a wall")
     } else if world.cylinder.is_some() {
         Some("adaptive stepping does not model a cylinder")
+    } else if world.body_inertia {
+        Some("adaptive stepping does not model the body's in-plane inertia")
     } else {
         None
     }

@@ -87,8 +87,13 @@ const MIN_CAPACITY: f64 = 1e-6;
 /// replaced did (that needed about 65 halvings from its bracket, each with
 /// one `tanh` per contact; this takes a handful of steps).
 pub fn balance(friction: &Friction, contacts: &[Contact], force: f64) -> f64 {
+    balance_with(friction, contacts, force, 0.0)
+}
+
+/// [`balance`] with a further linear term `linear v` on the left (N s/m).
+pub fn balance_with(friction: &Friction, contacts: &[Contact], force: f64, linear: f64) -> f64 {
     let cap: f64 = contacts.iter().map(|c| c.capacity).fold(0.0, f64::max);
-    let c_lin = cap.max(MIN_CAPACITY) / RESIDUAL_SPEED;
+    let c_lin = cap.max(MIN_CAPACITY) / RESIDUAL_SPEED + linear;
     let inv_slip = 1.0 / friction.v_slip;
     // The residual and its derivative (> 0: c_lin alone is positive).
     let g = |v: f64| -> (f64, f64) {
@@ -192,6 +197,18 @@ pub fn row_velocities(
     force_y: f64,
     extra: &[f64],
 ) -> (f64, f64) {
+    row_velocities_with(friction, load, ext_rate, force_y, extra, 0.0)
+}
+
+/// [`row_velocities`] with a linear term `linear v` on the left of the balance.
+pub fn row_velocities_with(
+    friction: &Friction,
+    load: Support,
+    ext_rate: f64,
+    force_y: f64,
+    extra: &[f64],
+    linear: f64,
+) -> (f64, f64) {
     // Unknown: the centre's velocity u; the rows move at u ± ext_rate / 2.
     // Solving for the centre keeps the residual drag symmetric between the
     // rows, so equal loads give exactly zero centre motion.
@@ -210,7 +227,7 @@ pub fn row_velocities(
     ];
     // The rows alone (the common case, called at every step) need no heap.
     let centre = if extra.is_empty() {
-        balance(friction, &rows, force_y)
+        balance_with(friction, &rows, force_y, linear)
     } else {
         let mut contacts = rows.to_vec();
         contacts.extend(extra.iter().map(|&capacity| Contact {
@@ -218,7 +235,7 @@ pub fn row_velocities(
             a: 1.0,
             b: 0.0,
         }));
-        balance(friction, &contacts, force_y)
+        balance_with(friction, &contacts, force_y, linear)
     };
     (centre + half, centre - half)
 }

@@ -248,6 +248,9 @@ pub struct World {
     pub modules: Vec<Module>,
     /// Ground friction, if modelled (else a module on land does not translate).
     pub friction: Option<Friction>,
+    /// Whether a module on the ground has in-plane inertia (the scene's
+    /// `friction.inertia`): its centre's velocity is then a state.
+    pub body_inertia: bool,
     /// Rotational drag of every module (N m s/rad).
     pub rotation_drag: f64,
     /// The water region, if modelled.
@@ -343,6 +346,7 @@ impl World {
             fidelity: scene.fidelity,
             modules,
             friction,
+            body_inertia: scene.friction.inertia,
             rotation_drag: scene.rotation.drag_nms,
             water,
             wall,
@@ -546,7 +550,6 @@ impl World {
             m.pose.y += h * m.velocity[1];
             yaw_extra = torque;
         } else if let Some(fr) = self.friction {
-            m.velocity = [0.0; 2];
             let load: Support = feet::support(m.weight(), tau[0], m.row_spacing());
             let ext_rate = (m.unit.extension(m.tilt.theta_a) - m.unit.extension(theta_old)) / h;
             let mut extra = Vec::new();
@@ -556,9 +559,28 @@ impl World {
                 extra.push(2.0 * w.mu * f);
                 yaw_hold += 2.0 * w.mu * f * 0.5 * w.robot_width;
             }
-            let (vf, vr) = feet::row_velocities(&fr, load, ext_rate, 0.0, &extra);
+            // With inertia, the centre's velocity u along body Y follows
+            // m (u - u0) / h = ΣF(u) (backward Euler: the friction law is
+            // stiff, its stick branch relaxes in m v_slip / (μ N), far
+            // below a step); the balance takes the inertia as one more
+            // linear term. The body-X velocity, which nothing drives on
+            // the ground, is dropped.
+            let (linear, momentum) = if self.body_inertia {
+                let u0 = m.pose.to_body([m.velocity[0], m.velocity[1], 0.0])[1];
+                (m.mass / h, m.mass / h * u0)
+            } else {
+                (0.0, 0.0)
+            };
+            let (vf, vr) = feet::row_velocities_with(&fr, load, ext_rate, momentum, &extra, linear);
+            let u = 0.5 * (vf + vr);
+            m.velocity = if self.body_inertia {
+                let g = m.pose.to_global([0.0, u, 0.0]);
+                [g[0], g[1]]
+            } else {
+                [0.0; 2]
+            };
 
-            m.pose.translate_body([0.0, 0.5 * (vf + vr) * h]);
+            m.pose.translate_body([0.0, u * h]);
             // Turning on the ground needs the Coulomb torque of the rows,
             // each at half a facet from the centre.
             yaw_hold += fr.mu * m.weight() * 0.5 * m.row_spacing();

@@ -1,0 +1,217 @@
+//! The crawl on other rigs: the quarter-period gait of `examples/crawl.toml`
+//! through the full simulated path (firmware core with its slew limit and
+//! current loop, R-L coils, robot) on coils of half and twice the default
+//! inductance, and on a device whose y and z slew limits are 20 % apart.
+//! A user's rig is never the default one: the crawl's direction must hold
+//! and its advance stay a large part of the unit's extension. How much of
+//! the extension it gets depends on how fast the unit opens, since friction
+//! can accelerate the body by at most mu g (docs/robot-model.md §8 gives the
+//! spread, against a target of 25 %).
+
+use helmsman_firmware::Config;
+use helmsman_host::gait::Program;
+use helmsman_sim::coil::Rig;
+use helmsman_sim::scenes;
+use helmsman_sim::sim::{device_config, Simulator};
+
+/// Control ticks per second of the simulated device.
+const TICK_HZ: f64 = 10_000.0;
+
+/// `examples/crawl.toml`, compiled as the host compiles it.
+fn crawl_script() -> Program {
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/crawl.toml");
+    helmsman_host::gait::parse_file(&script).unwrap()
+}
+
+/// Where the quarter-period blocks (Bz early, then late) start in program
+/// time (s), from the script's own labels and durations.
+fn quarter_blocks(program: &Program) -> (f64, f64) {
+    let start_of = |prefix: &str| -> f64 {
+        let i = program
+            .sources
+            .iter()
+            .position(|s| s.label.as_deref().is_some_and(|l| l.starts_with(prefix)))
+            .unwrap_or_else(|| panic!("no segment labelled {prefix:?}"));
+        program.segments[..i]
+            .iter()
+            .map(|s| f64::from(s.duration_us) * 1e-6 * f64::from(s.repeat))
+            .sum()
+    };
+    (
+        start_of("crawl +Y (Bz a quarter period early)"),
+        start_of("crawl -Y (Bz a quarter period late)"),
+    )
+}
+
+/// Advance per period (mm, body Y = global y at heading 0) of the crawl
+/// script's two quarter-period blocks on `rig` driven by `config`, each
+/// measured over the block's last three periods (the first lets the robot
+/// settle into the new gait).
+fn quarter_crawl(rig: Rig, config: Config) -> Result<(f64, f64), String> {
+    let scene = scenes::load("crawl").unwrap();
+    let program = crawl_script();
+    let (forward_at, back_at) = quarter_blocks(&program);
+    let mut sim = Simulator::with_rig(&scene, rig, config).unwrap();
+    sim.start_program(&program.segments).unwrap();
+    let t0 = sim.tick() as f64 / TICK_HZ;
+    assert!(sim.run_until_idle(((program.duration_s() + 5.0) * TICK_HZ) as u64));
+    assert!(sim.world_error().is_none(), "{:?}", sim.world_error());
+    if let Some(fault) = sim.device().fault() {
+        return Err(format!("the device latched {:?}", fault.fault));
+    }
+    let samples: Vec<_> = sim
+        .records()
+        .iter()
+        .filter_map(|r| r.world.clone())
+        .collect();
+    let y_at = |t: f64| {
+        let want = t0 + t;
+        let s = samples
+            .iter()
+            .min_by(|a, b| (a.t_s - want).abs().total_cmp(&(b.t_s - want).abs()))
+            .unwrap();
+        s.modules[0].y_m * 1e3
+    };
+    let per_period = |a: f64| (y_at(a + 4.0) - y_at(a + 1.0)) / 6.0;
+    Ok((per_period(forward_at), per_period(back_at)))
+}
+
+/// The default rig with every pair's inductance scaled by `k`, and the
+/// device configured for it.
+fn inductance_times(k: f64) -> (Rig, Config) {
+    let mut axes = *Rig::default().axes();
+    for pair in &mut axes {
+        pair.l_h *= k;
+    }
+    let rig = Rig::new(axes).unwrap();
+    let config = device_config(&rig);
+    (rig, config)
+}
+
+/// The default rig, the device's y and z slew limits set to `y` and `z`
+/// mT/s.
+fn slews(y: f32, z: f32) -> (Rig, Config) {
+    let rig = Rig::default();
+    let mut config = device_config(&rig);
+    config.slew_mt_per_s[1] = y;
+    config.slew_mt_per_s[2] = z;
+    (rig, config)
+}
+
+/// The unit's extension (mm) at its opening under the crawl's 10 mT.
+fn extension_mm() -> f64 {
+    let scene = scenes::load("crawl").unwrap();
+    let world = helmsman_sim::robot::world::World::from_scene(&scene).unwrap();
+    let unit = &world.modules[0].unit;
+    // Where the elastic torque balances the field's along body Y, between
+    // the closed state and the zero-field barrier.
+    let net = |t: f64| unit.denergy(t) - unit.magnetic_force(t, [0.0, 10e-3]);
+    // The first crossing from opening (net < 0) to holding (net > 0).
+    let step = 1e-3;
+    let mut hi = step;
+    while net(hi) < 0.0 {
+        assert!(hi < unit.barrier().unwrap(), "10 mT would switch the unit");
+        hi += step;
+    }
+    let mut lo = hi - step;
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if net(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    unit.extension(lo) * 1e3
+}
+
+#[test]
+fn the_crawl_holds_on_other_coils_and_slew_limits() {
+    let rig = Rig::default();
+    let config = device_config(&rig);
+    let nominal = config.slew_mt_per_s[1];
+    let (forward, back) = quarter_crawl(rig, config).unwrap();
+    let extension = extension_mm();
+    // Coils of twice the inductance cannot follow the default slew on z
+    // with the default supply: the device says so with a latched fault
+    // rather than playing a field it does not make. Their user lowers the
+    // slew limit to what the coils follow.
+    let (rig, config) = inductance_times(2.0);
+    let refused = quarter_crawl(rig, config);
+    assert!(
+        refused.as_ref().is_err_and(|e| e.contains("TrackingError")),
+        "twice the inductance at the default slew: {refused:?}"
+    );
+    let (rig, mut slow) = inductance_times(2.0);
+    slow.slew_mt_per_s = [0.7 * nominal; 3];
+    let variants = [
+        (
+            "default rig",
+            (Rig::default(), device_config(&Rig::default())),
+        ),
+        ("coils at half the inductance", inductance_times(0.5)),
+        ("coils at twice the inductance, slew 70 %", (rig, slow)),
+        (
+            "z slewing 20 % slower than y",
+            slews(nominal, 0.8 * nominal),
+        ),
+        (
+            "y slewing 20 % slower than z",
+            slews(0.8 * nominal, nominal),
+        ),
+    ];
+    for (what, (rig, config)) in variants {
+        let (f, b) = quarter_crawl(rig, config).unwrap_or_else(|e| panic!("{what}: {e}"));
+        eprintln!(
+            "{what}: {f:.3} / {b:.3} mm per period (default rig {forward:.3} / {back:.3}, \
+             extension {extension:.3} mm)"
+        );
+        assert!(
+            f > 0.5 * extension && f < extension,
+            "{what}: toward +Y {f} mm/period, extension {extension} mm"
+        );
+        assert!(
+            (f + b).abs() < 0.1 * f,
+            "{what}: toward -Y {b} mm/period against {f} toward +Y"
+        );
+    }
+}
+
+/// Advance per period (mm) of the quarter-period blocks under ideal field
+/// steps ([`helmsman_sim::ideal`]): no slew limit, no coils.
+fn ideal_quarter_crawl() -> (f64, f64) {
+    let scene = scenes::load("crawl").unwrap();
+    let program = crawl_script();
+    let (forward_at, back_at) = quarter_blocks(&program);
+    let samples = helmsman_sim::ideal::run(&scene, &program.segments, 0.0).unwrap();
+    let y_at = |t: f64| {
+        let s = samples
+            .iter()
+            .min_by(|a, b| (a.t_s - t).abs().total_cmp(&(b.t_s - t).abs()))
+            .unwrap();
+        s.modules[0].y_m * 1e3
+    };
+    let per_period = |a: f64| (y_at(a + 4.0) - y_at(a + 1.0)) / 6.0;
+    (per_period(forward_at), per_period(back_at))
+}
+
+#[test]
+fn ideal_steps_crawl_less_than_the_rig() {
+    // Documented miss against the target "within 25 % of ideal steps"
+    // (docs/robot-model.md §8): an ideal step opens the unit in about two
+    // milliseconds, faster than friction can accelerate the 0.5 g body
+    // (mu g), so the rows fly apart about a centre that keeps its momentum
+    // and most of each stroke is lost. The rig's ramps give friction the
+    // time to hold the anchored row. If this starts failing, the model has
+    // changed: update the test and the docs.
+    let (ideal_forward, ideal_back) = ideal_quarter_crawl();
+    let rig = Rig::default();
+    let config = device_config(&rig);
+    let (forward, _) = quarter_crawl(rig, config).unwrap();
+    eprintln!("ideal steps: {ideal_forward:.3} / {ideal_back:.3} mm per period; rig {forward:.3}");
+    assert!(ideal_forward > 0.0 && ideal_back < 0.0);
+    assert!(
+        ideal_forward < 0.25 * forward,
+        "ideal steps {ideal_forward} against the rig's {forward} mm/period"
+    );
+}
