@@ -19,7 +19,7 @@ pub struct Args {
     /// Gait script (TOML, see docs/gait-scripts.md).
     #[arg(long)]
     pub gait: PathBuf,
-    /// Where to write coils.csv, trajectory.csv and trajectory.png
+    /// Where to write coils.csv, trajectory.csv, switches.csv and the plots
     /// (default: out/run-SCENE).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -56,9 +56,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from(format!("out/run-{}", scene.name)));
-    for p in crate::output::write(&out, sim.records(), sim.tick_hz())? {
+    for p in crate::output::write(&out, sim.records(), sim.tick_hz(), sim.world())? {
         println!("wrote {}", p.display());
     }
+    print_switches(&sim);
     if let Some(fault) = sim.device().fault() {
         println!("device fault: {:?} at tick {}", fault.fault, fault.tick);
     }
@@ -66,4 +67,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         anyhow::bail!("the robot model stopped: {e}");
     }
     Ok(())
+}
+
+/// Prints every switch of the run with the field that made it (the lines of
+/// `switches.csv`, for a person).
+pub fn print_switches(sim: &Simulator) {
+    if let Some(world) = sim.world() {
+        let samples = crate::output::samples(sim.records());
+        for line in crate::output::describe_switches(&crate::output::scenery(world, &samples)) {
+            println!("{line}");
+        }
+    }
 }

@@ -23,7 +23,8 @@ pub struct Args {
     /// Serve on this TCP address (e.g. 127.0.0.1:7000) instead of a pseudo-terminal.
     #[arg(long, value_name = "ADDR")]
     pub tcp: Option<String>,
-    /// Write coils.csv, trajectory.csv and trajectory.png here on exit.
+    /// Write coils.csv, trajectory.csv, switches.csv and the plots here on
+    /// exit.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 }
@@ -63,10 +64,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     serve(&mut sim, link.as_mut(), &stop)?;
 
     if let Some(dir) = &args.out {
-        let written = crate::output::write(dir, sim.records(), sim.tick_hz())?;
+        let written = crate::output::write(dir, sim.records(), sim.tick_hz(), sim.world())?;
         for p in written {
             println!("wrote {}", p.display());
         }
+        super::run::print_switches(&sim);
     }
     Ok(())
 }
