@@ -124,27 +124,31 @@ fn demo1_switching_ys_by_ramps_and_holding_at_zero() {
     assert_eq!(snaps.len(), 2, "{snaps:?}");
     // The forward snap happens during the ramp, below the ramp's 30 mT.
     assert!(snaps[0].0 < 0.75, "{snaps:?}");
-    // A centred robot under By alone does not move or turn.
+    // The XS unit beside it is not switched by By.
+    assert_eq!(w.modules[1].snaps.len(), 0, "{:?}", w.modules[1].snaps);
+    // A robot under By alone does not move or turn.
     let m = &w.sample().modules[0];
     assert!(
-        m.x_m.hypot(m.y_m) < 1e-12 && m.psi_rad.abs() < 1e-9,
+        (m.x_m - 0.015).hypot(m.y_m) < 1e-12 && m.psi_rad.abs() < 1e-9,
         "{m:?}"
     );
 }
 
 #[test]
 fn demo1_xs_switches_under_bx_and_not_under_by() {
-    let mut s = scene("switching");
-    s.robot[0].preset = helmsman_sim::scene::Preset::Xs;
-    let mut w = World::from_scene(&s).unwrap();
+    // Module 1 of the scene is the XS unit; module 0 (YS) ignores Bx.
+    let mut w = world("switching");
     run(&mut w, 1.0, |t| [0.0, ramp(t, 30.0, 0.75), 0.0]);
-    assert_eq!(state(&w, 0), 0, "By is along the XS magnetisation");
+    assert_eq!(state(&w, 1), 0, "By is along the XS magnetisation");
+    // Close the YS unit again (the Bx ramps below would turn it open).
+    run(&mut w, 1.0, |t| [0.0, ramp(t, -30.0, 0.75), 0.0]);
+    assert_eq!((state(&w, 0), state(&w, 1)), (0, 0));
     run(&mut w, 1.0, |t| [ramp(t, 30.0, 0.75), 0.0, 0.0]);
-    assert_eq!(state(&w, 0), 1);
+    assert_eq!((state(&w, 0), state(&w, 1)), (0, 1));
     run(&mut w, 0.5, |_| [0.0; 3]);
-    assert_eq!(state(&w, 0), 1);
+    assert_eq!(state(&w, 1), 1);
     run(&mut w, 1.0, |t| [ramp(t, -30.0, 0.75), 0.0, 0.0]);
-    assert_eq!(state(&w, 0), 0);
+    assert_eq!((state(&w, 0), state(&w, 1)), (0, 0));
 }
 
 #[test]
@@ -183,7 +187,13 @@ fn demo2_single_axis_drive_goes_nowhere() {
 #[test]
 fn demo3_full_turn_in_state_1() {
     let mut w = world("rotate");
+    // The robot starts closed; a +By ramp opens it first (its net moment
+    // then points along body +Y, global +y).
+    assert_eq!(state(&w, 0), 0);
+    run(&mut w, 1.0, |t| [0.0, ramp(t, SWITCH_MT, 0.6), 0.0]);
+    run(&mut w, 0.5, |_| [0.0; 3]);
     assert_eq!(state(&w, 0), 1);
+    assert!(w.sample().modules[0].psi_rad.abs() < 1e-9);
     let mut psi = Vec::new();
     // The study's sequence, and +By to close the turn (10 mT each).
     for b in [

@@ -12,13 +12,47 @@ mod demo_common;
 
 use demo_common::Outcome;
 
-/// Each step: when its field comes on, when it goes off, which module it
-/// switches (from, to), and the global state [ij] after it.
-const STEPS: [(f64, f64, usize, (u8, u8), (f64, f64)); 4] = [
-    (0.0, 1.5, 0, (0, 1), (1.0, 0.0)),
-    (2.0, 3.5, 1, (0, 1), (1.0, 1.0)),
-    (4.0, 5.5, 0, (1, 0), (0.0, 1.0)),
-    (6.0, 7.5, 1, (1, 0), (0.0, 0.0)),
+/// One step of the script: its field is on from `on` to `off` (s), then
+/// off for 0.5 s.
+struct Step {
+    on: f64,
+    off: f64,
+    /// The module it switches, and from which state to which.
+    module: usize,
+    switch: (u8, u8),
+    /// The global state [ij] after it (module 0, module 1).
+    after: (f64, f64),
+}
+
+const STEPS: [Step; 4] = [
+    Step {
+        on: 0.0,
+        off: 1.5,
+        module: 0,
+        switch: (0, 1),
+        after: (1.0, 0.0),
+    },
+    Step {
+        on: 2.0,
+        off: 3.5,
+        module: 1,
+        switch: (0, 1),
+        after: (1.0, 1.0),
+    },
+    Step {
+        on: 4.0,
+        off: 5.5,
+        module: 0,
+        switch: (1, 0),
+        after: (0.0, 1.0),
+    },
+    Step {
+        on: 6.0,
+        off: 7.5,
+        module: 1,
+        switch: (1, 0),
+        after: (0.0, 0.0),
+    },
 ];
 
 fn check(o: &Outcome, path: &str) {
@@ -26,7 +60,8 @@ fn check(o: &Outcome, path: &str) {
     assert_eq!(state(0.0), (0.0, 0.0), "{path}: starts in [00]");
     // The state at the end of each field and at the end of the pause after
     // it (10 ms before each end: the samples are 10 ms apart).
-    for &(_, off, _, _, want) in &STEPS {
+    for step in &STEPS {
+        let (off, want) = (step.off, step.after);
         assert_eq!(
             state(off - 0.01),
             want,
@@ -48,13 +83,14 @@ fn check(o: &Outcome, path: &str) {
     // One switch per step, of its module, while its field is on (or within
     // the coils' fall after it).
     assert_eq!(o.switches.len(), 4, "{path}: {:?}", o.switches);
-    for (s, &(on, off, module, (from, to), _)) in o.switches.iter().zip(&STEPS) {
+    for (s, step) in o.switches.iter().zip(&STEPS) {
+        let (from, to) = step.switch;
         assert_eq!(
             (s.module, s.from, s.to),
-            (module, from, to),
+            (step.module, from, to),
             "{path}: {s:?}"
         );
-        assert!(s.t > on && s.t < off + 0.1, "{path}: {s:?}");
+        assert!(s.t > step.on && s.t < step.off + 0.1, "{path}: {s:?}");
         eprintln!(
             "{path}: module {} [{}] -> [{}] at {:.3} s under {:+.2} mT along {}",
             s.module, s.from, s.to, s.t, s.b_axis_mt, s.axis

@@ -105,22 +105,6 @@ impl Run {
 }
 
 #[test]
-fn switching_is_bistable_and_holds_at_zero_field() {
-    let r = Run::of("switching");
-    // YS: By ramp to +25 mT (0-0.75 s), off (to 2.25 s), ramp to -25 mT
-    // (to 3.0 s), off (to 4.5 s).
-    assert_eq!(r.value("m0_state", 0.0), 0.0);
-    assert_eq!(
-        r.value("m0_state", 2.2),
-        1.0,
-        "+By ramp switches [0] -> [1] and it stays"
-    );
-    assert_eq!(r.value("m0_state", 4.4), 0.0, "-By ramp switches back");
-    // Bx drives the XS family; the YS unit is not switched by it.
-    assert_eq!(r.value("m0_state", 6.7), 0.0, "Bx does not open a YS unit");
-}
-
-#[test]
 fn crawl_direction_flips_with_phase_and_one_axis_goes_nowhere() {
     let r = Run::of("crawl");
     // 4 s phase 0, 4 s phase pi, 2 s By alone, 2 s Bz alone, at 2 Hz. Net
@@ -149,15 +133,6 @@ fn crawl_direction_flips_with_phase_and_one_axis_goes_nowhere() {
     // Crawling along body Y does not turn it.
     assert!(r.delta("m0_psi_deg", 0.0, 12.0).abs() < 1.0);
     eprintln!("crawl: {forward:.3} mm per period through the coils");
-}
-
-#[test]
-fn rotation_in_state_one_reaches_360_degrees() {
-    let r = Run::of("rotate");
-    let end = *r.trajectory.f64s("t_s").last().unwrap() - r.start_s;
-    let turned = r.delta("m0_psi_deg", 0.0, end).abs();
-    assert_eq!(r.value("m0_state", end), 1.0, "stays in [1] while turning");
-    assert!(turned >= 350.0, "turned only {turned} degrees");
 }
 
 #[test]
@@ -263,17 +238,4 @@ fn the_stent_crawls_toward_the_channel_deploys_and_retracts() {
         "documented miss: the wall is not reached ({widest} mm)"
     );
     eprintln!("stent: crawled {toward:.2} mm toward the channel; wall stays at {widest:.1} mm");
-}
-
-#[test]
-fn two_modules_step_through_the_logic_states() {
-    let r = Run::of("logic");
-    // Module 0 is the right (YS) module, module 1 the left (XS) one:
-    // state [ij] = [m0 m1]. Each step is 1.5 s on, 0.5 s off.
-    let state = |t: f64| (r.value("m0_state", t), r.value("m1_state", t));
-    assert_eq!(state(0.0), (0.0, 0.0), "[00]");
-    assert_eq!(state(1.9), (1.0, 0.0), "+By -> [10]");
-    assert_eq!(state(3.9), (1.0, 1.0), "+Bx -> [11]");
-    assert_eq!(state(5.9), (0.0, 1.0), "-By -> [01]");
-    assert_eq!(state(7.9), (0.0, 0.0), "-Bx -> [00]");
 }
