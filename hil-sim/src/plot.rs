@@ -49,6 +49,9 @@ const SERIES: [RGBColor; 4] = [
 const REFERENCE: RGBColor = RGBColor(110, 110, 110);
 /// Water, and the channel, shaded.
 const WATER: RGBColor = RGBColor(200, 225, 245);
+/// Top of the tilt axis of the switching plot, deg: above the 90° stop,
+/// so that the legend has a row of its own.
+const TILT_TOP: f64 = 118.0;
 /// Font of captions and of text in the plots.
 const FONT: &str = "sans-serif";
 
@@ -850,7 +853,8 @@ fn draw_switching<DB: DrawingBackend>(
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(50)
-            .build_cartesian_2d(padded_by(lo, hi, 10.0), -5.0..95.0)
+            // Room above the open branch (at most 90 deg) for the legend.
+            .build_cartesian_2d(padded_by(lo, hi, 10.0), -5.0..TILT_TOP)
             .map_err(backend)?;
         chart
             .configure_mesh()
@@ -862,7 +866,7 @@ fn draw_switching<DB: DrawingBackend>(
         if let Some([f, b]) = thresholds {
             chart
                 .draw_series(DashedLineSeries::new(
-                    [(f, -5.0), (f, 95.0)],
+                    [(f, -5.0), (f, 90.0)],
                     8,
                     5,
                     REFERENCE.stroke_width(2),
@@ -874,7 +878,7 @@ fn draw_switching<DB: DrawingBackend>(
                 });
             chart
                 .draw_series(DashedLineSeries::new(
-                    [(-b, -5.0), (-b, 95.0)],
+                    [(-b, -5.0), (-b, 90.0)],
                     8,
                     5,
                     REFERENCE.stroke_width(2),
@@ -918,10 +922,7 @@ fn draw_switching<DB: DrawingBackend>(
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::Coordinate(
-                (area.dim_in_pixel().0 / 2).saturating_sub(190) as i32,
-                (area.dim_in_pixel().1 / 2).saturating_sub(140) as i32,
-            ))
+            .position(SeriesLabelPosition::UpperLeft)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font((FONT, 14))
