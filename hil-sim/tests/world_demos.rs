@@ -336,16 +336,20 @@ fn demo4_l_path_under_the_exact_map_of_the_default_rig() {
 
 #[test]
 fn demo5_swimming_direction_by_phase_and_speed() {
-    // Crawl from land into the water with Bx + Bz (body Y along global x).
+    // Crawl from land into the water with Bx + Bz (body Y along global x),
+    // Bz a quarter period early, through the device's slew limit.
     let mut w = world("swim");
     assert!(!w.sample().modules[0].in_water);
-    run(&mut w, 6.0, |t| {
+    let mut last = [0.0; 3];
+    let crawl = |t| {
         [
             square(t, CRAWL_MT, CRAWL_HZ, 0.0),
             0.0,
-            square(t, CRAWL_MT, CRAWL_HZ, 0.0),
+            square(t, CRAWL_MT, CRAWL_HZ, 90.0),
         ]
-    });
+    };
+    run_slewed(&mut w, 7.0, &crawl, &mut last, &|b, _| b);
+    run_slewed(&mut w, 0.25, &|_| [0.0; 3], &mut last, &|b, _| b);
     // The closed unit rests on the bottom and keeps crawling in the water.
     let entered = w.sample().modules[0].clone();
     assert!(entered.in_water && entered.x_m > 10e-3, "{entered:?}");
@@ -429,14 +433,18 @@ fn demo6_snap_pushes_the_cylinder() {
 fn demo7_stent_widens_the_wall_while_snapping_and_lets_the_robot_leave() {
     let mut w = world("stent");
     let y_in = scene("stent").wall.y_mm[0] * 1e-3;
-    // Crawl (phase 0) into the channel.
-    run(&mut w, 3.0, |t| {
+    // Crawl into the channel, Bz a quarter period early, through the
+    // device's slew limit.
+    let mut last = [0.0; 3];
+    let crawl = |t| {
         [
             0.0,
             square(t, CRAWL_MT, CRAWL_HZ, 0.0),
-            square(t, CRAWL_MT, CRAWL_HZ, 0.0),
+            square(t, CRAWL_MT, CRAWL_HZ, 90.0),
         ]
-    });
+    };
+    run_slewed(&mut w, 3.0, &crawl, &mut last, &|b, _| b);
+    run_slewed(&mut w, 0.25, &|_| [0.0; 3], &mut last, &|b, _| b);
     let inside = w.sample();
     assert!(inside.modules[0].y_m > y_in + 5e-3, "{inside:?}");
     assert_eq!(inside.wall_width_m, Some(31e-3));
@@ -459,17 +467,21 @@ fn demo7_stent_widens_the_wall_while_snapping_and_lets_the_robot_leave() {
     run(&mut w, 0.5, |_| [0.0; 3]);
     assert_eq!(state(&w, 0), 1);
     assert_eq!(w.sample().wall_width_m, Some(31e-3));
-    // By = -24 mT switches back and the robot crawls out (phase pi).
+    // By = -24 mT switches back and the robot crawls out, Bz a quarter
+    // period late.
     run(&mut w, 0.5, |_| [0.0, -SWITCH_MT, 0.0]);
     assert_eq!(state(&w, 0), 0);
     let y_back = w.sample().modules[0].y_m;
-    run(&mut w, 3.0, |t| {
+    let mut last = [0.0, -SWITCH_MT, 0.0];
+    run_slewed(&mut w, 0.25, &|_| [0.0; 3], &mut last, &|b, _| b);
+    let crawl = |t| {
         [
             0.0,
             square(t, CRAWL_MT, CRAWL_HZ, 0.0),
-            square(t, CRAWL_MT, CRAWL_HZ, 180.0),
+            square(t, CRAWL_MT, CRAWL_HZ, -90.0),
         ]
-    });
+    };
+    run_slewed(&mut w, 3.0, &crawl, &mut last, &|b, _| b);
     let out = w.sample().modules[0].y_m;
     assert!(
         out < y_back - 15e-3 && out < y_in,

@@ -219,32 +219,34 @@ fn l_path_goes_down_turns_clockwise_and_goes_left() {
 }
 
 #[test]
-fn swimming_starts_with_a_crawl_toward_the_water() {
+fn swimming_starts_with_a_crawl_into_the_water() {
     let r = Run::of("swim");
-    // Crawl toward the water (0-4 s, body Y along global +x), +Bz (4-5 s),
-    // swim phase 0 (5-8 s), phase pi (8-11 s).
-    let toward = r.delta("m0_x_mm", 1.0, 4.0);
+    // Crawl into the water (0-6 s, body Y along global +x; the water starts
+    // 30 mm ahead, at x = 0), +Bz (6-7 s), swim phase 0 (7-10 s), phase pi
+    // (10-13 s).
+    assert_eq!(r.value("m0_water", 0.0), 0.0, "starts on land");
+    let toward = r.delta("m0_x_mm", 0.0, 6.0);
     assert!(
-        toward > 0.0,
-        "the crawl heads for the water (+x): {toward} mm"
-    );
-    // Documented misses (docs/robot-model.md, swimming): through the
-    // slew-limited coils the crawl covers only this much in the script's
-    // 4 s, so the robot never reaches the water 30 mm away, and Bz cannot
-    // switch the unit in this model anyway. The swimming itself (direction
-    // by phase) is checked at the model level in hil-sim/tests. If these
-    // start failing, the model has changed: update the test and the docs.
-    assert_eq!(
-        r.value("m0_water", 10.9),
-        0.0,
-        "documented miss: never reaches the water"
+        toward > 30.0,
+        "the crawl takes it 30 mm and more, into the water: {toward} mm"
     );
     assert_eq!(
-        r.value("m0_state", 5.0),
+        r.value("m0_water", 6.0),
+        1.0,
+        "in the water after the crawl"
+    );
+    // Documented miss (docs/robot-model.md, swimming): Bz puts no torque on
+    // the tilt angle in this model, so +Bz does not switch the unit, and
+    // the closed unit does not swim. The swimming itself (direction by
+    // phase, speed) is checked at the model level in hil-sim/tests. If
+    // these start failing, the model has changed: update the test and the
+    // docs.
+    assert_eq!(
+        r.value("m0_state", 6.9),
         0.0,
         "documented miss: +Bz does not switch"
     );
-    eprintln!("swim: crawled {toward:.2} mm toward the water in 3 s");
+    eprintln!("swim: crawled {toward:.2} mm into the water in 6 s");
 }
 
 #[test]
@@ -263,38 +265,47 @@ fn the_snap_pushes_the_cylinder() {
 }
 
 #[test]
-fn the_stent_crawls_toward_the_channel_deploys_and_retracts() {
+fn the_stent_crawls_into_the_channel_deploys_and_crawls_out() {
     let r = Run::of("stent");
-    // Crawl in (0-4 s), deploy (4-5.5 s), hold (5.5-7 s), retract (7-8.5 s),
-    // crawl out (8.5-12.5 s).
+    // Crawl in (0-4 s), rest (to 4.25 s), deploy (to 5.75 s), hold (to
+    // 7.25 s), retract (to 8.75 s), rest (to 9 s), crawl out (to 13 s).
     let rest = r.value("wall_mm", 0.0);
     assert!(
         (rest - 31.0).abs() < 0.01,
         "the channel starts at 31 mm: {rest}"
     );
-    let toward = r.delta("m0_y_mm", 1.0, 4.0);
+    let start = r.value("m0_y_mm", 0.0);
+    let inside = r.value("m0_y_mm", 4.2);
+    // The channel's walls begin 5 mm ahead (wall.y_mm in the scene).
     assert!(
-        toward > 0.0,
-        "phase 0 crawls toward the channel (+y): {toward} mm"
+        inside > 5.0 + 12.5,
+        "crawls well into the channel (+y): at {inside} mm"
     );
-    assert_eq!(r.value("m0_state", 5.4), 1.0, "+By 24 mT deploys it");
-    assert_eq!(r.value("m0_state", 8.4), 0.0, "-By 24 mT retracts it");
-    let out = r.delta("m0_y_mm", 9.0, 12.5);
-    assert!(out < 0.0, "the retracted robot crawls back (-y): {out} mm");
-    // Documented miss (docs/robot-model.md, "Through the rig"): through the
-    // slew-limited coils the crawl covers only a few mm in the script's 4 s,
-    // so the robot has not entered the channel when it deploys, and the
-    // wall is never touched. With ideal field steps (hil-sim/tests) it
-    // enters and the snap widens the wall to 37 mm. If this starts failing,
-    // the model has changed: update the test and the docs.
+    assert_eq!(r.value("m0_state", 5.7), 1.0, "+By 24 mT deploys it");
     let widest = r
         .trajectory
         .f64s("wall_mm")
         .iter()
         .fold(f64::MIN, |a, &b| a.max(b));
     assert!(
-        widest < 31.01,
-        "documented miss: the wall is not reached ({widest} mm)"
+        (widest - 37.0).abs() < 1.0,
+        "the snap widens the wall to 37 +- 1 mm: {widest} mm"
     );
-    eprintln!("stent: crawled {toward:.2} mm toward the channel; wall stays at {widest:.1} mm");
+    assert_eq!(r.value("m0_state", 8.7), 0.0, "-By 24 mT retracts it");
+    let end = r.value("m0_y_mm", 13.0);
+    assert!(
+        (end - start).abs() < 5.0,
+        "the retracted robot crawls out to within 5 mm of its start: {end} mm from {start}"
+    );
+    // Documented miss (docs/robot-model.md, stent): the wall is widest while
+    // the beams bulge most, at 45 degrees on the way to State [1]; at the
+    // open state the robot spans 28.8 mm and the elastic wall relaxes to
+    // 31 mm. If this starts failing, the model has changed: update the test
+    // and the docs.
+    let held = r.value("wall_mm", 7.2);
+    assert!(
+        held < 31.01,
+        "documented miss: the wall is not held open ({held} mm)"
+    );
+    eprintln!("stent: {inside:.1} mm in, wall {widest:.2} mm at the snap, held {held:.1} mm, out to {end:.2} mm");
 }
