@@ -146,6 +146,13 @@ fn crawl_scene(state: &str) -> Scene {
     .unwrap()
 }
 
+/// [`crawl_scene`] with the body's in-plane inertia.
+fn inertial_crawl_scene(state: &str) -> Scene {
+    let mut scene = crawl_scene(state);
+    scene.friction.inertia = true;
+    scene
+}
+
 /// Every combination of each axis at −limit, 0 and +limit (mT).
 fn limit_combinations() -> Vec<[f64; 3]> {
     let limits = helmsman_protocol::limits::FIELD_LIMIT_MT.map(f64::from);
@@ -182,11 +189,18 @@ fn every_field_at_its_limits_and_their_combinations_stays_finite() {
             // The exact map at the workspace's corner is finite too.
             let corner = rig.field_t(currents, [0.06, 0.04, 0.02], FieldModel::Exact);
             assert!(corner.iter().all(|v| v.is_finite()), "{mt:?}");
-            let mut world = World::from_scene(&crawl_scene(state)).unwrap();
-            world
-                .step(0.03, &|p| rig.field_t(currents, p, FieldModel::Exact))
-                .unwrap_or_else(|e| panic!("{mt:?} from [{state}]: {e}"));
-            assert_sane(&world, &format!("{mt:?} from [{state}]"));
+            for scene in [crawl_scene(state), inertial_crawl_scene(state)] {
+                let what = format!("{mt:?} from [{state}], inertia {}", scene.friction.inertia);
+                let mut world = World::from_scene(&scene).unwrap();
+                world
+                    .step(0.03, &|p| rig.field_t(currents, p, FieldModel::Exact))
+                    .unwrap_or_else(|e| panic!("{what}: {e}"));
+                assert_sane(&world, &what);
+                // The body's velocity stays within what its extension can
+                // give it: a few m/s at the most.
+                let v = world.modules[0].velocity;
+                assert!(v[0].hypot(v[1]) < 10.0, "{what}: velocity {v:?}");
+            }
         }
     }
 }

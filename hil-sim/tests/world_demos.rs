@@ -317,6 +317,37 @@ fn l_path(map: &dyn Fn([f64; 3], [f64; 3]) -> [f64; 3]) {
 }
 
 #[test]
+fn a_snap_on_the_ground_leaves_the_centre_where_it_was() {
+    // A snap under +By with a Bz of -0.1 µT (what the z coil still carries a
+    // quarter second after a crawl), which makes the front row a hair
+    // heavier than the rear. The massless sheet balances friction at every
+    // instant, so the heavier row holds and the other takes the whole
+    // extension: the centre jumps by half of it. With the body's inertia
+    // the rows fly apart about a centre that keeps its momentum.
+    let shift = |inertia: bool| {
+        let mut s = scene("l-path");
+        s.friction.inertia = inertia;
+        let mut w = World::from_scene(&s).unwrap();
+        let y0 = w.sample().modules[0].y_m;
+        run(&mut w, 0.5, |t| [0.0, ramp(t, SWITCH_MT, 0.05), -1e-4]);
+        assert_eq!(state(&w, 0), 1);
+        let m = &w.sample().modules[0];
+        (m.y_m - y0, m.extension_m)
+    };
+    let (massless, extension) = shift(false);
+    let (inertial, _) = shift(true);
+    assert!(
+        (massless.abs() - 0.5 * extension).abs() < 0.05 * extension,
+        "massless: {massless} m, half the extension {}",
+        0.5 * extension
+    );
+    assert!(
+        inertial.abs() < 1e-3 * extension,
+        "with inertia: {inertial} m against an extension of {extension} m"
+    );
+}
+
+#[test]
 fn demo4_l_path() {
     l_path(&|b, _| b);
 }
