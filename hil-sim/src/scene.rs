@@ -481,9 +481,6 @@ impl Scene {
             if self.fidelity != Fidelity::Dynamic {
                 return bad("adaptive stepping needs fidelity `dynamic`".into());
             }
-            if self.friction.inertia {
-                return bad("adaptive stepping does not model `friction.inertia`".into());
-            }
             for m in NOT_STEPPED_ADAPTIVELY {
                 if self.has(m) {
                     return bad(format!("adaptive stepping does not model `{m:?}`"));

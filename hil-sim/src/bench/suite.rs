@@ -591,14 +591,9 @@ mod tests {
         // one call takes other step ends, so it agrees only to the
         // tolerance's order.
         use crate::robot::world::{adaptive::Stepper, World};
-        // The L path's robot with a massless sheet (the model adaptive
-        // stepping covers), crawling with Bz a quarter period late.
-        let mut scene = crate::scenes::load("l-path").unwrap();
-        scene.friction.inertia = false;
-        scene.adaptive = Some(crate::scene::AdaptiveSpec {
-            tol: 1e-4,
-            max_step_s: crate::sim::SAMPLE_PERIOD_S,
-        });
+        // The L path's robot crawling with Bz a quarter period late.
+        let scene = crate::scenes::load("l-path").unwrap();
+        assert!(scene.adaptive.is_some());
         let axes = [
             Waveform::ZERO,
             Waveform::square(10.0, 2.0, 0.0),

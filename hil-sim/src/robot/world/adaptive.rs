@@ -5,7 +5,8 @@
 //! extension change and end-of-step load: a first-order update that needs a
 //! short step everywhere, even while nothing moves. Here the tilt angle, the
 //! planar position and the heading of a module are one ODE,
-//! `y = [θa, ω, x, y, ψ]`, advanced by a linearly implicit Rosenbrock pair
+//! `y = [θa, ω, x, y, ψ, u]` (`u` the centre's velocity along body Y when the
+//! body has in-plane inertia, else unused), advanced by a linearly implicit Rosenbrock pair
 //! (Shampine and Reichelt's ode23s: second order, L-stable, with a
 //! third-order error estimate) whose step follows its own error estimate:
 //! short through a snap or a field edge, long while the field is steady.
@@ -85,8 +86,6 @@ pub fn unsupported(world: &World) -> Option<&'static str> {
         Some("adaptive stepping does not model a wall")
     } else if world.cylinder.is_some() {
         Some("adaptive stepping does not model a cylinder")
-    } else if world.body_inertia {
-        Some("adaptive stepping does not model the body's in-plane inertia")
     } else {
         None
     }
@@ -129,11 +128,13 @@ impl Stepper {
             .resize(world.modules.len(), 1e-4f64.min(tol.max_step_s));
         let mut stats = Stats::default();
         let (friction, drag) = (world.friction, world.rotation_drag);
+        let inertia = world.body_inertia && friction.is_some();
         for (i, m) in world.modules.iter_mut().enumerate() {
             let ode = ModuleOde {
                 m,
                 friction,
                 drag,
+                inertia,
                 currents,
             };
             let mut y = ode.state();
@@ -237,7 +238,12 @@ impl Stepper {
                     psi: y[4],
                 };
             }
-            m.velocity = [0.0; 2];
+            m.velocity = if inertia && !m.pinned {
+                let g = m.pose.to_global([0.0, y[5], 0.0]);
+                [g[0], g[1]]
+            } else {
+                [0.0; 2]
+            };
             m.field = field;
             m.in_water = false;
         }
@@ -259,18 +265,32 @@ fn mul(u: &[[f64; 3]; 3], i: [f64; 3]) -> [f64; 3] {
     b
 }
 
-/// One module's ODE in `[θa, ω, x, y, ψ]`.
+/// One module's ODE in `[θa, ω, x, y, ψ, u]`.
 struct ModuleOde<'a, 'f> {
     m: &'a Module,
     friction: Option<Friction>,
     drag: f64,
+    /// The body has in-plane inertia (and friction): `u` is a state.
+    inertia: bool,
     currents: Currents<'f>,
 }
 
 impl ModuleOde<'_, '_> {
-    fn state(&self) -> [f64; 5] {
+    fn state(&self) -> [f64; 6] {
         let m = self.m;
-        [m.tilt.theta_a, m.tilt.omega, m.pose.x, m.pose.y, m.pose.psi]
+        let u = if self.inertia {
+            m.pose.to_body([m.velocity[0], m.velocity[1], 0.0])[1]
+        } else {
+            0.0
+        };
+        [
+            m.tilt.theta_a,
+            m.tilt.omega,
+            m.pose.x,
+            m.pose.y,
+            m.pose.psi,
+            u,
+        ]
     }
 
     /// Body-frame field at time `t` for heading `psi`.
@@ -303,7 +323,7 @@ impl ModuleOde<'_, '_> {
         }
     }
 
-    fn derivative(&self, t: f64, y: &[f64; 5], units: &[[f64; 3]; 3]) -> [f64; 5] {
+    fn derivative(&self, t: f64, y: &[f64; 6], units: &[[f64; 3]; 3]) -> [f64; 6] {
         self.rates(t, y, units, None)
     }
 
@@ -315,10 +335,15 @@ impl ModuleOde<'_, '_> {
     fn derivative_later(
         &self,
         t: f64,
-        y: &[f64; 5],
+        y: &[f64; 6],
         units: &[[f64; 3]; 3],
-        f: &[f64; 5],
-    ) -> [f64; 5] {
+        f: &[f64; 6],
+    ) -> [f64; 6] {
+        if self.inertia {
+            // The position's rates are the state's own velocity: nothing
+            // to save.
+            return self.rates(t, y, units, None);
+        }
         self.rates(t, y, units, Some([f[2], f[3]]))
     }
 
@@ -327,10 +352,10 @@ impl ModuleOde<'_, '_> {
     fn rates(
         &self,
         t: f64,
-        y: &[f64; 5],
+        y: &[f64; 6],
         units: &[[f64; 3]; 3],
         kept: Option<[f64; 2]>,
-    ) -> [f64; 5] {
+    ) -> [f64; 6] {
         let m = self.m;
         let b = self.body_field(t, y[4], units);
         let s = UnitState {
@@ -340,20 +365,44 @@ impl ModuleOde<'_, '_> {
         if !b.iter().chain(y).all(|v| v.is_finite()) {
             // Refused by the caller's finiteness check; the friction solve
             // is not given NaN.
-            return [f64::NAN; 5];
+            return [f64::NAN; 6];
         }
         let acc = acceleration(&m.unit, s, [b[0], b[1]], 0.0);
         if m.pinned {
-            return [y[1], acc, 0.0, 0.0, 0.0];
+            return [y[1], acc, 0.0, 0.0, 0.0, 0.0];
         }
         let mn = m.unit.net_moment(y[0]);
+        let yaw = self.yaw_rate(mn, b).0;
+        if self.inertia {
+            let (force, _) = self.friction_force(y, mn, b);
+            let g = Pose {
+                x: 0.0,
+                y: 0.0,
+                psi: y[4],
+            }
+            .to_global([0.0, y[5], 0.0]);
+            return [y[1], acc, g[0], g[1], yaw, force / m.mass];
+        }
         let [vx, vy] = kept.unwrap_or_else(|| self.centre_velocity(y, mn, b));
-        [y[1], acc, vx, vy, self.yaw_rate(mn, b).0]
+        [y[1], acc, vx, vy, yaw, 0.0]
+    }
+
+    /// The rows' friction force along body Y (N) on a body whose centre
+    /// moves at `y[5]`, and its derivative with respect to it (zero without
+    /// friction).
+    fn friction_force(&self, y: &[f64; 6], mn: [f64; 2], b: [f64; 3]) -> (f64, f64) {
+        let Some(fr) = self.friction else {
+            return (0.0, 0.0);
+        };
+        let m = self.m;
+        let load = feet::support(m.weight(), mn[1] * b[2], m.row_spacing());
+        let ext_rate = 2.0 * m.unit.params.lx_m * y[0].cos() * y[1];
+        feet::friction_force(&fr, load, ext_rate, y[5])
     }
 
     /// The centre's velocity (m/s, global) from the feet's friction balance
     /// for net moment `mn` under body field `b` (zero without friction).
-    fn centre_velocity(&self, y: &[f64; 5], mn: [f64; 2], b: [f64; 3]) -> [f64; 2] {
+    fn centre_velocity(&self, y: &[f64; 6], mn: [f64; 2], b: [f64; 3]) -> [f64; 2] {
         let Some(fr) = self.friction else {
             return [0.0; 2];
         };
@@ -371,20 +420,26 @@ impl ModuleOde<'_, '_> {
         [g[0], g[1]]
     }
 
-    /// The blocks of the Jacobian kept: ∂(θa'')/∂(θa, ω) and ∂ψ'/∂ψ.
-    fn jacobian(&self, t: f64, y: &[f64; 5], units: &[[f64; 3]; 3]) -> ([f64; 2], f64) {
+    /// The blocks of the Jacobian kept: ∂(θa'')/∂(θa, ω), ∂ψ'/∂ψ and
+    /// ∂u'/∂u (the stiff relaxation of the body's velocity under friction).
+    fn jacobian(&self, t: f64, y: &[f64; 6], units: &[[f64; 3]; 3]) -> ([f64; 2], f64, f64) {
         let b = self.body_field(t, y[4], units);
         let s = UnitState {
             theta_a: y[0],
             omega: y[1],
         };
         let tilt = acceleration_jacobian(&self.m.unit, s, [b[0], b[1]]);
-        let dpsi = if self.m.pinned {
-            0.0
+        if self.m.pinned {
+            return (tilt, 0.0, 0.0);
+        }
+        let mn = self.m.unit.net_moment(y[0]);
+        let dpsi = self.yaw_rate(mn, b).1;
+        let du = if self.inertia {
+            self.friction_force(y, mn, b).1 / self.m.mass
         } else {
-            self.yaw_rate(self.m.unit.net_moment(y[0]), b).1
+            0.0
         };
-        (tilt, dpsi)
+        (tilt, dpsi, du)
     }
 
     /// One ode23s step of `h` from `(t, y)`, where the derivative is `f0`:
@@ -393,60 +448,62 @@ impl ModuleOde<'_, '_> {
     fn ros23(
         &self,
         t: f64,
-        y: &[f64; 5],
-        f0: [f64; 5],
+        y: &[f64; 6],
+        f0: [f64; 6],
         h: f64,
         units: &[[f64; 3]; 3],
-    ) -> ([f64; 5], [f64; 5], [f64; 5]) {
+    ) -> ([f64; 6], [f64; 6], [f64; 6]) {
         let d = 1.0 / (2.0 + std::f64::consts::SQRT_2);
         let e32 = 6.0 + std::f64::consts::SQRT_2;
-        let (jt, jpsi) = self.jacobian(t, y, units);
+        let (jt, jpsi, ju) = self.jacobian(t, y, units);
         let hd = h * d;
-        // W = I − h d J, block diagonal: the tilt block, ψ, and identity for
-        // x and y.
+        // W = I − h d J, block diagonal: the tilt block, ψ, u, and identity
+        // for x and y.
         let (a, b, c, dd) = (1.0, -hd, -hd * jt[0], 1.0 - hd * jt[1]);
         let det = a * dd - b * c;
         let wpsi = 1.0 - hd * jpsi;
-        let solve = |r: [f64; 5]| -> [f64; 5] {
+        let wu = 1.0 - hd * ju;
+        let solve = |r: [f64; 6]| -> [f64; 6] {
             [
                 (dd * r[0] - b * r[1]) / det,
                 (a * r[1] - c * r[0]) / det,
                 r[2],
                 r[3],
                 r[4] / wpsi,
+                r[5] / wu,
             ]
         };
         // The time derivative of the right-hand side (the currents change
         // along their straight lines), by the secant over the step.
         let ft = self.derivative_later(t + h, y, units, &f0);
-        let mut hdt = [0.0; 5];
-        for i in 0..5 {
+        let mut hdt = [0.0; 6];
+        for i in 0..6 {
             hdt[i] = d * (ft[i] - f0[i]);
         }
-        let mut r0 = [0.0; 5];
-        for i in 0..5 {
+        let mut r0 = [0.0; 6];
+        for i in 0..6 {
             r0[i] = f0[i] + hdt[i];
         }
         let k1 = solve(r0);
         let y_half = axpy(y, &k1, 0.5 * h);
         let f1 = self.derivative(t + 0.5 * h, &y_half, units);
-        let mut r = [0.0; 5];
-        for i in 0..5 {
+        let mut r = [0.0; 6];
+        for i in 0..6 {
             r[i] = f1[i] - k1[i];
         }
         let s = solve(r);
-        let mut k2 = [0.0; 5];
-        for i in 0..5 {
+        let mut k2 = [0.0; 6];
+        for i in 0..6 {
             k2[i] = s[i] + k1[i];
         }
         let y1 = axpy(y, &k2, h);
         let f2 = self.derivative(t + h, &y1, units);
-        for i in 0..5 {
+        for i in 0..6 {
             r[i] = f2[i] - e32 * (k2[i] - f1[i]) - 2.0 * (k1[i] - f0[i]) + hdt[i];
         }
         let k3 = solve(r);
-        let mut err = [0.0; 5];
-        for i in 0..5 {
+        let mut err = [0.0; 6];
+        for i in 0..6 {
             err[i] = h / 6.0 * (k1[i] - 2.0 * k2[i] + k3[i]);
         }
         (y1, err, f2)
@@ -454,9 +511,12 @@ impl ModuleOde<'_, '_> {
 
     /// The largest component of `err` over its allowed size (NaN if any
     /// component is NaN).
-    fn error_norm(&self, err: &[f64; 5], tol: f64) -> f64 {
+    fn error_norm(&self, err: &[f64; 6], tol: f64) -> f64 {
         let p = &self.m.unit.params;
-        let scale = [1.0, p.damping / p.inertia, p.lx_m, p.lx_m, 1.0];
+        // u on the scale of the rows' speed when the unit opens at ω's
+        // scale: the facet side times the damping rate.
+        let rate = p.damping / p.inertia;
+        let scale = [1.0, rate, p.lx_m, p.lx_m, 1.0, p.lx_m * rate];
         err.iter()
             .zip(scale)
             .map(|(e, s)| e.abs() / (tol * s))
@@ -556,6 +616,51 @@ mod tests {
         assert!(moved > 1e-3, "the gait crawls: {moved} m");
         assert!(apart < 0.01 * moved, "{apart} m apart after {moved} m");
         assert_eq!((a.psi, f.psi), (0.0, 0.0));
+    }
+
+    /// A square wave of ±10 "amperes" at 2 Hz, `shift` periods early,
+    /// edges smoothed over 20 ms as the firmware's slew limit does.
+    fn square(t: f64, shift: f64) -> f64 {
+        let phase = (2.0 * t + shift).rem_euclid(1.0);
+        let edge = |x: f64| (x / 0.02).clamp(0.0, 1.0);
+        let s = if phase < 0.5 {
+            -1.0 + 2.0 * edge(phase)
+        } else {
+            1.0 - 2.0 * edge(phase - 0.5)
+        };
+        10.0 * s
+    }
+
+    #[test]
+    fn a_crawl_with_the_bodys_inertia_agrees_with_the_fixed_step_world() {
+        // The quarter-period gait (Bz a quarter period early), which crawls
+        // through slew-limited edges with the body's inertia.
+        let gait = |t: f64| [0.0, square(t, 0.0), square(t, 0.25)];
+        let inertia = "[friction]\ninertia = true";
+        let mut adaptive = crawler(inertia);
+        advance(&mut adaptive, 2.0, &gait, 1e-7);
+        let dt = 5e-6;
+        let mut fixed = crawler(&format!(
+            "integrator = {{ method = \"rk4\" }}\ndt_s = {dt}\n{inertia}"
+        ));
+        fixed.adaptive = None;
+        while fixed.time < 2.0 - 1e-9 {
+            let i = gait(fixed.time + 0.5 * dt);
+            let field = [1e-3 * i[0], 1e-3 * i[1], 1e-3 * i[2]];
+            fixed.step(dt, &|_| field).unwrap();
+        }
+        let (a, f) = (adaptive.modules[0].pose, fixed.modules[0].pose);
+        let moved = f.x.hypot(f.y);
+        let apart = (a.x - f.x).hypot(a.y - f.y);
+        assert!(moved > 1e-3, "the gait crawls: {moved} m");
+        assert!(apart < 0.01 * moved, "{apart} m apart after {moved} m");
+        // The body's velocity is carried out of the stepper as the fixed
+        // step carries it.
+        let (va, vf) = (adaptive.modules[0].velocity, fixed.modules[0].velocity);
+        assert!(
+            (va[1] - vf[1]).abs() < 1e-3 + 0.05 * vf[1].abs(),
+            "{va:?} {vf:?}"
+        );
     }
 
     #[test]

@@ -187,6 +187,24 @@ pub fn balance_with(friction: &Friction, contacts: &[Contact], force: f64, linea
     v
 }
 
+/// The rows' friction force on the sheet along body Y (N) when its centre
+/// moves at `u` (m/s) and the unit extends at `ext_rate` (m/s), and its
+/// derivative with respect to `u` (N s/m, never positive): what accelerates
+/// a body with in-plane inertia.
+pub fn friction_force(friction: &Friction, load: Support, ext_rate: f64, u: f64) -> (f64, f64) {
+    let inv_slip = 1.0 / friction.v_slip;
+    let half = 0.5 * ext_rate;
+    let mut force = 0.0;
+    let mut slope = 0.0;
+    for (n, v) in [(load.front, u + half), (load.rear, u - half)] {
+        let cap = friction.mu * n;
+        let t = (v * inv_slip).tanh();
+        force -= cap * t;
+        slope -= cap * inv_slip * (1.0 - t * t);
+    }
+    (force, slope)
+}
+
 /// Velocities (m/s, along body Y) of the front and rear rows when the unit
 /// extends at `ext_rate` (m/s), with an external force `force_y` (N) on the
 /// sheet and `extra` contact capacities (N) that move with the centre (a wall).
