@@ -27,6 +27,8 @@ enum Command {
     Run(cli::run::Args),
     /// Serve the simulated rig on a pseudo-terminal (or TCP) in real time.
     Serve(cli::serve::Args),
+    /// List the built-in scenes.
+    Scenes(cli::scenes::Args),
     /// Measure speed against accuracy of every scene at several fidelities.
     Bench(cli::bench::Args),
 }
@@ -40,6 +42,7 @@ fn main() -> std::process::ExitCode {
         Command::Threshold(a) => cli::threshold::run(a),
         Command::Run(a) => cli::run::run(a),
         Command::Serve(a) => cli::serve::run(a),
+        Command::Scenes(a) => cli::scenes::run(a),
         Command::Bench(a) => cli::bench::run(a),
     };
     match result {

@@ -130,6 +130,7 @@ impl Simulator {
     pub async fn start(exe: &Path, scene: &str, out: &Path) -> Result<Simulator, SimError> {
         let mut child = Command::new(exe)
             .arg("serve")
+            .arg("--stdin-stop")
             .arg("--scene")
             .arg(scene)
             .arg("--out")

@@ -227,7 +227,10 @@ impl HilSim {
             );
         }
         let mut command = Command::new(binary);
-        command.arg("serve").stdin(Stdio::piped());
+        command
+            .arg("serve")
+            .arg("--stdin-stop")
+            .stdin(Stdio::piped());
         let mut served = Served::spawn(command, "hil-sim serve", sim_pty)?;
         let stdin = served.child.stdin.take();
         Ok(HilSim { stdin, served })

@@ -6,5 +6,6 @@ pub mod critical;
 pub mod energy;
 pub mod field;
 pub mod run;
+pub mod scenes;
 pub mod serve;
 pub mod threshold;

@@ -27,10 +27,39 @@ pub struct Args {
     /// exit.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Stop after this many seconds of wall time.
+    #[arg(long = "for", value_name = "SECONDS", value_parser = seconds, allow_hyphen_values = true)]
+    pub for_s: Option<f64>,
+    /// Also stop when standard input reaches its end: for a parent process
+    /// that stops the rig by closing the pipe it holds.
+    #[arg(long)]
+    pub stdin_stop: bool,
 }
 
-/// Runs `hil-sim serve` until its standard input reaches end of file, or
-/// SIGINT / SIGTERM.
+/// Longest `--for`, s: a year.
+const MAX_FOR_S: f64 = 3.2e7;
+
+/// Parses `--for`: seconds, positive and finite.
+fn seconds(text: &str) -> Result<f64, String> {
+    let v: f64 = text
+        .trim()
+        .trim_end_matches('s')
+        .trim()
+        .parse()
+        .map_err(|_| format!("{text:?} is not a number of seconds"))?;
+    if v.is_finite() && v > 0.0 && v <= MAX_FOR_S {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{text:?}: must be more than 0 and at most {MAX_FOR_S} s"
+        ))
+    }
+}
+
+/// Runs `hil-sim serve` until SIGINT or SIGTERM, the end of `--for`, or,
+/// with `--stdin-stop`, the end of its standard input. Whatever its
+/// standard input is (a terminal, /dev/null, a closed pipe), it serves on
+/// without `--stdin-stop`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let scene = crate::scenes::load(args.scene.as_deref().unwrap_or("coil-only"))?;
     let mut sim = Simulator::new(&scene)?;
@@ -44,7 +73,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(signal, Arc::clone(&stop))?;
     }
-    {
+    if args.stdin_stop {
         // End of standard input is the portable "stop" of a child process.
         let stop = Arc::clone(&stop);
         std::thread::spawn(move || {
@@ -59,9 +88,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let what = if args.tcp.is_some() { "tcp" } else { "serial" };
     println!("{what}: {}", link.address());
     println!("scene: {}", scene.name);
+    let how = match (args.for_s, args.stdin_stop) {
+        (Some(s), _) => format!("after {s} s, or on Ctrl-C / SIGTERM"),
+        (None, true) => "on Ctrl-C / SIGTERM or at the end of standard input".into(),
+        (None, false) => "on Ctrl-C / SIGTERM".into(),
+    };
+    println!("stops: {how}");
     std::io::stdout().flush()?;
 
-    serve(&mut sim, link.as_mut(), &stop)?;
+    let until = args
+        .for_s
+        .map(|s| Instant::now() + Duration::from_secs_f64(s));
+    serve(&mut sim, link.as_mut(), &stop, until)?;
 
     if let Some(dir) = &args.out {
         let written = crate::output::write(dir, sim.records(), sim.tick_hz(), sim.world())?;
@@ -84,7 +122,12 @@ pub const MAX_LAG_S: f64 = 0.05;
 /// When the simulation cannot keep up (a robot model at a snap, a loaded
 /// machine), simulated time slips behind the wall clock instead of racing
 /// to catch up, and the total slip is reported at the end.
-fn serve(sim: &mut Simulator, link: &mut dyn Link, stop: &AtomicBool) -> anyhow::Result<()> {
+fn serve(
+    sim: &mut Simulator,
+    link: &mut dyn Link,
+    stop: &AtomicBool,
+    until: Option<Instant>,
+) -> anyhow::Result<()> {
     let tick_hz = f64::from(sim.tick_hz());
     let max_lag = (MAX_LAG_S * tick_hz) as u64;
     let start = Instant::now();
@@ -92,7 +135,7 @@ fn serve(sim: &mut Simulator, link: &mut dyn Link, stop: &AtomicBool) -> anyhow:
     let mut rx = [0u8; 4096];
     let mut tx = [0u8; MAX_FRAME_LEN];
     let mut reported = false;
-    while !stop.load(Ordering::SeqCst) {
+    while !stop.load(Ordering::SeqCst) && until.is_none_or(|u| Instant::now() < u) {
         let mut idle = true;
         // Drain what has arrived.
         while let Read::Data(n) = link.read(&mut rx)? {
@@ -130,7 +173,11 @@ fn serve(sim: &mut Simulator, link: &mut dyn Link, stop: &AtomicBool) -> anyhow:
             idle = false;
         }
         if idle && target <= sim.tick() {
-            std::thread::sleep(Duration::from_micros(500));
+            // Until the next tick is due, or a request arrives: a request
+            // is then seen within the tick it arrives in.
+            let next = (sim.tick() + slipped + 1) as f64 / tick_hz;
+            let wait = (next - start.elapsed().as_secs_f64()).clamp(0.0, 1e-3);
+            link.wait(Duration::from_secs_f64(wait))?;
         }
     }
     if slipped > 0 {

@@ -6,6 +6,12 @@ pub mod pty;
 pub mod tcp;
 
 use std::io;
+use std::os::fd::BorrowedFd;
+use std::time::Duration;
+
+use nix::errno::Errno;
+use nix::poll::{ppoll, PollFd, PollFlags};
+use nix::sys::time::TimeSpec;
 
 /// What one non-blocking read of a link gave.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -27,4 +33,17 @@ pub trait Link {
     fn write(&mut self, bytes: &[u8]) -> io::Result<()>;
     /// Where a host connects, e.g. `/dev/pts/3` or `127.0.0.1:7000`.
     fn address(&self) -> String;
+    /// Waits until bytes (or a new host) may have arrived, or `timeout` has
+    /// passed, whichever is first: the serve loop's idle wait, so that a
+    /// request is seen when it arrives rather than after a blind sleep.
+    fn wait(&mut self, timeout: Duration) -> io::Result<()>;
+}
+
+/// Waits up to `timeout` for `fd` to become readable (or hung up).
+fn wait_readable(fd: BorrowedFd<'_>, timeout: Duration) -> io::Result<()> {
+    let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
+    match ppoll(&mut fds, Some(TimeSpec::from_duration(timeout)), None) {
+        Ok(_) | Err(Errno::EINTR) => Ok(()),
+        Err(e) => Err(e.into()),
+    }
 }

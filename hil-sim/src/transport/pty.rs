@@ -8,6 +8,9 @@
 
 use std::io::{self, ErrorKind, Read as _, Write as _};
 
+use std::os::fd::AsFd as _;
+use std::time::Duration;
+
 use nix::errno::Errno;
 use nix::fcntl::OFlag;
 use nix::pty::{grantpt, posix_openpt, ptsname_r, unlockpt, PtyMaster};
@@ -110,6 +113,18 @@ impl Link for Pty {
 
     fn address(&self) -> String {
         self.slave_path.clone()
+    }
+
+    fn wait(&mut self, timeout: Duration) -> io::Result<()> {
+        if self.peer {
+            super::wait_readable(self.master.as_fd(), timeout)
+        } else {
+            // With no slave open the master reports a hang-up at once: poll
+            // would not wait. A host that opens the port is seen at the
+            // next pass, within `timeout`.
+            std::thread::sleep(timeout);
+            Ok(())
+        }
     }
 }
 

@@ -2,6 +2,8 @@
 
 use std::io::{self, ErrorKind, Read as _, Write as _};
 use std::net::{TcpListener, TcpStream};
+use std::os::fd::AsFd as _;
+use std::time::Duration;
 
 use super::{Link, Read};
 
@@ -75,6 +77,14 @@ impl Link for Tcp {
                 self.stream = None;
                 Ok(())
             }
+        }
+    }
+
+    fn wait(&mut self, timeout: Duration) -> io::Result<()> {
+        match &self.stream {
+            Some(s) => super::wait_readable(s.as_fd(), timeout),
+            // A pending connection makes the listener readable.
+            None => super::wait_readable(self.listener.as_fd(), timeout),
         }
     }
 

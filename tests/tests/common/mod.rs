@@ -62,6 +62,7 @@ impl Sim {
     pub fn serve(args: &[&str]) -> Sim {
         let mut child = Command::new(binary("hil-sim"))
             .arg("serve")
+            .arg("--stdin-stop")
             .args(args)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
