@@ -31,6 +31,38 @@ pub enum PlotError {
         /// What went wrong.
         reason: String,
     },
+    /// The drawn plot could not be written to its file.
+    #[error("cannot write the plot to {path}: {source}")]
+    Write {
+        /// The file.
+        path: String,
+        /// What the OS said.
+        source: std::io::Error,
+    },
+}
+
+/// The file formats a plot can be written in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Scalable vector graphics (`.svg`).
+    Svg,
+    /// A bitmap (`.png`).
+    Png,
+}
+
+/// The format `path` asks for by its extension, so that a wrong name is
+/// refused before anything is computed or run.
+pub fn format_of(path: &Path) -> Result<Format, PlotError> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("svg") => Ok(Format::Svg),
+        Some("png") => Ok(Format::Png),
+        _ => Err(PlotError::Format(path.display().to_string())),
+    }
 }
 
 /// Reduces `points` on axis `axis` to at most about [`MAX_POINTS`]: for each
@@ -62,37 +94,57 @@ fn envelope(points: &[Point], axis: usize) -> Vec<(f64, f64)> {
 
 /// Plots `points` to `path` with `title`; `limits_mt` draws each axis's
 /// limit as dashed lines.
+///
+/// The plot is drawn in memory and then written in one go, so a failure to
+/// write is the operating system's own error, and a file that cannot be
+/// written is not left half drawn.
 pub fn fields(
     path: &Path,
     title: &str,
     points: &[Point],
     limits_mt: [f32; 3],
 ) -> Result<(), PlotError> {
+    let format = format_of(path)?;
     if points.is_empty() {
         return Err(PlotError::Empty);
     }
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
     let draw_err = |e: String| PlotError::Draw {
         path: path.display().to_string(),
         reason: e,
     };
-    let size = (1000, 750);
-    match ext.as_deref() {
-        Some("svg") => {
-            let root = SVGBackend::new(path, size).into_drawing_area();
-            draw(&root, title, points, limits_mt).map_err(draw_err)?;
-            root.present().map_err(|e| draw_err(e.to_string()))
+    let (w, h) = (1000u32, 750u32);
+    let bytes = match format {
+        Format::Svg => {
+            let mut svg = String::new();
+            {
+                let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+                draw(&root, title, points, limits_mt).map_err(draw_err)?;
+                root.present().map_err(|e| draw_err(e.to_string()))?;
+            }
+            svg.into_bytes()
         }
-        Some("png") => {
-            let root = BitMapBackend::new(path, size).into_drawing_area();
-            draw(&root, title, points, limits_mt).map_err(draw_err)?;
-            root.present().map_err(|e| draw_err(e.to_string()))
+        Format::Png => {
+            let mut rgb = vec![0u8; (w * h * 3) as usize];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+                draw(&root, title, points, limits_mt).map_err(draw_err)?;
+                root.present().map_err(|e| draw_err(e.to_string()))?;
+            }
+            let mut png = Vec::new();
+            let mut encoder = png::Encoder::new(&mut png, w, h);
+            encoder.set_color(png::ColorType::Rgb);
+            encoder.set_depth(png::BitDepth::Eight);
+            encoder
+                .write_header()
+                .and_then(|mut writer| writer.write_image_data(&rgb))
+                .map_err(|e| draw_err(e.to_string()))?;
+            png
         }
-        _ => Err(PlotError::Format(path.display().to_string())),
-    }
+    };
+    std::fs::write(path, bytes).map_err(|source| PlotError::Write {
+        path: path.display().to_string(),
+        source,
+    })
 }
 
 fn draw<DB: DrawingBackend>(

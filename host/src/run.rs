@@ -252,21 +252,27 @@ pub fn write_telemetry_csv(path: &Path, samples: &[Sample]) -> std::io::Result<(
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(out, "{TELEMETRY_CSV_HEADER}")?;
     for s in samples {
-        let t = &s.telemetry;
-        writeln!(
-            out,
-            "{:.6},{},{:?},{},{},{},{},{},{},{}",
-            s.t_s,
-            t.tick,
-            t.state,
-            t.segment.map(|s| s.to_string()).unwrap_or_default(),
-            t.setpoint_mt[0],
-            t.setpoint_mt[1],
-            t.setpoint_mt[2],
-            t.current_a[0],
-            t.current_a[1],
-            t.current_a[2],
-        )?;
+        write_telemetry_row(&mut out, s)?;
     }
     out.flush()
+}
+
+/// Writes one sample as a row of the telemetry CSV (without flushing), for
+/// recordings written as the samples arrive.
+pub fn write_telemetry_row(out: &mut dyn Write, s: &Sample) -> std::io::Result<()> {
+    let t = &s.telemetry;
+    writeln!(
+        out,
+        "{:.6},{},{:?},{},{},{},{},{},{},{}",
+        s.t_s,
+        t.tick,
+        t.state,
+        t.segment.map(|s| s.to_string()).unwrap_or_default(),
+        t.setpoint_mt[0],
+        t.setpoint_mt[1],
+        t.setpoint_mt[2],
+        t.current_a[0],
+        t.current_a[1],
+        t.current_a[2],
+    )
 }

@@ -5,15 +5,15 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
 
-use helmsman_host::client::{Client, Options};
+use super::output::{self, Existing, Recorder};
+use super::signals::{Signals, Stop};
+use super::{Code, Failure, PortArgs};
+use helmsman_host::client::{Client, LinkError, Options};
 use helmsman_host::gait::Program;
 use helmsman_host::run::{self, Outcome, Progress, RunOptions, Sample};
-use helmsman_host::{explain, plot, serial};
+use helmsman_host::{explain, plot, serial, text};
 use helmsman_protocol::{Info, State};
 use indicatif::{ProgressBar, ProgressStyle};
-use tokio::sync::watch;
-
-use super::{Code, Failure, PortArgs};
 
 /// Opens the port and the session.
 pub async fn connect(args: &PortArgs) -> Result<Client, Failure> {
@@ -31,11 +31,9 @@ pub fn ports(json: bool) -> Result<Code, Failure> {
     let list = serial::ports()
         .map_err(|e| Failure::new(Code::Link, format!("cannot list serial ports: {e}")))?;
     if json {
-        println!("{:#}", serde_json::json!(list));
+        say!("{:#}", serde_json::json!(list));
     } else if list.is_empty() {
-        println!(
-            "no serial ports found (pseudo-terminals are not listed; pass their path to --port)"
-        );
+        say!("no serial ports found (pseudo-terminals are not listed; pass their path to --port)");
     } else {
         for p in list {
             let mut line = format!("{}  {}", p.path, p.kind);
@@ -45,7 +43,7 @@ pub fn ports(json: bool) -> Result<Code, Failure> {
             if let Some(d) = p.details {
                 line.push_str(&format!("  {d}"));
             }
-            println!("{line}");
+            say!("{line}");
         }
     }
     Ok(Code::Ok)
@@ -81,26 +79,30 @@ pub async fn info(args: &PortArgs, json: bool) -> Result<Code, Failure> {
             "watchdog_ms": i.watchdog_ms,
             "capabilities": capabilities(i.capabilities),
         });
-        println!("{v:#}");
+        say!("{v:#}");
     } else {
-        println!("port              {}", args.port);
-        println!("firmware          {} {}", i.firmware, i.firmware_version);
-        println!("protocol version  {}", i.protocol_version);
-        println!(
+        say!("port              {}", args.port);
+        say!("firmware          {} {}", i.firmware, i.firmware_version);
+        say!("protocol version  {}", i.protocol_version);
+        say!(
             "limits            x {} mT, y {} mT, z {} mT",
-            i.limits_mt[0], i.limits_mt[1], i.limits_mt[2]
+            i.limits_mt[0],
+            i.limits_mt[1],
+            i.limits_mt[2]
         );
-        println!(
+        say!(
             "slew limits       x {} mT/s, y {} mT/s, z {} mT/s",
-            i.slew_mt_per_s[0], i.slew_mt_per_s[1], i.slew_mt_per_s[2]
+            i.slew_mt_per_s[0],
+            i.slew_mt_per_s[1],
+            i.slew_mt_per_s[2]
         );
         if let Some(m) = i.magnitude_limit_mt {
-            println!("|B| limit         {m} mT");
+            say!("|B| limit         {m} mT");
         }
-        println!("tick rate         {} Hz", i.tick_hz);
-        println!("program capacity  {} segments", i.program_capacity);
-        println!("watchdog          {} ms", i.watchdog_ms);
-        println!(
+        say!("tick rate         {} Hz", i.tick_hz);
+        say!("program capacity  {} segments", i.program_capacity);
+        say!("watchdog          {} ms", i.watchdog_ms);
+        say!(
             "capabilities      {}",
             capabilities(i.capabilities).join(", ")
         );
@@ -125,17 +127,19 @@ pub async fn status(args: &PortArgs, json: bool) -> Result<Code, Failure> {
             "current_a": s.current_a,
             "temperature_rise_k": s.temperature_rise_k,
         });
-        println!("{v:#}");
+        say!("{v:#}");
     } else {
-        println!("state     {:?}", s.state);
+        say!("state     {:?}", s.state);
         if let Some(f) = s.fault {
-            println!("fault     {} (tick {})", explain::fault(&f.fault), f.tick);
+            say!("fault     {} (tick {})", explain::fault(&f.fault), f.tick);
         }
-        println!(
+        say!(
             "setpoint  x {:.3} mT, y {:.3} mT, z {:.3} mT",
-            s.setpoint_mt[0], s.setpoint_mt[1], s.setpoint_mt[2]
+            s.setpoint_mt[0],
+            s.setpoint_mt[1],
+            s.setpoint_mt[2]
         );
-        println!("tick      {}", s.tick);
+        say!("tick      {}", s.tick);
     }
     Ok(Code::Ok)
 }
@@ -164,28 +168,47 @@ async fn wait_idle(client: &Client, port: &str, timeout: Duration) -> Result<Sta
     }
 }
 
-/// A Ctrl-C counter: the first press asks for a controlled stop, the second
-/// for an emergency stop.
-fn interrupts() -> watch::Receiver<u32> {
-    let (tx, rx) = watch::channel(0u32);
-    tokio::spawn(async move {
-        let mut n = 0;
-        while tokio::signal::ctrl_c().await.is_ok() {
-            n += 1;
-            if tx.send(n).is_err() {
-                return;
-            }
-        }
-    });
-    rx
+/// Sends a controlled stop and waits for the ramp-down. The stop signal
+/// numbered `estop_at` (counting every one so far) turns it into an
+/// emergency stop.
+async fn ramp_down(
+    client: &Client,
+    port: &str,
+    signals: &Signals,
+    estop_at: u32,
+) -> Result<State, Failure> {
+    client.stop().await.map_err(|e| Failure::client(port, e))?;
+    tokio::select! {
+        r = wait_idle(client, port, Duration::from_secs(5)) => r,
+        s = signals.received(estop_at) => Err(emergency(client, port, s).await),
+    }
 }
 
-async fn pressed(mut rx: watch::Receiver<u32>, times: u32) {
-    while *rx.borrow_and_update() < times {
-        if rx.changed().await.is_err() {
-            std::future::pending::<()>().await;
-        }
+/// An emergency stop on a repeated stop signal, and what to say about it.
+async fn emergency(client: &Client, port: &str, first: Stop) -> Failure {
+    match client.emergency_stop().await {
+        Ok(()) => Failure::new(
+            Code::Fault,
+            format!(
+                "emergency stop on a second {}: output zero, fault latched (`helmsman clear --port {port}` to resume)",
+                first.name()
+            ),
+        ),
+        Err(e) => Failure::client(port, e),
     }
+}
+
+/// A link failure while the rig holds a field: what happened, and that the
+/// device's watchdog ramps it down, since this host can no longer.
+fn lost_while_holding(port: &str, why: LinkError) -> Failure {
+    let silent = matches!(why, LinkError::Silent(_));
+    let mut f = Failure::client(port, why.into());
+    if !silent {
+        f.message.push_str(
+            "; the fields could not be ramped down from here: the device's watchdog does it on its own",
+        );
+    }
+    f
 }
 
 pub async fn set(
@@ -200,12 +223,22 @@ pub async fn set(
         ));
     }
     let fields = mt.map(|v| v.unwrap_or(0.0));
+    let signals = Signals::install()?;
     let client = connect(args).await?;
+    if let Some(s) = signals.first() {
+        return Err(Failure::new(
+            s.code(),
+            format!(
+                "stopped by {} before the field was set; nothing changed",
+                s.name()
+            ),
+        ));
+    }
     client
         .set_fields(fields)
         .await
         .map_err(|e| Failure::client(&args.port, e))?;
-    eprintln!(
+    note!(
         "holding x {} mT, y {} mT, z {} mT; {}",
         fields[0],
         fields[1],
@@ -215,22 +248,28 @@ pub async fn set(
             None => "press Ctrl-C to ramp down".into(),
         }
     );
-    let ctrl_c = interrupts();
-    let link = tokio::select! {
-        () = pressed(ctrl_c, 1) => None,
+    let signal = tokio::select! {
+        s = signals.received(1) => Some(s),
         () = async { match hold { Some(d) => tokio::time::sleep(d).await, None => std::future::pending().await } } => None,
-        why = client.closed() => Some(why),
+        why = client.closed() => return Err(lost_while_holding(&args.port, why)),
     };
-    if let Some(why) = link {
-        return Err(Failure::client(&args.port, why.into()));
+    if let Some(s) = signal {
+        note!("{}: ramping down (again for an emergency stop)", s.name());
     }
-    client
-        .stop()
-        .await
-        .map_err(|e| Failure::client(&args.port, e))?;
-    wait_idle(&client, &args.port, Duration::from_secs(5)).await?;
-    eprintln!("ramped down");
-    Ok(Code::Ok)
+    // After a signal, the next one is the second; after the hold, the first
+    // one during the ramp-down only asks for what is already happening.
+    let estop_at = signals.count() + if signal.is_some() { 1 } else { 2 };
+    ramp_down(&client, &args.port, &signals, estop_at).await?;
+    note!("ramped down");
+    match signal {
+        None => Ok(Code::Ok),
+        // Ctrl-C is how an open-ended hold is meant to end.
+        Some(Stop::Interrupt) if hold.is_none() => Ok(Code::Ok),
+        Some(s) => Err(Failure::new(
+            s.code(),
+            format!("stopped by {}: the fields were ramped down", s.name()),
+        )),
+    }
 }
 
 /// The one-shot commands.
@@ -247,15 +286,15 @@ pub async fn simple(args: &PortArgs, what: Simple) -> Result<Code, Failure> {
         Simple::Stop => {
             client.stop().await.map_err(err)?;
             let state = wait_idle(&client, &args.port, Duration::from_secs(5)).await?;
-            println!("stopped: {state:?}");
+            say!("stopped: {state:?}");
         }
         Simple::EmergencyStop => {
             client.emergency_stop().await.map_err(err)?;
-            println!("emergency stop: output zero, fault latched (`helmsman clear` to resume)");
+            say!("emergency stop: output zero, fault latched (`helmsman clear` to resume)");
         }
         Simple::ClearFault => {
             client.clear_fault().await.map_err(err)?;
-            println!("fault cleared: idle");
+            say!("fault cleared: idle");
         }
     }
     Ok(Code::Ok)
@@ -264,6 +303,8 @@ pub async fn simple(args: &PortArgs, what: Simple) -> Result<Code, Failure> {
 /// Where a run's results go.
 pub struct RunOutputs<'a> {
     pub record: Option<&'a Path>,
+    /// Whether an existing recording may be replaced.
+    pub force: bool,
     pub plot: Option<&'a Path>,
     pub telemetry_hz: u16,
     pub json: bool,
@@ -272,10 +313,12 @@ pub struct RunOutputs<'a> {
 struct Bar<'a> {
     bar: ProgressBar,
     program: &'a Program,
+    recorder: Recorder,
 }
 
 impl Progress for Bar<'_> {
     fn sample(&mut self, s: &Sample, fraction: f64) {
+        self.recorder.push(s);
         self.bar
             .set_position((fraction * self.bar.length().unwrap_or(1) as f64) as u64);
         let label = s
@@ -299,14 +342,45 @@ impl Progress for Bar<'_> {
 
 /// Runs `program` on the device at `args` and writes the outputs; shared by
 /// `run` and `demo`.
+///
+/// The output names are checked before the port is opened. Whatever ends
+/// the run (its end, a fault, a stop signal, a failing recording, a lost
+/// link), the recording and the plot hold every sample that arrived, and
+/// the last line says how it ended and whether the fields were ramped down.
 pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Result<Code, Failure> {
+    if let Some(p) = out.record {
+        let existing = if out.force {
+            Existing::Replace
+        } else {
+            Existing::Keep
+        };
+        output::check_writable(p, "--record", existing)?;
+    }
+    if let Some(p) = out.plot {
+        output::check_plot(p, "--plot")?;
+        if out.record == Some(p) {
+            return Err(Failure::new(
+                Code::Usage,
+                "--record and --plot name the same file; give them different names",
+            ));
+        }
+    }
+    let signals = Signals::install()?;
     let client = Arc::new(connect(args).await?);
-    let ctrl_c = interrupts();
+    if let Some(s) = signals.first() {
+        return Err(Failure::new(
+            s.code(),
+            format!(
+                "stopped by {} before the run started; nothing changed",
+                s.name()
+            ),
+        ));
+    }
     let estop = {
         let client = client.clone();
-        let rx = ctrl_c.clone();
+        let signals = signals.clone();
         tokio::spawn(async move {
-            pressed(rx, 2).await;
+            signals.received(2).await;
             let _ = client.emergency_stop().await;
         })
     };
@@ -316,98 +390,164 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    let mut progress = Bar { bar, program };
+    let recorder = Recorder::new(out.record);
+    let record_failed = recorder.failed();
+    let mut progress = Bar {
+        bar,
+        program,
+        recorder,
+    };
     let options = RunOptions {
         telemetry_hz: out.telemetry_hz,
         ..RunOptions::default()
     };
-    let result = run::run_program(
-        &client,
-        program,
-        &options,
-        &mut progress,
-        pressed(ctrl_c, 1),
-    )
-    .await;
-    progress.bar.finish_and_clear();
-    estop.abort();
-    let report = result.map_err(|e| match e {
-        run::RunError::Client(e) => Failure::client(&args.port, e),
-        other => Failure::new(Code::Fault, other.to_string()),
-    })?;
-    // A recording that cannot be written (a full disk) must not cost the
-    // rest: the plot and the summary are still made from the samples in
-    // memory, and the failure is reported after them.
-    let mut record_failed = None;
-    if let Some(path) = out.record {
-        match run::write_telemetry_csv(path, &report.samples) {
-            Ok(()) => eprintln!("telemetry: {}", path.display()),
-            Err(e) => {
-                record_failed = Some(Failure::new(
-                    Code::Usage,
-                    format!(
-                        "cannot write the telemetry to {}: {e}; the run itself finished and \
-                         its {} samples are in the plot and summary; free space and rerun to \
-                         keep a recording",
-                        path.display(),
-                        report.samples.len()
-                    ),
-                ))
+    let stop = {
+        let signals = signals.clone();
+        async move {
+            tokio::select! {
+                _ = signals.received(1) => {}
+                () = record_failed.notified() => {}
             }
         }
+    };
+    let result = run::run_program(&client, program, &options, &mut progress, stop).await;
+    progress.bar.finish_and_clear();
+    estop.abort();
+    let estopped = signals.count() >= 2;
+    let mut recorder = progress.recorder;
+    let samples = recorder.samples.len();
+    if samples == 0 {
+        // Refused or failed before the device sent anything: nothing was
+        // created, and the error says why.
+        if let Err(e) = &result {
+            return Err(run_failure(&args.port, e, estopped));
+        }
     }
+
+    // The outputs first, from whatever arrived, so that no ending costs them.
+    let mut secondary: Vec<Failure> = Vec::new();
+    let recorded = recorder.finish();
+    let record_error = match (&recorded, recorder.path()) {
+        (Ok(true), Some(p)) => {
+            note!("telemetry: {} ({samples} samples)", printable_path(p));
+            None
+        }
+        (Ok(_), Some(_)) => {
+            note!("telemetry: nothing recorded, no sample arrived");
+            None
+        }
+        (Ok(_), None) => None,
+        (Err(e), path) => {
+            let path = path.map(printable_path).unwrap_or_default();
+            Some(Failure::new(
+                Code::Usage,
+                format!(
+                    "cannot write the telemetry to {path}: {e}; its {samples} samples are in the \
+                     plot and the summary; {} and rerun to keep a recording",
+                    output::advice(e)
+                ),
+            ))
+        }
+    };
     if let Some(path) = out.plot {
-        let points: Vec<plot::Point> = report
+        let points: Vec<plot::Point> = recorder
             .samples
             .iter()
             .map(|s| (s.t_s, s.telemetry.setpoint_mt))
             .collect();
-        plot::fields(
+        match plot::fields(
             path,
             &format!("{}: recorded field setpoints", program.name),
             &points,
             client.info().limits_mt,
-        )
-        .map_err(|e| Failure::new(Code::Usage, e.to_string()))?;
-        eprintln!("plot: {}", path.display());
+        ) {
+            Ok(()) => note!("plot: {}", printable_path(path)),
+            Err(plot::PlotError::Empty) => note!("plot: nothing to plot, no sample arrived"),
+            Err(e) => secondary.push(Failure::new(
+                Code::Usage,
+                text::printable(&e.to_string()).into_owned(),
+            )),
+        }
     }
-    let (code, outcome) = match &report.outcome {
-        Outcome::Completed => (Code::Ok, "completed".to_owned()),
-        Outcome::Stopped => (Code::Interrupted, "stopped; fields ramped down".to_owned()),
-        Outcome::Faulted(f) => (
-            Code::Fault,
-            format!(
-                "fault: {} (output is zero; `helmsman clear` to resume)",
-                explain::fault(&f.fault)
-            ),
-        ),
+
+    let (ending, failure) = match &result {
+        Ok(report) => match &report.outcome {
+            Outcome::Completed => ("completed".to_owned(), None),
+            Outcome::Stopped => match signals.first() {
+                Some(s) => (
+                    format!("stopped by {}; fields ramped down", s.name()),
+                    Some(Failure::new(
+                        s.code(),
+                        format!(
+                            "stopped by {}: the run was stopped and the fields ramped down",
+                            s.name()
+                        ),
+                    )),
+                ),
+                None => (
+                    "stopped because the recording failed; fields ramped down".to_owned(),
+                    None,
+                ),
+            },
+            Outcome::Faulted(f) => {
+                let what = format!(
+                    "fault: {} (output is zero; `helmsman clear` to resume)",
+                    explain::fault(&f.fault)
+                );
+                (what.clone(), Some(Failure::new(Code::Fault, what)))
+            }
+        },
+        Err(e) => {
+            let f = run_failure(&args.port, e, estopped);
+            (f.message.clone(), Some(f))
+        }
     };
+    let lost = result.as_ref().ok().map(|r| r.lost_samples);
     if out.json {
         let v = serde_json::json!({
-            "outcome": outcome,
-            "samples": report.samples.len(),
-            "lost_samples": report.lost_samples,
-            "start_tick": report.start_tick,
+            "outcome": ending,
+            "samples": samples,
+            "lost_samples": lost,
+            "start_tick": result.as_ref().ok().map(|r| r.start_tick),
             "duration_s": program.duration_s(),
         });
-        println!("{v:#}");
+        say!("{v:#}");
     } else {
-        println!(
-            "{}: {outcome} ({} samples, {} lost)",
-            program.name,
-            report.samples.len(),
-            report.lost_samples
+        let lost = lost.map_or_else(|| "lost unknown".to_owned(), |l| format!("{l} lost"));
+        say!("{}: {ending} ({samples} samples, {lost})", program.name);
+    }
+    // The run's own ending decides the exit code; a failing output is said
+    // too, and decides it when the run itself went well.
+    let mut failures = failure.into_iter().chain(record_error).chain(secondary);
+    match failures.next() {
+        None => Ok(Code::Ok),
+        Some(first) => {
+            for other in failures {
+                note!("error: {}", other.message);
+            }
+            Err(first)
+        }
+    }
+}
+
+/// A file name made safe to print.
+fn printable_path(p: &Path) -> String {
+    text::printable(&p.display().to_string()).into_owned()
+}
+
+/// What to say about a run that ended in an error.
+fn run_failure(port: &str, e: &run::RunError, estopped: bool) -> Failure {
+    if estopped {
+        return Failure::new(
+            Code::Fault,
+            format!("emergency stop on a second signal: output zero, fault latched (`helmsman clear --port {port}` to resume)"),
         );
     }
-    if let Some(f) = record_failed {
-        return Err(f);
-    }
-    match code {
-        Code::Ok => Ok(code),
-        Code::Interrupted => Err(Failure::new(
-            code,
-            "interrupted: the run was stopped and the fields ramped down",
-        )),
-        _ => Err(Failure::new(code, outcome)),
+    match e {
+        run::RunError::Client(helmsman_host::client::Error::Link(why)) => {
+            lost_while_holding(port, why.clone())
+        }
+        run::RunError::Client(e) => Failure::client(port, e.clone()),
+        other => Failure::new(Code::Fault, other.to_string()),
     }
 }

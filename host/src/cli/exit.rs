@@ -23,8 +23,12 @@ pub enum Code {
     Fault = 5,
     /// The simulator is missing or failed.
     Simulator = 6,
-    /// Stopped by Ctrl-C after a controlled ramp-down.
+    /// Stopped by SIGHUP after a controlled ramp-down.
+    Hangup = 129,
+    /// Stopped by SIGINT (Ctrl-C) after a controlled ramp-down.
     Interrupted = 130,
+    /// Stopped by SIGTERM after a controlled ramp-down.
+    Terminated = 143,
 }
 
 impl From<Code> for ExitCode {

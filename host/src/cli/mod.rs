@@ -1,9 +1,27 @@
 //! Command-line parsing, dispatch, and the mapping of every failure to one
 //! line of advice and a distinct exit code.
 
+// Printing that cannot panic: `println!` panics when its stream is gone (a
+// closed pipe, a terminal that hung up), and a command that still has to
+// ramp the rig down must not die of a message it could not show.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+macro_rules! note {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
 mod device;
 mod exit;
+mod output;
 mod script;
+mod signals;
 mod sim;
 
 use std::path::PathBuf;
@@ -11,6 +29,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::{Parser, Subcommand};
+use helmsman_host::flags;
 
 pub use exit::{Code, Failure};
 
@@ -37,10 +56,10 @@ pub struct PortArgs {
     #[arg(long, short)]
     port: String,
     /// Baud rate (ignored by pseudo-terminals).
-    #[arg(long, default_value_t = helmsman_host::serial::DEFAULT_BAUD)]
+    #[arg(long, default_value_t = helmsman_host::serial::DEFAULT_BAUD, value_parser = flags::baud)]
     baud: u32,
-    /// Reply timeout per attempt, in milliseconds.
-    #[arg(long, default_value_t = 300)]
+    /// Reply timeout per attempt, in milliseconds (1 to 60000).
+    #[arg(long, default_value_t = 300, value_parser = flags::timeout_ms)]
     timeout_ms: u64,
 }
 
@@ -84,13 +103,14 @@ enum Command {
         #[arg(long, required = true)]
         csv: bool,
         /// Down-sample to this rate in Hz (picks device ticks, never interpolates).
-        #[arg(long)]
+        #[arg(long, value_parser = flags::rate_hz)]
         rate: Option<f64>,
         /// Write to this file instead of standard output.
         #[arg(long, short)]
         output: Option<PathBuf>,
-        /// Control tick rate of the device to preview (default: the firmware's).
-        #[arg(long)]
+        /// Control tick rate of the device to preview, 1 to 1000000 Hz
+        /// (default: the firmware's).
+        #[arg(long, value_parser = flags::tick_hz)]
         tick_hz: Option<u32>,
     },
     /// Plot the three axes of a script over time (SVG or PNG by extension).
@@ -107,14 +127,18 @@ enum Command {
         script: PathBuf,
         #[command(flatten)]
         port: PortArgs,
-        /// Record the telemetry to this CSV file.
+        /// Record the telemetry to this CSV file, written as it arrives
+        /// (an existing file is kept unless --force).
         #[arg(long)]
         record: Option<PathBuf>,
+        /// Replace an existing --record file.
+        #[arg(long)]
+        force: bool,
         /// Plot the recorded fields to this file (.svg or .png).
         #[arg(long)]
         plot: Option<PathBuf>,
-        /// Telemetry rate in Hz.
-        #[arg(long, default_value_t = 100)]
+        /// Telemetry rate in Hz (1 to 1000).
+        #[arg(long, default_value_t = 100, value_parser = flags::telemetry_hz)]
         telemetry_hz: u16,
         /// Print a JSON summary at the end.
         #[arg(long)]
@@ -124,18 +148,18 @@ enum Command {
     Set {
         #[command(flatten)]
         port: PortArgs,
-        /// Field on x in mT.
-        #[arg(long, allow_negative_numbers = true)]
+        /// Field on x: mT as a number (10, -2.5) or with a unit ("10 mT").
+        #[arg(long, allow_hyphen_values = true, value_parser = flags::field_mt)]
         x: Option<f32>,
-        /// Field on y in mT.
-        #[arg(long, allow_negative_numbers = true)]
+        /// Field on y: mT as a number or with a unit.
+        #[arg(long, allow_hyphen_values = true, value_parser = flags::field_mt)]
         y: Option<f32>,
-        /// Field on z in mT.
-        #[arg(long, allow_negative_numbers = true)]
+        /// Field on z: mT as a number or with a unit.
+        #[arg(long, allow_hyphen_values = true, value_parser = flags::field_mt)]
         z: Option<f32>,
-        /// Hold for this long (e.g. "2 s") instead of until Ctrl-C.
-        #[arg(long = "for")]
-        hold: Option<String>,
+        /// Hold for this long (e.g. "2 s", at most 24 h) instead of until Ctrl-C.
+        #[arg(long = "for", allow_hyphen_values = true, value_parser = flags::hold)]
+        hold: Option<Duration>,
     },
     /// Controlled stop: ramp every axis to zero.
     Stop {
@@ -187,14 +211,14 @@ pub fn main() -> ExitCode {
     {
         Ok(r) => r,
         Err(e) => {
-            eprintln!("error: cannot start the async runtime: {e}");
+            note!("error: cannot start the async runtime: {e}");
             return Code::Usage.into();
         }
     };
     match runtime.block_on(dispatch(cli.command)) {
         Ok(code) => code.into(),
         Err(f) => {
-            eprintln!("error: {}", f.message);
+            note!("error: {}", f.message);
             f.code.into()
         }
     }
@@ -218,6 +242,7 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
             script,
             port,
             record,
+            force,
             plot,
             telemetry_hz,
             json,
@@ -228,6 +253,7 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
                 &program,
                 device::RunOutputs {
                     record: record.as_deref(),
+                    force,
                     plot: plot.as_deref(),
                     telemetry_hz,
                     json,
@@ -241,16 +267,7 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
             y,
             z,
             hold,
-        } => {
-            let hold = hold
-                .map(|h| {
-                    helmsman_host::gait::units::parse(&h, helmsman_host::gait::units::Kind::Time)
-                        .map(Duration::from_secs_f64)
-                        .map_err(|e| Failure::new(Code::Usage, format!("--for: {e}")))
-                })
-                .transpose()?;
-            device::set(&port, [x, y, z], hold).await
-        }
+        } => device::set(&port, [x, y, z], hold).await,
         Command::Stop { port } => device::simple(&port, device::Simple::Stop).await,
         Command::Estop { port } => device::simple(&port, device::Simple::EmergencyStop).await,
         Command::Clear { port } => device::simple(&port, device::Simple::ClearFault).await,

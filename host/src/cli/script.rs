@@ -28,16 +28,17 @@ pub fn check(path: &Path, json: bool) -> Result<Code, Failure> {
                     "peak_mt": { "x": peak[0], "y": peak[1], "z": peak[2] },
                     "limit_mt": { "x": FIELD_LIMIT_MT[0], "y": FIELD_LIMIT_MT[1], "z": FIELD_LIMIT_MT[2] },
                 });
-                println!("{v:#}");
+                say!("{v:#}");
             } else {
-                println!("{}: valid", path.display());
-                println!("  name      {}", p.name);
-                println!("  segments  {}", p.segments.len());
-                println!("  duration  {:.3} s", p.duration_s());
+                say!("{}: valid", path.display());
+                say!("  name      {}", p.name);
+                say!("  segments  {}", p.segments.len());
+                say!("  duration  {:.3} s", p.duration_s());
                 for (i, axis) in ["x", "y", "z"].iter().enumerate() {
-                    println!(
+                    say!(
                         "  peak {axis}    {:.3} mT (limit {} mT)",
-                        peak[i], FIELD_LIMIT_MT[i]
+                        peak[i],
+                        FIELD_LIMIT_MT[i]
                     );
                 }
             }
@@ -46,7 +47,7 @@ pub fn check(path: &Path, json: bool) -> Result<Code, Failure> {
         Err(e) => {
             if json {
                 let v = serde_json::json!({ "valid": false, "errors": e.diagnostics });
-                println!("{v:#}");
+                say!("{v:#}");
                 Err(Failure::new(
                     Code::Usage,
                     format!("{}: {} error(s)", path.display(), e.diagnostics.len()),
@@ -77,13 +78,8 @@ pub fn preview(
     output: Option<&Path>,
     tick_hz: Option<u32>,
 ) -> Result<Code, Failure> {
-    if let Some(r) = rate {
-        if !(r.is_finite() && r > 0.0) {
-            return Err(Failure::new(
-                Code::Usage,
-                "--rate must be a positive number of Hz",
-            ));
-        }
+    if let Some(o) = output {
+        super::output::check_writable(o, "--output", super::output::Existing::Replace)?;
     }
     let program = load(path)?;
     let rows = rows(&program, rate, tick_hz)?;
@@ -110,6 +106,7 @@ pub fn preview(
 }
 
 pub fn plot(path: &Path, output: &Path, tick_hz: Option<u32>) -> Result<Code, Failure> {
+    super::output::check_plot(output, "--output")?;
     let program = load(path)?;
     let rows = rows(&program, None, tick_hz)?;
     let points: Vec<plot::Point> = rows.iter().map(|r| (r.t_s, r.setpoint_mt)).collect();
@@ -119,7 +116,15 @@ pub fn plot(path: &Path, output: &Path, tick_hz: Option<u32>) -> Result<Code, Fa
         &points,
         FIELD_LIMIT_MT,
     )
-    .map_err(|e| Failure::new(Code::Usage, e.to_string()))?;
-    println!("{}", output.display());
+    .map_err(|e| {
+        Failure::new(
+            Code::Usage,
+            helmsman_host::text::printable(&e.to_string()).into_owned(),
+        )
+    })?;
+    say!(
+        "{}",
+        helmsman_host::text::printable(&output.display().to_string())
+    );
     Ok(Code::Ok)
 }

@@ -12,7 +12,7 @@ use super::{Code, Failure, PortArgs};
 
 pub fn list() {
     for d in DEMOS {
-        println!("{:<10} {}", d.name, d.title);
+        say!("{:<10} {}", d.name, d.title);
     }
 }
 
@@ -37,7 +37,7 @@ pub async fn demo(name: &str, out: Option<PathBuf>) -> Result<Code, Failure> {
     let sim = Simulator::start(&exe, d.name, &dir)
         .await
         .map_err(|e| Failure::new(Code::Simulator, e.to_string()))?;
-    eprintln!("{}: {} (simulated rig on {})", d.name, d.title, sim.port());
+    note!("{}: {} (simulated rig on {})", d.name, d.title, sim.port());
     let args = PortArgs {
         port: sim.port().to_owned(),
         baud: helmsman_host::serial::DEFAULT_BAUD,
@@ -50,6 +50,8 @@ pub async fn demo(name: &str, out: Option<PathBuf>) -> Result<Code, Failure> {
         &program,
         RunOutputs {
             record: Some(&telemetry),
+            // A demonstration's directory holds its last results.
+            force: true,
             plot: Some(&fields),
             telemetry_hz: 100,
             json: false,
@@ -61,14 +63,14 @@ pub async fn demo(name: &str, out: Option<PathBuf>) -> Result<Code, Failure> {
     let code = ran?;
     let output = finished.map_err(|e| Failure::new(Code::Simulator, e.to_string()))?;
     for line in output {
-        eprintln!("hil-sim: {line}");
+        note!("hil-sim: {line}");
     }
-    println!("telemetry:  {}", telemetry.display());
-    println!("fields:     {}", fields.display());
+    say!("telemetry:  {}", telemetry.display());
+    say!("fields:     {}", fields.display());
     for f in ["trajectory.csv", "trajectory.png"] {
         let p = dir.join(f);
         if p.exists() {
-            println!(
+            say!(
                 "{:<11} {}",
                 format!("{}:", f.trim_end_matches(".csv").trim_end_matches(".png")),
                 p.display()

@@ -1,0 +1,171 @@
+//! Output files: checked before anything runs, and the telemetry recording
+//! written as it arrives so that whatever ends a run keeps what came.
+
+use std::fs::File;
+use std::io::{BufWriter, ErrorKind, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use helmsman_host::run::{self, Sample};
+use helmsman_host::{plot, text};
+use tokio::sync::Notify;
+
+use super::{Code, Failure};
+
+/// Whether an existing regular file may be replaced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Existing {
+    /// Refuse, naming the flag that allows it.
+    Keep,
+    /// Replace it.
+    Replace,
+}
+
+/// The directory a file named `path` goes into.
+fn directory_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Checks that `path` (given to `flag`) can be written, before anything is
+/// opened or sent: the directory exists and is writable, the name is not a
+/// directory, and an existing regular file is only replaced when allowed.
+/// Devices and pipes (`/dev/null`, `/dev/stdout`) are written, never
+/// "replaced". Nothing is created.
+pub fn check_writable(path: &Path, flag: &str, existing: Existing) -> Result<(), Failure> {
+    let shown = text::printable(&path.display().to_string()).into_owned();
+    let refuse = |why: String| Failure::new(Code::Usage, format!("{flag} {shown}: {why}"));
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => return Err(refuse("is a directory; give a file name".into())),
+        Ok(m) if m.is_file() && existing == Existing::Keep => {
+            return Err(refuse(
+                "already exists; pass --force to replace it, or choose another name".into(),
+            ))
+        }
+        Ok(_) => {
+            return nix::unistd::access(path, nix::unistd::AccessFlags::W_OK)
+                .map_err(|e| refuse(format!("cannot be written ({})", e.desc())))
+        }
+        Err(e) if e.kind() == ErrorKind::NotFound => {}
+        Err(e) => return Err(refuse(format!("cannot be examined ({e})"))),
+    }
+    let dir = directory_of(path);
+    let dir_shown = text::printable(&dir.display().to_string()).into_owned();
+    match std::fs::metadata(&dir) {
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => return Err(refuse(format!("{dir_shown} is not a directory"))),
+        Err(e) if e.kind() == ErrorKind::NotFound => {
+            return Err(refuse(format!(
+                "the directory {dir_shown} does not exist; create it first"
+            )))
+        }
+        Err(e) => return Err(refuse(format!("cannot examine {dir_shown} ({e})"))),
+    }
+    use nix::unistd::AccessFlags;
+    nix::unistd::access(&dir, AccessFlags::W_OK | AccessFlags::X_OK).map_err(|e| {
+        refuse(format!(
+            "cannot create a file in {dir_shown} ({})",
+            e.desc()
+        ))
+    })
+}
+
+/// Checks a plot's file name: its format by extension, then the file.
+/// Plots are derived data, so an existing one is replaced.
+pub fn check_plot(path: &Path, flag: &str) -> Result<(), Failure> {
+    plot::format_of(path).map_err(|e| {
+        Failure::new(
+            Code::Usage,
+            format!("{flag}: {}", text::printable(&e.to_string())),
+        )
+    })?;
+    check_writable(path, flag, Existing::Replace)
+}
+
+/// Advice for an error writing a file, by kind.
+pub fn advice(e: &std::io::Error) -> &'static str {
+    match e.kind() {
+        ErrorKind::StorageFull => "free space",
+        ErrorKind::PermissionDenied => "fix the file's permissions",
+        ErrorKind::NotFound => "check that its directory still exists",
+        _ => "check the disk",
+    }
+}
+
+/// The telemetry recording of one run, written row by row as samples
+/// arrive (buffered), and kept in memory for the plot and the summary.
+///
+/// The file is created at the first sample, so a run refused before it
+/// starts leaves nothing behind. A write error stops writing, is kept to be
+/// reported, and wakes [`Recorder::failed`] so that the run can be stopped.
+pub struct Recorder {
+    path: Option<PathBuf>,
+    file: Option<BufWriter<File>>,
+    error: Option<std::io::Error>,
+    failed: Arc<Notify>,
+    /// Every sample received, in order.
+    pub samples: Vec<Sample>,
+}
+
+impl Recorder {
+    /// A recorder writing to `path`, or only keeping samples in memory.
+    pub fn new(path: Option<&Path>) -> Recorder {
+        Recorder {
+            path: path.map(Path::to_path_buf),
+            file: None,
+            error: None,
+            failed: Arc::new(Notify::new()),
+            samples: Vec::new(),
+        }
+    }
+
+    /// Woken once when writing the recording fails.
+    pub fn failed(&self) -> Arc<Notify> {
+        self.failed.clone()
+    }
+
+    /// Keeps `sample` and writes it.
+    pub fn push(&mut self, sample: &Sample) {
+        self.samples.push(sample.clone());
+        if self.error.is_some() {
+            return;
+        }
+        let Some(path) = &self.path else { return };
+        let written = (|| {
+            if self.file.is_none() {
+                let mut f = BufWriter::new(File::create(path)?);
+                writeln!(f, "{}", run::TELEMETRY_CSV_HEADER)?;
+                self.file = Some(f);
+            }
+            let f = self.file.as_mut().expect("opened above");
+            run::write_telemetry_row(f, sample)
+        })();
+        if let Err(e) = written {
+            self.error = Some(e);
+            self.file = None;
+            // `notify_one` keeps the wake-up for a waiter that comes later.
+            self.failed.notify_one();
+        }
+    }
+
+    /// Flushes the file. `Ok(false)`: no recording was asked for, or no
+    /// sample arrived (nothing was created); `Ok(true)`: written.
+    pub fn finish(&mut self) -> Result<bool, std::io::Error> {
+        if let Some(mut f) = self.file.take() {
+            if let Err(e) = f.flush() {
+                self.error = Some(e);
+            }
+        }
+        match self.error.take() {
+            Some(e) => Err(e),
+            None => Ok(self.path.is_some() && !self.samples.is_empty()),
+        }
+    }
+
+    /// The file the recording goes to, when one was asked for.
+    pub fn path(&self) -> Option<&Path> {
+        self.path.as_deref()
+    }
+}

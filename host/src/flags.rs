@@ -1,0 +1,172 @@
+//! Parsers of the `helmsman` command's flag values. Each takes the text as
+//! typed and returns the value or one sentence saying what was wrong and
+//! what is accepted; none panics, whatever the text. They are used as clap
+//! value parsers, so a bad value is refused before anything is opened or
+//! sent.
+
+use std::time::Duration;
+
+use helmsman_protocol::limits::MAX_TELEMETRY_HZ;
+
+use crate::gait::units::{self, Kind};
+
+/// The longest `set --for`. Far beyond any one hold on a bench; a longer
+/// hold is a `set` without `--for`, ended with Ctrl-C.
+pub const MAX_HOLD: Duration = Duration::from_secs(24 * 3600);
+
+/// The highest control tick rate `preview --tick-hz` accepts. Preview times
+/// are printed to the microsecond, so faster ticks could not be told apart;
+/// every tick is a row, so the preview's size grows with the rate.
+pub const MAX_PREVIEW_TICK_HZ: u32 = 1_000_000;
+
+/// The longest reply timeout `--timeout-ms` accepts: a minute without an
+/// answer is a dead link, and the device's watchdog is far shorter.
+pub const MAX_TIMEOUT_MS: u64 = 60_000;
+
+/// A field for `set --x/--y/--z`: a number of mT (`10`, `-2.5`) or a
+/// quantity with its unit as in scripts (`"10 mT"`, `"-0.01 T"`,
+/// `"500 uT"`). Refuses what is not a finite field; the axis limits are
+/// checked later against the device's own.
+pub fn field_mt(text: &str) -> Result<f32, String> {
+    let t = text.trim();
+    let mt = match t.parse::<f64>() {
+        Ok(v) => v,
+        Err(_) => units::parse(t, Kind::Field)?,
+    };
+    // `f64::from_str` also reads "NaN" and "inf"; f32 overflows to inf.
+    let v = mt as f32;
+    if !mt.is_finite() || !v.is_finite() {
+        return Err(format!(
+            "\"{}\" is not a finite field; give mT as a number (10, -2.5) or with a unit (\"10 mT\")",
+            text.escape_debug()
+        ));
+    }
+    Ok(v)
+}
+
+/// A hold time for `set --for`: a time with its unit (`"2 s"`, `"500 ms"`),
+/// more than zero and at most [`MAX_HOLD`].
+pub fn hold(text: &str) -> Result<Duration, String> {
+    let s = units::parse(text, Kind::Time)?;
+    if s <= 0.0 {
+        return Err(format!(
+            "the hold must be longer than 0 s, got {s} s; without --for, `set` holds until Ctrl-C"
+        ));
+    }
+    match Duration::try_from_secs_f64(s) {
+        Ok(d) if d <= MAX_HOLD => Ok(d),
+        _ => Err(format!(
+            "{s} s is longer than the longest hold, {} s (24 h); without --for, `set` holds until Ctrl-C",
+            MAX_HOLD.as_secs()
+        )),
+    }
+}
+
+/// A whole number between `lo` and `hi` inclusive; `unit` follows the
+/// range in the message.
+fn integer_in<T>(text: &str, lo: T, hi: T, unit: &str) -> Result<T, String>
+where
+    T: TryFrom<u64> + Into<u64> + Copy + std::fmt::Display,
+{
+    let range = || format!("between {lo} and {hi}{unit}");
+    let t = text.trim();
+    let v: u64 = match t.parse::<u64>() {
+        Ok(v) => v,
+        Err(_) if t.parse::<i128>().is_ok() => {
+            return Err(format!("{t} is out of range: must be {}", range()))
+        }
+        Err(_) => {
+            return Err(format!(
+                "\"{}\" is not a whole number: must be {}",
+                text.escape_debug(),
+                range()
+            ))
+        }
+    };
+    if v < lo.into() || v > hi.into() {
+        return Err(format!("{v} is out of range: must be {}", range()));
+    }
+    T::try_from(v).map_err(|_| format!("{v} is out of range: must be {}", range()))
+}
+
+/// A control tick rate for `preview --tick-hz`: 1 to
+/// [`MAX_PREVIEW_TICK_HZ`] Hz, a whole number.
+pub fn tick_hz(text: &str) -> Result<u32, String> {
+    integer_in(text, 1u32, MAX_PREVIEW_TICK_HZ, " Hz")
+}
+
+/// A telemetry rate for `run --telemetry-hz`: 1 to the protocol's
+/// `MAX_TELEMETRY_HZ`, a whole number.
+pub fn telemetry_hz(text: &str) -> Result<u16, String> {
+    integer_in(text, 1u16, MAX_TELEMETRY_HZ, " Hz (MAX_TELEMETRY_HZ)")
+}
+
+/// A reply timeout for `--timeout-ms`: 1 to [`MAX_TIMEOUT_MS`] ms.
+pub fn timeout_ms(text: &str) -> Result<u64, String> {
+    integer_in(text, 1u64, MAX_TIMEOUT_MS, " ms")
+}
+
+/// A baud rate for `--baud`: a positive whole number.
+pub fn baud(text: &str) -> Result<u32, String> {
+    integer_in(text, 1u32, u32::MAX, "")
+}
+
+/// A down-sampling rate for `preview --rate`: a positive number of Hz
+/// (`100`) or a frequency with its unit (`"100 Hz"`, `"1 kHz"`).
+pub fn rate_hz(text: &str) -> Result<f64, String> {
+    let t = text.trim();
+    let hz = match t.parse::<f64>() {
+        Ok(v) => v,
+        Err(_) => units::parse(t, Kind::Frequency)?,
+    };
+    if !(hz.is_finite() && hz > 0.0) {
+        return Err(format!(
+            "\"{}\" is not a positive, finite rate; give Hz as a number (100) or with a unit (\"100 Hz\")",
+            text.escape_debug()
+        ));
+    }
+    Ok(hz)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fields_take_a_bare_number_of_mt_or_a_quantity_with_its_unit() {
+        assert_eq!(field_mt("10"), Ok(10.0));
+        assert_eq!(field_mt("-25.1"), Ok(-25.1));
+        assert_eq!(field_mt("10 mT"), Ok(10.0));
+        assert_eq!(field_mt("-0.01 T"), Ok(-10.0));
+        for bad in ["NaN", "inf", "-inf", "1e39", "10 s", "", "mT"] {
+            assert!(field_mt(bad).is_err(), "{bad}");
+        }
+        assert!(field_mt("NaN").unwrap_err().contains("not a finite field"));
+    }
+
+    #[test]
+    fn holds_are_positive_and_bounded() {
+        assert_eq!(hold("2 s"), Ok(Duration::from_secs(2)));
+        assert_eq!(hold("500 ms"), Ok(Duration::from_millis(500)));
+        assert!(hold("-1s").unwrap_err().contains("longer than 0 s"));
+        assert!(hold("0 s").is_err());
+        assert!(hold("1e30 s").unwrap_err().contains("longest hold"));
+        assert!(hold("2").unwrap_err().contains("no unit"));
+    }
+
+    #[test]
+    fn integers_name_their_range() {
+        assert_eq!(tick_hz("10000"), Ok(10_000));
+        assert!(tick_hz("0")
+            .unwrap_err()
+            .contains("between 1 and 1000000 Hz"));
+        assert!(tick_hz("4294967295").unwrap_err().contains("out of range"));
+        assert!(tick_hz("-3").unwrap_err().contains("out of range"));
+        assert!(tick_hz("2.5").unwrap_err().contains("not a whole number"));
+        assert!(telemetry_hz("0").is_err());
+        assert_eq!(telemetry_hz("1000"), Ok(1000));
+        assert!(telemetry_hz("1001").is_err());
+        assert!(timeout_ms("0").is_err());
+        assert!(baud("0").is_err());
+    }
+}
