@@ -5,7 +5,7 @@ use helmsman_protocol::limits::{
     FIELD_LIMIT_MT, MAX_FREQUENCY_HZ, MAX_PHASE_DEG, MAX_REPEAT, MAX_SEGMENT_US, MAX_TELEMETRY_HZ,
     MIN_FREQUENCY_HZ,
 };
-use helmsman_protocol::{Fault, Field, NackReason};
+use helmsman_protocol::{Fault, Field, NackReason, Shape, Waveform};
 
 /// A one-line description of why a request (or a script value) was refused.
 pub fn nack(reason: &NackReason) -> String {
@@ -23,7 +23,7 @@ pub fn nack(reason: &NackReason) -> String {
             requested_mt,
             limit_mt,
         } => format!(
-            "field limit exceeded on {axis}: {requested_mt} mT requested, the {axis}-axis limit is {limit_mt} mT"
+            "field limit exceeded on {axis}: {requested_mt} mT requested, the {axis}-axis limit is {limit_mt} mT either way (-{limit_mt} to {limit_mt} mT)"
         ),
         NackReason::MagnitudeExceeded {
             requested_mt,
@@ -57,6 +57,42 @@ pub fn nack(reason: &NackReason) -> String {
             format!("a fault is latched ({}); clear it first", fault(&f))
         }
     }
+}
+
+/// `reason` with the requested field of a [`NackReason::LimitExceeded`]
+/// given its sign: the protocol compares magnitudes and reports one, but a
+/// user who asked for -25.1 mT must read -25.1 mT. `w` is the waveform the
+/// refusal is about.
+pub fn signed(reason: NackReason, w: &Waveform) -> NackReason {
+    match reason {
+        NackReason::LimitExceeded {
+            axis,
+            requested_mt,
+            limit_mt,
+        } => NackReason::LimitExceeded {
+            axis,
+            requested_mt: signed_peak_mt(w).unwrap_or(requested_mt),
+            limit_mt,
+        },
+        other => other,
+    }
+}
+
+/// The value of `w` furthest from zero, with its sign (`None` when not
+/// finite).
+pub fn signed_peak_mt(w: &Waveform) -> Option<f32> {
+    let (a, o) = (w.amplitude_mt, w.offset_mt);
+    let candidates = match w.shape {
+        Shape::Constant => [o, o],
+        Shape::Square { .. } | Shape::Sine => [o + a.abs(), o - a.abs()],
+        Shape::Ramp => [o, o + a],
+    };
+    let v = if candidates[0].abs() >= candidates[1].abs() {
+        candidates[0]
+    } else {
+        candidates[1]
+    };
+    v.is_finite().then_some(v)
 }
 
 /// The name of the protocol limit a refusal is about, e.g.
@@ -102,9 +138,10 @@ fn field_name(field: Field) -> &'static str {
 
 fn field_range(field: Field) -> String {
     match field {
-        Field::Amplitude | Field::Offset => {
-            "must be a finite number (and zero amplitude for a constant)".into()
+        Field::Amplitude => {
+            "must be a finite number of mT (and zero for a constant)".into()
         }
+        Field::Offset => "must be a finite number of mT".into(),
         Field::Frequency => format!(
             "must be between {MIN_FREQUENCY_HZ} Hz and {MAX_FREQUENCY_HZ} Hz for a square wave, sine or ramp"
         ),
@@ -139,12 +176,25 @@ pub fn fault(fault: &Fault) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use helmsman_protocol::{Axis, Waveform};
+    use helmsman_protocol::Axis;
 
     #[test]
     fn limit_refusals_name_the_protocol_constant() {
         let reason = Waveform::constant(30.1).check(Axis::X).unwrap_err();
         assert!(nack(&reason).contains("30.1 mT requested"));
+        let w = Waveform::constant(-30.1);
+        let reason = signed(w.check(Axis::X).unwrap_err(), &w);
+        assert!(
+            nack(&reason).contains("-30.1 mT requested"),
+            "{}",
+            nack(&reason)
+        );
+        let w = Waveform::sine(10.0, 1.0, 0.0);
+        let w = Waveform {
+            offset_mt: -21.0,
+            ..w
+        };
+        assert_eq!(signed_peak_mt(&w), Some(-31.0));
         assert_eq!(
             limit_name(&reason).as_deref(),
             Some("FIELD_LIMIT_MT[x] = 30 mT")

@@ -23,6 +23,12 @@ pub const MAX_PREVIEW_TICK_HZ: u32 = 1_000_000;
 /// answer is a dead link, and the device's watchdog is far shorter.
 pub const MAX_TIMEOUT_MS: u64 = 60_000;
 
+/// A quantity with its unit; the message, which quotes the text, is made
+/// safe to print.
+fn quantity(text: &str, kind: Kind) -> Result<f64, String> {
+    units::parse(text, kind).map_err(|e| crate::text::printable(&e).into_owned())
+}
+
 /// A field for `set --x/--y/--z`: a number of mT (`10`, `-2.5`) or a
 /// quantity with its unit as in scripts (`"10 mT"`, `"-0.01 T"`,
 /// `"500 uT"`). Refuses what is not a finite field; the axis limits are
@@ -31,7 +37,7 @@ pub fn field_mt(text: &str) -> Result<f32, String> {
     let t = text.trim();
     let mt = match t.parse::<f64>() {
         Ok(v) => v,
-        Err(_) => units::parse(t, Kind::Field)?,
+        Err(_) => quantity(t, Kind::Field)?,
     };
     // `f64::from_str` also reads "NaN" and "inf"; f32 overflows to inf.
     let v = mt as f32;
@@ -47,16 +53,17 @@ pub fn field_mt(text: &str) -> Result<f32, String> {
 /// A hold time for `set --for`: a time with its unit (`"2 s"`, `"500 ms"`),
 /// more than zero and at most [`MAX_HOLD`].
 pub fn hold(text: &str) -> Result<Duration, String> {
-    let s = units::parse(text, Kind::Time)?;
+    let s = quantity(text, Kind::Time)?;
+    let shown = crate::text::printable(text.trim()).into_owned();
     if s <= 0.0 {
         return Err(format!(
-            "the hold must be longer than 0 s, got {s} s; without --for, `set` holds until Ctrl-C"
+            "the hold must be longer than 0 s, not {shown}; without --for, `set` holds until Ctrl-C"
         ));
     }
     match Duration::try_from_secs_f64(s) {
         Ok(d) if d <= MAX_HOLD => Ok(d),
         _ => Err(format!(
-            "{s} s is longer than the longest hold, {} s (24 h); without --for, `set` holds until Ctrl-C",
+            "{shown} is longer than the longest hold, 24 h ({} s); without --for, `set` holds until Ctrl-C",
             MAX_HOLD.as_secs()
         )),
     }
@@ -117,7 +124,7 @@ pub fn rate_hz(text: &str) -> Result<f64, String> {
     let t = text.trim();
     let hz = match t.parse::<f64>() {
         Ok(v) => v,
-        Err(_) => units::parse(t, Kind::Frequency)?,
+        Err(_) => quantity(t, Kind::Frequency)?,
     };
     if !(hz.is_finite() && hz > 0.0) {
         return Err(format!(

@@ -36,6 +36,15 @@ pub enum OpenError {
     /// No permission to open the port.
     #[error("no permission to open {0}; add your user to the `dialout` group (or run with access to the port)")]
     PermissionDenied(String),
+    /// The path is not a terminal device: a regular file, a directory, or
+    /// a device such as `/dev/null`.
+    #[error("{port} is not a serial port ({what}); give the device's port, e.g. /dev/ttyACM0 (`helmsman ports` lists them)")]
+    NotSerial {
+        /// The path.
+        port: String,
+        /// What it is instead.
+        what: &'static str,
+    },
     /// Anything else.
     #[error("cannot open serial port {port}: {reason}")]
     Other {
@@ -101,6 +110,12 @@ fn open_error(path: &str, e: serialport::Error) -> OpenError {
         K::Io(std::io::ErrorKind::NotFound) => OpenError::NotFound(path.to_owned()),
         K::Io(std::io::ErrorKind::PermissionDenied) => OpenError::PermissionDenied(path.to_owned()),
         K::NoDevice if !std::path::Path::new(path).exists() => OpenError::NotFound(path.to_owned()),
+        // serialport reports the ioctl a non-terminal refuses as "Not a
+        // typewriter", which says nothing to a user.
+        _ if e.description == nix::errno::Errno::ENOTTY.desc() => OpenError::NotSerial {
+            port: path.to_owned(),
+            what: "a device that is not a terminal",
+        },
         K::NoDevice => OpenError::Busy(path.to_owned()),
         _ => OpenError::Other {
             port: path.to_owned(),
@@ -109,11 +124,36 @@ fn open_error(path: &str, e: serialport::Error) -> OpenError {
     }
 }
 
+/// What a path is when its type alone shows it cannot be a serial port.
+fn not_a_terminal(meta: &std::fs::Metadata) -> Option<&'static str> {
+    use std::os::unix::fs::FileTypeExt;
+    let t = meta.file_type();
+    if t.is_char_device() {
+        None
+    } else if t.is_file() {
+        Some("a regular file")
+    } else if t.is_dir() {
+        Some("a directory")
+    } else if t.is_fifo() {
+        Some("a pipe")
+    } else if t.is_socket() {
+        Some("a socket")
+    } else if t.is_block_device() {
+        Some("a block device")
+    } else {
+        Some("not a character device")
+    }
+}
+
 /// Opens `path` and returns an async stream of its bytes. Must be called
 /// inside a tokio runtime (the bridge threads use its handle).
 pub fn open(path: &str, baud: u32) -> Result<DuplexStream, OpenError> {
-    if !std::path::Path::new(path).exists() {
-        return Err(OpenError::NotFound(path.to_owned()));
+    let meta = std::fs::metadata(path).map_err(|_| OpenError::NotFound(path.to_owned()))?;
+    if let Some(what) = not_a_terminal(&meta) {
+        return Err(OpenError::NotSerial {
+            port: path.to_owned(),
+            what,
+        });
     }
     let port = serialport::new(path, baud)
         .timeout(Duration::from_millis(50))

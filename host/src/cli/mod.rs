@@ -195,7 +195,17 @@ pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
-            let _ = e.print();
+            match e.kind() {
+                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion => {
+                    let _ = e.print();
+                }
+                // A refusal quotes the value as typed: escape its control
+                // characters (the help and version are this program's text).
+                _ => note!(
+                    "{}",
+                    helmsman_host::text::printable_lines(e.render().to_string().trim_end())
+                ),
+            }
             return match e.kind() {
                 clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion => {
                     ExitCode::SUCCESS

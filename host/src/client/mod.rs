@@ -294,7 +294,7 @@ impl Client {
             let limit = self.info.limits_mt[i].min(helmsman_protocol::limits::FIELD_LIMIT_MT[i]);
             axes[i]
                 .check_against(axis, limit)
-                .map_err(Error::Rejected)?;
+                .map_err(|r| Error::Rejected(crate::explain::signed(r, &axes[i])))?;
             if let Some(slope) = axes[i].max_slope_mt_per_s() {
                 let max = self.info.slew_mt_per_s[i];
                 if max > 0.0 && slope > max {

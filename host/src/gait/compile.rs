@@ -4,13 +4,13 @@ use std::ops::Range;
 
 use helmsman_protocol::limits::MAX_REPEAT;
 use helmsman_protocol::{Axis, Field, NackReason, Segment, Shape, Waveform};
-use toml::Spanned;
+use toml::{Spanned, Value};
 
 use super::error::{Diagnostic, GaitError, Location};
-use super::schema::{AxisSpec, AxisTable, Script, Step};
+use super::schema::{AxisSpec, AxisTable, Raw, Script, Step};
 use super::units::{self, Kind};
 use super::{frame, Program, SegmentSource, MAX_SEGMENTS};
-use crate::explain;
+use crate::{explain, text};
 
 /// The state of one compilation: the text, for locating spans, and the
 /// problems found so far.
@@ -26,14 +26,69 @@ impl Ctx<'_> {
             .push(Diagnostic::at(self.origin, self.text, span, message));
     }
 
-    fn quantity(&mut self, value: &Spanned<String>, kind: Kind) -> Option<f64> {
-        match units::parse(value.get_ref(), kind) {
+    fn quantity(&mut self, value: &Raw, kind: Kind) -> Option<f64> {
+        let parsed = match value.get_ref() {
+            Value::String(text) => units::parse(text, kind),
+            Value::Integer(v) => Err(bare(*v as f64, kind)),
+            Value::Float(v) => Err(bare(*v, kind)),
+            other => Err(format!(
+                "expected {}, written as a string; found {}",
+                kind.describe(),
+                type_name(other)
+            )),
+        };
+        match parsed {
             Ok(v) => Some(v),
             Err(e) => {
                 self.error(value.span(), e);
                 None
             }
         }
+    }
+
+    /// The text of a value that must be a string (`key` names it).
+    fn string<'v>(&mut self, value: &'v Raw, key: &str, example: &str) -> Option<&'v str> {
+        match value.get_ref() {
+            Value::String(s) => Some(s),
+            other => {
+                self.error(
+                    value.span(),
+                    format!(
+                        "`{key}` must be a string, e.g. {key} = {example}; found {}",
+                        type_name(other)
+                    ),
+                );
+                None
+            }
+        }
+    }
+
+    /// A `name`, `description` or `label`: a string, made safe to print.
+    fn display_text(&mut self, value: &Option<Raw>, key: &str) -> Option<String> {
+        let v = value.as_ref()?;
+        self.string(v, key, "\"...\"")
+            .map(|s| text::printable(s).into_owned())
+    }
+}
+
+/// The message for a number written without its unit.
+fn bare(v: f64, kind: Kind) -> String {
+    format!(
+        "{v} has no unit; write it as a string, e.g. \"{v} {}\"",
+        kind.example_unit()
+    )
+}
+
+/// A TOML value's type, for messages.
+fn type_name(v: &Value) -> &'static str {
+    match v {
+        Value::String(_) => "a string",
+        Value::Integer(_) => "an integer",
+        Value::Float(_) => "a number",
+        Value::Boolean(_) => "a boolean",
+        Value::Datetime(_) => "a date",
+        Value::Array(_) => "an array",
+        Value::Table(_) => "a table",
     }
 }
 
@@ -65,7 +120,12 @@ pub fn compile(text: &str, origin: &str) -> Result<Program, GaitError> {
         Some(h) => ctx.quantity(h, Kind::Angle).unwrap_or(0.0),
         None => 0.0,
     };
+    let name = ctx.display_text(&script.name, "name");
+    let description = ctx.display_text(&script.description, "description");
     let mut out: Vec<Compiled> = Vec::new();
+    // Set once the program has more than MAX_SEGMENTS: said once, where it
+    // happens; the steps after it are still checked, but not kept.
+    let mut overflowed = false;
     if script.step.is_empty() {
         ctx.error(
             0..0,
@@ -81,8 +141,15 @@ pub fn compile(text: &str, origin: &str) -> Result<Program, GaitError> {
             }
         }
         let repeat = repeat_of(&mut ctx, step, span.clone());
+        let kept = out.len();
         match &step.block {
             Some(name) => {
+                let Some(name) = ctx
+                    .string(name, "block", "\"crawl\"")
+                    .map(|n| Spanned::new(name.span(), n.to_owned()))
+                else {
+                    continue;
+                };
                 for (key, present) in [
                     ("duration", step.duration.is_some()),
                     ("frame", step.frame.is_some()),
@@ -126,7 +193,9 @@ pub fn compile(text: &str, origin: &str) -> Result<Program, GaitError> {
                         continue;
                     }
                     let seg_repeat = repeat_of(&mut ctx, seg, seg_span.clone());
-                    let label = seg.label.clone().or_else(|| Some(name.get_ref().clone()));
+                    let label = ctx
+                        .display_text(&seg.label, "label")
+                        .or_else(|| Some(text::printable(name.get_ref()).into_owned()));
                     if let Some(c) =
                         segment(&mut ctx, seg, seg_span, heading, seg_repeat.value, label)
                     {
@@ -148,10 +217,12 @@ pub fn compile(text: &str, origin: &str) -> Result<Program, GaitError> {
                         ),
                     }
                 } else if out.len() + body.len() * repeat.value as usize > MAX_SEGMENTS {
-                    ctx.error(
-                        repeat.span,
-                        format!("the program would expand to more than {MAX_SEGMENTS} segments"),
-                    );
+                    // Not expanded: the count is known without it.
+                    if !overflowed {
+                        overflowed = true;
+                        let total = out.len() + body.len() * repeat.value as usize;
+                        ctx.errors.push(too_many(&ctx, repeat.span.clone(), total));
+                    }
                 } else {
                     for _ in 0..repeat.value {
                         out.extend(body.iter().cloned());
@@ -159,20 +230,20 @@ pub fn compile(text: &str, origin: &str) -> Result<Program, GaitError> {
                 }
             }
             None => {
-                if let Some(c) = segment(
-                    &mut ctx,
-                    step,
-                    span,
-                    heading,
-                    repeat.value,
-                    step.label.clone(),
-                ) {
+                let label = ctx.display_text(&step.label, "label");
+                if let Some(c) = segment(&mut ctx, step, span.clone(), heading, repeat.value, label)
+                {
                     out.push(c);
                 }
             }
         }
         if out.len() > MAX_SEGMENTS {
-            break;
+            if !overflowed {
+                overflowed = true;
+                ctx.errors.push(too_many(&ctx, span, out.len()));
+            }
+            // Keep the count bounded by the limit whatever follows.
+            out.truncate(kept);
         }
     }
 
@@ -184,11 +255,26 @@ pub fn compile(text: &str, origin: &str) -> Result<Program, GaitError> {
         });
     }
     Ok(Program {
-        name: script.name.unwrap_or_else(|| origin.to_owned()),
-        description: script.description.unwrap_or_default(),
+        name: name.unwrap_or_else(|| text::printable(origin).into_owned()),
+        description: description.unwrap_or_default(),
         segments: out.iter().map(|c| c.segment).collect(),
         sources: out.into_iter().map(|c| c.source).collect(),
     })
+}
+
+/// The one error of a program with more than [`MAX_SEGMENTS`] segments, at
+/// the step where it gets there.
+fn too_many(ctx: &Ctx, span: Range<usize>, total: usize) -> Diagnostic {
+    Diagnostic::at(
+        ctx.origin,
+        ctx.text,
+        span,
+        format!(
+            "the program reaches {total} segments at this step, more than the {MAX_SEGMENTS} a script \
+             may have; use fewer steps, or repeat one-segment blocks (each plays as one segment)"
+        ),
+    )
+    .with_limit(Some(format!("MAX_SEGMENTS = {MAX_SEGMENTS}")))
 }
 
 struct Repeat {
@@ -201,7 +287,30 @@ fn repeat_of(ctx: &mut Ctx, step: &Step, span: Range<usize>) -> Repeat {
     match &step.repeat {
         None => Repeat { value: 1, span },
         Some(r) => {
-            let v = *r.get_ref();
+            let v = match r.get_ref() {
+                Value::Integer(v) => *v,
+                other => {
+                    let found = match other {
+                        Value::Float(f) => format!("{f}, not a whole number"),
+                        other => type_name(other).to_owned(),
+                    };
+                    ctx.errors.push(
+                        Diagnostic::at(
+                            ctx.origin,
+                            ctx.text,
+                            r.span(),
+                            format!(
+                                "repeat must be a plain whole number between 1 and {MAX_REPEAT} (e.g. repeat = 3); found {found}"
+                            ),
+                        )
+                        .with_limit(Some(format!("MAX_REPEAT = {MAX_REPEAT}"))),
+                    );
+                    return Repeat {
+                        value: 1,
+                        span: r.span(),
+                    };
+                }
+            };
             if v < 1 || v > MAX_REPEAT as i64 {
                 ctx.errors.push(
                     Diagnostic::at(
@@ -247,10 +356,10 @@ fn segment(
     let duration_us = (duration_s * 1e6).round();
     let body = match &step.frame {
         None => false,
-        Some(f) => match f.get_ref().as_str() {
-            "global" => false,
-            "body" => true,
-            other => {
+        Some(f) => match ctx.string(f, "frame", "\"body\"") {
+            Some("global") | None => false,
+            Some("body") => true,
+            Some(other) => {
                 ctx.error(
                     f.span(),
                     format!("unknown frame \"{other}\"; write \"global\" or \"body\""),
@@ -319,9 +428,10 @@ fn segment(
     };
     // Each axis on its own first, so that every axis over its limit is
     // reported, not only the first.
-    let per_axis = Axis::ALL
-        .iter()
-        .filter_map(|&a| axes[a.index()].check(a).err());
+    let per_axis = Axis::ALL.iter().filter_map(|&a| {
+        let w = &axes[a.index()];
+        w.check(a).err().map(|r| explain::signed(r, w))
+    });
     let mut reasons: Vec<NackReason> = per_axis.collect();
     if reasons.is_empty() {
         reasons.extend(segment.check().err());
@@ -378,6 +488,10 @@ fn waveform(ctx: &mut Ctx, spec: &Spanned<AxisSpec>, duration_s: f64) -> Option<
             }
         },
         AxisSpec::Table(t) => table(ctx, t, span, duration_s),
+        AxisSpec::Invalid(message) => {
+            ctx.error(span, message.clone());
+            None
+        }
     }
 }
 
@@ -406,7 +520,7 @@ fn table(ctx: &mut Ctx, t: &AxisTable, span: Range<usize>, duration_s: f64) -> O
             }
         }
     };
-    let sp = |v: &Option<Spanned<String>>| v.as_ref().map(|v| v.span());
+    let sp = |v: &Option<Raw>| v.as_ref().map(|v| v.span());
     let errors_before = ctx.errors.len();
     let w = match given[0] {
         "constant" => {
@@ -449,7 +563,21 @@ fn table(ctx: &mut Ctx, t: &AxisTable, span: Range<usize>, duration_s: f64) -> O
         }
         periodic => {
             let (amplitude, shape) = if periodic == "square" {
-                let duty = t.duty.as_ref().map_or(0.5, |d| *d.get_ref());
+                let duty = match t.duty.as_ref().map(|d| (d, d.get_ref())) {
+                    None => 0.5,
+                    Some((_, Value::Float(f))) => *f,
+                    Some((_, Value::Integer(i))) => *i as f64,
+                    Some((d, other)) => {
+                        ctx.error(
+                            d.span(),
+                            format!(
+                                "`duty` is a plain fraction of the period, e.g. duty = 0.25; found {}",
+                                type_name(other)
+                            ),
+                        );
+                        0.5
+                    }
+                };
                 (t.square.as_ref()?, Shape::Square { duty: duty as f32 })
             } else {
                 not_for(ctx, "sine", &[("duty", t.duty.as_ref().map(|d| d.span()))]);

@@ -61,10 +61,15 @@ impl Diagnostic {
 
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // The message quotes the script's text and the origin is a file
+        // name: either may hold control characters.
         write!(
             f,
             "{}:{}:{}: {}",
-            self.origin, self.location.line, self.location.column, self.message
+            crate::text::printable(&self.origin),
+            self.location.line,
+            self.location.column,
+            crate::text::printable(&self.message)
         )?;
         if let Some(limit) = &self.limit {
             write!(f, " (limit {limit})")?;

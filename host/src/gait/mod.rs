@@ -33,7 +33,7 @@ pub mod units;
 
 use std::path::Path;
 
-use helmsman_protocol::Segment;
+use helmsman_protocol::{Segment, Shape, Waveform};
 
 pub use error::{Diagnostic, GaitError, Location};
 
@@ -41,6 +41,11 @@ pub use error::{Diagnostic, GaitError, Location};
 /// unrolled. Far above any device's program capacity; it only stops a typo
 /// in a repeat count from allocating without bound.
 pub const MAX_SEGMENTS: usize = 4096;
+
+/// The largest script file read, in bytes. Far above any script of
+/// [`MAX_SEGMENTS`] segments written out one by one; it bounds the memory a
+/// wrong file (a log, a device) can take before it is refused.
+pub const MAX_SCRIPT_BYTES: u64 = 4 << 20;
 
 /// A parsed and checked gait script, ready to upload.
 #[derive(Debug, Clone, PartialEq)]
@@ -76,12 +81,13 @@ impl Program {
             .sum()
     }
 
-    /// The largest |B| each axis reaches, in mT (x, y, z).
+    /// The largest |B| each axis reaches, in mT (x, y, z): of a ramp longer
+    /// than its segment, the value it has got to when the segment ends.
     pub fn peak_mt(&self) -> [f32; 3] {
         let mut peak = [0.0f32; 3];
         for s in &self.segments {
             for (p, w) in peak.iter_mut().zip(&s.axes) {
-                *p = p.max(w.peak_mt());
+                *p = p.max(reached_mt(w, s.duration_us));
             }
         }
         peak
@@ -106,22 +112,58 @@ impl Program {
     }
 }
 
+/// The largest |B| `w` reaches within a segment of `duration_us`. Only a
+/// ramp can be cut short: each play starts it again at `from`, so one that
+/// is longer than its segment never gets to `to`.
+fn reached_mt(w: &Waveform, duration_us: u32) -> f32 {
+    if w.shape != Shape::Ramp {
+        return w.peak_mt();
+    }
+    let played = (duration_us as f64 / 1e6 * w.frequency_hz as f64).min(1.0);
+    let end = w.offset_mt as f64 + w.amplitude_mt as f64 * played;
+    (w.offset_mt.abs() as f64).max(end.abs()) as f32
+}
+
 /// Parses and checks a script. `origin` names it in error messages (usually
 /// the file name).
 pub fn parse_str(text: &str, origin: &str) -> Result<Program, GaitError> {
     compile::compile(text, origin)
 }
 
-/// Reads and parses the script at `path`.
+/// Reads and parses the script at `path`. A file of more than
+/// [`MAX_SCRIPT_BYTES`] is refused without being read to its end.
 pub fn parse_file(path: &Path) -> Result<Program, GaitError> {
+    use std::io::Read;
     let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| GaitError {
+    let refuse = |message: String, limit: Option<String>| GaitError {
         diagnostics: vec![Diagnostic {
             origin: origin.clone(),
             location: Location { line: 1, column: 1 },
-            message: format!("cannot read the script: {e}"),
-            limit: None,
+            message,
+            limit,
         }],
+    };
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_SCRIPT_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(|e| refuse(format!("cannot read the script: {e}"), None))?;
+    if bytes.len() as u64 > MAX_SCRIPT_BYTES {
+        return Err(refuse(
+            format!(
+                "the file is larger than {} MiB, more than any gait script; is it the right file?",
+                MAX_SCRIPT_BYTES >> 20
+            ),
+            Some(format!("MAX_SCRIPT_BYTES = {MAX_SCRIPT_BYTES}")),
+        ));
+    }
+    let text = String::from_utf8(bytes).map_err(|e| {
+        refuse(
+            format!(
+                "the file is not UTF-8 text (byte {} is not); a gait script is TOML",
+                e.utf8_error().valid_up_to()
+            ),
+            None,
+        )
     })?;
     parse_str(&text, &origin)
 }

@@ -1,6 +1,11 @@
 //! The TOML shape of a gait script, as serde reads it (before units are
 //! parsed). Every value a user can get wrong is kept with its span so that an
 //! error can point at it. `docs/gait-scripts.md` describes the format.
+//!
+//! Values are read as whatever TOML type they were written in ([`Raw`]) and
+//! their types checked while compiling: a type error that serde reported
+//! would end the reading at the first one and hide every other problem in
+//! the file.
 
 use std::collections::BTreeMap;
 
@@ -8,17 +13,20 @@ use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer};
 use toml::Spanned;
 
+/// A value as written, of any TOML type, with its span.
+pub type Raw = Spanned<toml::Value>;
+
 /// A whole script file.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Script {
     /// Short name of the gait.
-    pub name: Option<String>,
+    pub name: Option<Raw>,
     /// What the gait does.
-    pub description: Option<String>,
+    pub description: Option<Raw>,
     /// The robot's heading at the start: angle of its body X axis from the
     /// global x axis, counter-clockwise seen from +z.
-    pub heading: Option<Spanned<String>>,
+    pub heading: Option<Raw>,
     /// Named blocks of segments, referenced by steps.
     #[serde(default)]
     pub blocks: BTreeMap<String, Block>,
@@ -44,17 +52,17 @@ pub struct Block {
 #[serde(deny_unknown_fields)]
 pub struct Step {
     /// Plays the named block instead of an inline segment.
-    pub block: Option<Spanned<String>>,
+    pub block: Option<Raw>,
     /// Sets the robot's heading from this step on (see [`Script::heading`]).
-    pub heading: Option<Spanned<String>>,
+    pub heading: Option<Raw>,
     /// Plays of the step (the block, or the segment).
-    pub repeat: Option<Spanned<i64>>,
+    pub repeat: Option<Raw>,
     /// A name shown while the segment runs.
-    pub label: Option<String>,
+    pub label: Option<Raw>,
     /// Length of one play.
-    pub duration: Option<Spanned<String>>,
+    pub duration: Option<Raw>,
     /// `"global"` (default) or `"body"`: the frame `x` and `y` are given in.
-    pub frame: Option<Spanned<String>>,
+    pub frame: Option<Raw>,
     /// Field on x (global) or along the body X axis.
     pub x: Option<Spanned<AxisSpec>>,
     /// Field on y (global) or along the body Y axis.
@@ -70,6 +78,9 @@ pub enum AxisSpec {
     Constant(String),
     /// `x = { square = "10 mT", frequency = "2 Hz" }` and the like.
     Table(Box<AxisTable>),
+    /// Neither (a bare number, a boolean, an array): what to say about it,
+    /// reported with the script's other problems.
+    Invalid(String),
 }
 
 /// The table form of an axis's waveform. Exactly one of `constant`,
@@ -78,25 +89,25 @@ pub enum AxisSpec {
 #[serde(deny_unknown_fields)]
 pub struct AxisTable {
     /// A constant field.
-    pub constant: Option<Spanned<String>>,
+    pub constant: Option<Raw>,
     /// A square wave of this amplitude.
-    pub square: Option<Spanned<String>>,
+    pub square: Option<Raw>,
     /// A sine of this amplitude.
-    pub sine: Option<Spanned<String>>,
+    pub sine: Option<Raw>,
     /// Start of a linear ramp.
-    pub from: Option<Spanned<String>>,
+    pub from: Option<Raw>,
     /// End of a linear ramp.
-    pub to: Option<Spanned<String>>,
+    pub to: Option<Raw>,
     /// Length of the ramp (default: the segment's duration).
-    pub over: Option<Spanned<String>>,
+    pub over: Option<Raw>,
     /// Frequency of a square wave or sine.
-    pub frequency: Option<Spanned<String>>,
+    pub frequency: Option<Raw>,
     /// Phase of a square wave or sine.
-    pub phase: Option<Spanned<String>>,
+    pub phase: Option<Raw>,
     /// Offset added to a square wave or sine.
-    pub offset: Option<Spanned<String>>,
+    pub offset: Option<Raw>,
     /// Duty cycle of a square wave, a fraction in (0, 1).
-    pub duty: Option<Spanned<f64>>,
+    pub duty: Option<Raw>,
 }
 
 impl<'de> Deserialize<'de> for AxisSpec {
@@ -115,15 +126,33 @@ impl<'de> Deserialize<'de> for AxisSpec {
             }
 
             fn visit_i64<E: de::Error>(self, v: i64) -> Result<AxisSpec, E> {
-                Err(E::custom(format!(
+                Ok(AxisSpec::Invalid(format!(
                     "{v} has no unit; write it as a string, e.g. \"{v} mT\""
                 )))
             }
 
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<AxisSpec, E> {
+                self.visit_i64(v.min(i64::MAX as u64) as i64)
+            }
+
             fn visit_f64<E: de::Error>(self, v: f64) -> Result<AxisSpec, E> {
-                Err(E::custom(format!(
+                Ok(AxisSpec::Invalid(format!(
                     "{v} has no unit; write it as a string, e.g. \"{v} mT\""
                 )))
+            }
+
+            fn visit_bool<E: de::Error>(self, v: bool) -> Result<AxisSpec, E> {
+                Ok(AxisSpec::Invalid(format!(
+                    "`{v}` is not a field; write a field with its unit (\"24 mT\") or a waveform table"
+                )))
+            }
+
+            fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<AxisSpec, A::Error> {
+                while seq.next_element::<de::IgnoredAny>()?.is_some() {}
+                Ok(AxisSpec::Invalid(
+                    "an array is not a field; write a field with its unit (\"24 mT\") or a waveform table"
+                        .into(),
+                ))
             }
 
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<AxisSpec, A::Error> {

@@ -32,6 +32,16 @@ impl Kind {
         }
     }
 
+    /// The unit an example of this kind is written in (`mT`, `Hz`, ...).
+    pub fn example_unit(self) -> &'static str {
+        match self {
+            Kind::Field => "mT",
+            Kind::Frequency => "Hz",
+            Kind::Angle => "deg",
+            Kind::Time => "s",
+        }
+    }
+
     /// A short name of the kind with an example, for error messages.
     pub fn describe(self) -> &'static str {
         match self {
