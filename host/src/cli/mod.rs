@@ -56,10 +56,10 @@ pub struct PortArgs {
     #[arg(long, short)]
     port: String,
     /// Baud rate (ignored by pseudo-terminals).
-    #[arg(long, default_value_t = helmsman_host::serial::DEFAULT_BAUD, value_parser = flags::baud)]
+    #[arg(long, default_value_t = helmsman_host::serial::DEFAULT_BAUD, value_parser = flags::baud, allow_negative_numbers = true)]
     baud: u32,
     /// Reply timeout per attempt, in milliseconds (1 to 60000).
-    #[arg(long, default_value_t = 300, value_parser = flags::timeout_ms)]
+    #[arg(long, default_value_t = 300, value_parser = flags::timeout_ms, allow_negative_numbers = true)]
     timeout_ms: u64,
 }
 
@@ -103,14 +103,14 @@ enum Command {
         #[arg(long, required = true)]
         csv: bool,
         /// Down-sample to this rate in Hz (picks device ticks, never interpolates).
-        #[arg(long, value_parser = flags::rate_hz)]
+        #[arg(long, value_parser = flags::rate_hz, allow_negative_numbers = true)]
         rate: Option<f64>,
         /// Write to this file instead of standard output.
         #[arg(long, short)]
         output: Option<PathBuf>,
         /// Control tick rate of the device to preview, 1 to 1000000 Hz
         /// (default: the firmware's).
-        #[arg(long, value_parser = flags::tick_hz)]
+        #[arg(long, value_parser = flags::tick_hz, allow_negative_numbers = true)]
         tick_hz: Option<u32>,
     },
     /// Plot the three axes of a script over time (SVG or PNG by extension).
@@ -138,7 +138,7 @@ enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
         /// Telemetry rate in Hz (1 to 1000).
-        #[arg(long, default_value_t = 100, value_parser = flags::telemetry_hz)]
+        #[arg(long, default_value_t = 100, value_parser = flags::telemetry_hz, allow_negative_numbers = true)]
         telemetry_hz: u16,
         /// Print a JSON summary at the end.
         #[arg(long)]

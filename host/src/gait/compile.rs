@@ -352,7 +352,9 @@ fn segment(
         );
         return None;
     };
-    let duration_s = ctx.quantity(duration, Kind::Time)?;
+    // A wrong duration must not hide the axes' problems: they are checked
+    // with a stand-in (a ramp's `over` defaults to it), then nothing is kept.
+    let duration_s = ctx.quantity(duration, Kind::Time).unwrap_or(1.0);
     let duration_us = (duration_s * 1e6).round();
     let body = match &step.frame {
         None => false,
