@@ -55,12 +55,16 @@ pub fn field_mt(text: &str) -> Result<f32, String> {
 pub fn hold(text: &str) -> Result<Duration, String> {
     let s = quantity(text, Kind::Time)?;
     let shown = crate::text::printable(text.trim()).into_owned();
-    if s <= 0.0 {
+    // Below a nanosecond a positive time is still no hold at all.
+    if s < 1e-9 {
         return Err(format!(
             "the hold must be longer than 0 s, not {shown}; without --for, `set` holds until Ctrl-C"
         ));
     }
     match Duration::try_from_secs_f64(s) {
+        Ok(d) if d.is_zero() => Err(format!(
+            "the hold must be longer than 0 s, not {shown}; without --for, `set` holds until Ctrl-C"
+        )),
         Ok(d) if d <= MAX_HOLD => Ok(d),
         _ => Err(format!(
             "{shown} is longer than the longest hold, 24 h ({} s); without --for, `set` holds until Ctrl-C",
@@ -157,6 +161,7 @@ mod tests {
         assert_eq!(hold("500 ms"), Ok(Duration::from_millis(500)));
         assert!(hold("-1s").unwrap_err().contains("longer than 0 s"));
         assert!(hold("0 s").is_err());
+        assert!(hold("1e-300 s").is_err());
         assert!(hold("1e30 s").unwrap_err().contains("longest hold"));
         assert!(hold("2").unwrap_err().contains("no unit"));
     }

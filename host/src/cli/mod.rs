@@ -291,3 +291,75 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Every command line with an arbitrary value for each flag that takes
+    /// one.
+    fn command_lines() -> impl Strategy<Value = Vec<String>> {
+        let value = prop_oneof![
+            any::<f64>().prop_map(|v| v.to_string()),
+            any::<i64>().prop_map(|v| v.to_string()),
+            any::<u64>().prop_map(|v| v.to_string()),
+            "[-+0-9.eE]{0,12}( ?(s|ms|mT|T|Hz|min))?",
+            "\\PC{0,16}",
+        ];
+        let before: [&[&str]; 8] = [
+            &["set", "--port", "p", "--x"],
+            &["set", "--port", "p", "--y"],
+            &["set", "--port", "p", "--z", "1", "--for"],
+            &["set", "--port", "p", "--x", "1", "--timeout-ms"],
+            &["info", "--port", "p", "--baud"],
+            &["preview", "s.toml", "--csv", "--tick-hz"],
+            &["preview", "s.toml", "--csv", "--rate"],
+            &["run", "s.toml", "--port", "p", "--telemetry-hz"],
+        ];
+        (0..before.len(), value).prop_map(move |(i, v)| {
+            let mut line: Vec<String> = before[i].iter().map(|s| s.to_string()).collect();
+            line.push(v);
+            line
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+        /// Parsing never panics, and a parsed command holds only values the
+        /// commands can use as they are: nothing is converted after this.
+        #[test]
+        fn any_flag_value_parses_or_is_refused_without_a_panic(args in command_lines()) {
+            let parsed = Cli::try_parse_from(std::iter::once("helmsman".to_owned()).chain(args));
+            match parsed {
+                Ok(Cli { command: Command::Set { x, y, z, hold, port } }) => {
+                    for v in [x, y, z].into_iter().flatten() {
+                        prop_assert!(v.is_finite());
+                    }
+                    if let Some(h) = hold {
+                        prop_assert!(h > Duration::ZERO && h <= flags::MAX_HOLD);
+                    }
+                    prop_assert!(port.timeout_ms >= 1 && port.timeout_ms <= flags::MAX_TIMEOUT_MS);
+                }
+                Ok(Cli { command: Command::Preview { tick_hz, rate, .. } }) => {
+                    if let Some(t) = tick_hz {
+                        prop_assert!((1..=flags::MAX_PREVIEW_TICK_HZ).contains(&t));
+                    }
+                    if let Some(r) = rate {
+                        prop_assert!(r.is_finite() && r > 0.0);
+                    }
+                }
+                Ok(Cli { command: Command::Run { telemetry_hz, .. } }) => {
+                    prop_assert!((1..=helmsman_protocol::limits::MAX_TELEMETRY_HZ).contains(&telemetry_hz));
+                }
+                Ok(Cli { command: Command::Info { port, .. } }) => prop_assert!(port.baud >= 1),
+                Ok(_) => {}
+                Err(e) => {
+                    // A usage error, rendered without a panic.
+                    let _ = e.render().to_string();
+                }
+            }
+        }
+    }
+}
