@@ -1,0 +1,260 @@
+//! Every way a `helmsman run` or `set` can end early, against `hil-sim
+//! serve` over a pseudo-terminal: SIGTERM, SIGHUP and SIGINT, the device
+//! vanishing, the recording's disk filling. Each time the recording and the
+//! plot hold what arrived, the fields are ramped down from the host where
+//! the link still works (the device is then idle with no fault latched, so
+//! it was not its watchdog), and the last words say how it ended.
+
+mod common;
+
+use std::io::BufRead;
+use std::path::Path;
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use common::{binary, helmsman, out_dir, text, Csv, Sim};
+
+/// A program far longer than any test waits for.
+const LONG: &str = "[[step]]\nlabel = \"hold\"\nduration = \"30 s\"\ny = \"5 mT\"\n";
+
+fn spawn(args: &[&str]) -> Child {
+    Command::new(binary("helmsman"))
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start helmsman")
+}
+
+/// Waits for `child` with a time limit (a command that hangs is a failure).
+fn finish(child: Child, limit: Duration) -> Output {
+    let pid = child.id();
+    let (tx, rx) = std::sync::mpsc::channel::<()>();
+    let guard = std::thread::spawn(move || {
+        if rx.recv_timeout(limit).is_err() {
+            let _ = Command::new("kill").arg("-9").arg(pid.to_string()).status();
+            return true;
+        }
+        false
+    });
+    let out = child.wait_with_output().expect("helmsman output");
+    let _ = tx.send(());
+    assert!(
+        !guard.join().unwrap_or(false),
+        "helmsman did not end within {limit:?}"
+    );
+    out
+}
+
+/// Sends `signal` (`TERM`, `HUP`, `INT`) the way a user does.
+fn kill(child: &Child, signal: &str) {
+    let ok = Command::new("kill")
+        .arg(format!("-{signal}"))
+        .arg(child.id().to_string())
+        .status()
+        .expect("run kill");
+    assert!(ok.success(), "kill -{signal}");
+}
+
+/// Waits until `path` exists: the recording is created at the first sample.
+fn wait_for(path: &Path) {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !path.exists() {
+        assert!(
+            Instant::now() < deadline,
+            "{} never appeared",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The device is idle, at zero, with no fault: the host ramped it down.
+fn ramped_down_by_the_host(port: &str) {
+    let o = helmsman(&["status", "--port", port, "--json"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).expect("status JSON");
+    assert_eq!(s["state"], "Idle", "{s}");
+    assert!(s["fault"].is_null(), "a fault latched (the watchdog?): {s}");
+    assert_eq!(s["setpoint_mt"], serde_json::json!([0.0, 0.0, 0.0]), "{s}");
+}
+
+/// The recording holds the program playing and, last, the ramped-down idle.
+fn recorded_a_ramp_down(path: &Path) -> usize {
+    let csv = Csv::read(path);
+    let state = csv.col("state");
+    let by = csv.f64s("by_mt");
+    assert!(
+        csv.rows
+            .iter()
+            .zip(&by)
+            .any(|(r, &b)| r[state] == "Running" && b == 5.0),
+        "the program was recorded playing"
+    );
+    let last = csv.rows.last().expect("rows");
+    assert_eq!(last[state], "Idle", "{last:?}");
+    assert_eq!(*by.last().unwrap(), 0.0);
+    csv.rows.len()
+}
+
+#[test]
+fn stop_signals_during_a_run_ramp_down_and_keep_the_recording_and_the_plot() {
+    let dir = out_dir("endings-signals");
+    let script = dir.join("long.toml");
+    std::fs::write(&script, LONG).unwrap();
+    let sim = Sim::serve(&[]);
+    for (signal, code, name) in [
+        ("TERM", 143, "SIGTERM"),
+        ("HUP", 129, "SIGHUP"),
+        ("INT", 130, "SIGINT"),
+    ] {
+        let record = dir.join(format!("{signal}.csv"));
+        let plot = dir.join(format!("{signal}.svg"));
+        let t0 = Instant::now();
+        let child = spawn(&[
+            "run",
+            script.to_str().unwrap(),
+            "--port",
+            &sim.port,
+            "--record",
+            record.to_str().unwrap(),
+            "--plot",
+            plot.to_str().unwrap(),
+        ]);
+        wait_for(&record);
+        // Into the program, past its start.
+        std::thread::sleep(Duration::from_millis(800));
+        kill(&child, signal);
+        let o = finish(child, Duration::from_secs(30));
+        assert!(t0.elapsed() < Duration::from_secs(25), "{signal}: ran on");
+        assert_eq!(o.status.code(), Some(code), "{signal}: {}", text(&o));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains(&format!("stopped by {name}")) && err.contains("ramped down"),
+            "{signal}: {err}"
+        );
+        assert!(err.contains("telemetry:") && err.contains("plot:"), "{err}");
+        let rows = recorded_a_ramp_down(&record);
+        assert!(
+            err.contains(&format!("({rows} samples)")),
+            "the count said is the count written: {err}"
+        );
+        let svg = std::fs::read_to_string(&plot).expect("the plot was written");
+        assert!(svg.contains("<svg"), "{signal}");
+        ramped_down_by_the_host(&sim.port);
+    }
+    sim.finish();
+}
+
+#[test]
+fn sigterm_during_set_ramps_down() {
+    let sim = Sim::serve(&[]);
+    let mut child = spawn(&["set", "--port", &sim.port, "--y", "10"]);
+    // It says so once the field is on.
+    let stderr = child.stderr.take().expect("stderr");
+    let mut lines = std::io::BufReader::new(stderr).lines();
+    let said = lines.next().and_then(Result::ok).unwrap_or_default();
+    assert!(said.starts_with("holding"), "{said:?}");
+    std::thread::sleep(Duration::from_millis(300));
+    kill(&child, "TERM");
+    let rest: Vec<String> = lines.map_while(Result::ok).collect();
+    let o = finish(child, Duration::from_secs(30));
+    assert_eq!(o.status.code(), Some(143), "{rest:?}");
+    let rest = rest.join("\n");
+    assert!(
+        rest.contains("SIGTERM: ramping down") && rest.contains("ramped down"),
+        "{rest}"
+    );
+    ramped_down_by_the_host(&sim.port);
+    sim.finish();
+}
+
+#[test]
+fn a_device_that_vanishes_mid_run_leaves_the_recording_and_the_plot() {
+    let dir = out_dir("endings-link");
+    let script = dir.join("long.toml");
+    std::fs::write(&script, LONG).unwrap();
+    let record = dir.join("t.csv");
+    let plot = dir.join("t.svg");
+    let sim = Sim::serve(&[]);
+    let child = spawn(&[
+        "run",
+        script.to_str().unwrap(),
+        "--port",
+        &sim.port,
+        "--record",
+        record.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
+        "--json",
+    ]);
+    wait_for(&record);
+    std::thread::sleep(Duration::from_millis(800));
+    drop(sim); // kills the simulator: its pty closes
+    let o = finish(child, Duration::from_secs(30));
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("disconnected") && err.contains("watchdog"),
+        "{err}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {}", text(&o)));
+    let samples = summary["samples"].as_u64().unwrap_or(0);
+    assert!(samples >= 20, "{summary}");
+    let csv = Csv::read(&record);
+    assert_eq!(
+        csv.rows.len() as u64,
+        samples,
+        "every sample is in the recording"
+    );
+    assert!(csv.f64s("by_mt").contains(&5.0));
+    let svg = std::fs::read_to_string(&plot).expect("the plot was written");
+    assert!(svg.contains("<svg"));
+}
+
+#[test]
+fn a_recording_that_fails_mid_run_stops_the_run_with_a_ramp_down() {
+    let dir = out_dir("endings-disk");
+    let script = dir.join("long.toml");
+    std::fs::write(&script, LONG).unwrap();
+    let plot = dir.join("t.svg");
+    let sim = Sim::serve(&[]);
+    let t0 = Instant::now();
+    let child = spawn(&[
+        "run",
+        script.to_str().unwrap(),
+        "--port",
+        &sim.port,
+        "--record",
+        "/dev/full",
+        "--plot",
+        plot.to_str().unwrap(),
+        "--json",
+    ]);
+    let o = finish(child, Duration::from_secs(40));
+    assert!(
+        t0.elapsed() < Duration::from_secs(25),
+        "the run went on: {}",
+        text(&o)
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("/dev/full") && err.contains("No space left"),
+        "{err}"
+    );
+    assert!(err.contains("free space"), "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {}", text(&o)));
+    assert_eq!(
+        summary["outcome"], "stopped because the recording failed; fields ramped down",
+        "{summary}"
+    );
+    assert!(std::fs::read_to_string(&plot)
+        .expect("plot")
+        .contains("<svg"));
+    ramped_down_by_the_host(&sim.port);
+    sim.finish();
+}
