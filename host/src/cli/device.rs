@@ -211,6 +211,8 @@ fn lost_while_holding(port: &str, why: LinkError) -> Failure {
     f
 }
 
+/// Holds constant fields until a stop signal or the end of `hold`, then
+/// ramps them down. A refused field changes nothing on the device.
 pub async fn set(
     args: &PortArgs,
     mt: [Option<f32>; 3],
@@ -258,7 +260,11 @@ pub async fn set(
     }
     // After a signal, the next one is the second; after the hold, the first
     // one during the ramp-down only asks for what is already happening.
-    let estop_at = signals.count() + if signal.is_some() { 1 } else { 2 };
+    let estop_at = if signal.is_some() {
+        2
+    } else {
+        signals.count() + 2
+    };
     ramp_down(&client, &args.port, &signals, estop_at).await?;
     note!("ramped down");
     match signal {
@@ -302,11 +308,15 @@ pub async fn simple(args: &PortArgs, what: Simple) -> Result<Code, Failure> {
 
 /// Where a run's results go.
 pub struct RunOutputs<'a> {
+    /// The telemetry recording (CSV), written as the samples arrive.
     pub record: Option<&'a Path>,
     /// Whether an existing recording may be replaced.
     pub force: bool,
+    /// The plot of the recorded setpoints (.svg or .png).
     pub plot: Option<&'a Path>,
+    /// The telemetry rate asked of the device, Hz.
     pub telemetry_hz: u16,
+    /// Whether the summary is JSON.
     pub json: bool,
 }
 

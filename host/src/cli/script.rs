@@ -14,6 +14,12 @@ pub fn load(path: &Path) -> Result<Program, Failure> {
     gait::parse_file(path).map_err(|e| Failure::new(Code::Usage, e.to_string()))
 }
 
+/// A file name made safe to print.
+fn shown(path: &Path) -> String {
+    helmsman_host::text::printable(&path.display().to_string()).into_owned()
+}
+
+/// `check`: a summary of a valid script, or every problem in it.
 pub fn check(path: &Path, json: bool) -> Result<Code, Failure> {
     match gait::parse_file(path) {
         Ok(p) => {
@@ -30,7 +36,7 @@ pub fn check(path: &Path, json: bool) -> Result<Code, Failure> {
                 });
                 say!("{v:#}");
             } else {
-                say!("{}: valid", path.display());
+                say!("{}: valid", shown(path));
                 say!("  name      {}", p.name);
                 say!("  segments  {}", p.segments.len());
                 say!("  duration  {:.3} s", p.duration_s());
@@ -50,7 +56,7 @@ pub fn check(path: &Path, json: bool) -> Result<Code, Failure> {
                 say!("{v:#}");
                 Err(Failure::new(
                     Code::Usage,
-                    format!("{}: {} error(s)", path.display(), e.diagnostics.len()),
+                    format!("{}: {} error(s)", shown(path), e.diagnostics.len()),
                 ))
             } else {
                 Err(Failure::new(Code::Usage, e.to_string()))
@@ -72,6 +78,7 @@ fn rows(
         .map_err(|e| Failure::new(Code::Refused, e.to_string()))
 }
 
+/// `preview`: the per-tick setpoints as CSV, to a file or standard output.
 pub fn preview(
     path: &Path,
     rate: Option<f64>,
@@ -105,6 +112,7 @@ pub fn preview(
     Ok(Code::Ok)
 }
 
+/// `plot`: the setpoints drawn to an SVG or PNG file.
 pub fn plot(path: &Path, output: &Path, tick_hz: Option<u32>) -> Result<Code, Failure> {
     super::output::check_plot(output, "--output")?;
     let program = load(path)?;
