@@ -23,7 +23,7 @@ pub fn nack(reason: &NackReason) -> String {
             requested_mt,
             limit_mt,
         } => format!(
-            "field limit exceeded on {axis}: {requested_mt} mT requested, the {axis}-axis limit is {limit_mt} mT either way (-{limit_mt} to {limit_mt} mT)"
+            "field limit exceeded on {axis}: {requested_mt} mT requested, the {axis}-axis limit is {limit_mt} mT either way"
         ),
         NackReason::MagnitudeExceeded {
             requested_mt,

@@ -63,8 +63,19 @@ pub fn preview(
     config: Config,
     rate_hz: Option<f64>,
 ) -> Result<Vec<Row>, PreviewError> {
+    rows(program, config, rate_hz).map(Iterator::collect)
+}
+
+/// The rows of [`preview`] one at a time, computed as they are taken: a
+/// long program's preview is written in constant memory, and a reader that
+/// stops early (`| head`) stops the computation.
+pub fn rows(
+    program: &Program,
+    config: Config,
+    rate_hz: Option<f64>,
+) -> Result<impl Iterator<Item = Row> + '_, PreviewError> {
     let tick_hz = config.tick_hz as f64;
-    let samples = Preview::new(config, &program.segments).map_err(|(index, reason)| {
+    let mut samples = Preview::new(config, &program.segments).map_err(|(index, reason)| {
         let location = program
             .sources
             .get(index as usize)
@@ -76,7 +87,7 @@ pub fn preview(
             reason,
         }
     })?;
-    let keep = |tick: u64| match rate_hz {
+    let keep = move |tick: u64| match rate_hz {
         Some(rate) if rate > 0.0 && rate < tick_hz => {
             // A row whenever the down-sampled clock advances.
             tick == 0
@@ -85,23 +96,28 @@ pub fn preview(
         }
         _ => true,
     };
-    let mut rows = Vec::new();
+    // The last tick not kept, held back until it is known to be the end.
     let mut last = None;
-    for s in samples {
-        let row = Row {
-            tick: s.tick,
-            t_s: s.tick as f64 / tick_hz,
-            setpoint_mt: s.setpoint_mt,
-        };
-        if keep(s.tick) {
-            rows.push(row);
-            last = None;
-        } else {
+    let mut done = false;
+    Ok(std::iter::from_fn(move || {
+        while !done {
+            let Some(s) = samples.next() else {
+                done = true;
+                break;
+            };
+            let row = Row {
+                tick: s.tick,
+                t_s: s.tick as f64 / tick_hz,
+                setpoint_mt: s.setpoint_mt,
+            };
+            if keep(s.tick) {
+                last = None;
+                return Some(row);
+            }
             last = Some(row);
         }
-    }
-    rows.extend(last);
-    Ok(rows)
+        last.take()
+    }))
 }
 
 /// The CSV header of a preview.
@@ -109,7 +125,15 @@ pub const CSV_HEADER: &str = "t_s,bx_mt,by_mt,bz_mt";
 
 /// Writes `rows` as CSV with [`CSV_HEADER`]. Times are printed with enough
 /// digits to tell ticks apart at up to 1 MHz; fields in full `f32` precision.
-pub fn write_csv(out: &mut dyn Write, rows: &[Row]) -> std::io::Result<()> {
+pub fn write_csv<'r>(
+    out: &mut dyn Write,
+    rows: impl IntoIterator<Item = &'r Row>,
+) -> std::io::Result<()> {
+    write_csv_rows(out, rows.into_iter().copied())
+}
+
+/// [`write_csv`] of rows taken one at a time, e.g. from [`rows`].
+pub fn write_csv_rows(out: &mut dyn Write, rows: impl Iterator<Item = Row>) -> std::io::Result<()> {
     writeln!(out, "{CSV_HEADER}")?;
     for r in rows {
         writeln!(

@@ -410,3 +410,53 @@ fn a_recording_is_not_overwritten_without_force_and_outputs_are_checked_first() 
     assert!(csv.starts_with("t_s,tick,state"), "{csv}");
     assert!(csv.lines().count() > 10, "{csv}");
 }
+
+#[test]
+fn a_preview_is_written_as_it_is_computed_and_stops_with_its_reader() {
+    use std::io::BufRead as _;
+    let d = dir("stream");
+    // 10 000 hours of ticks: no preview of it could be computed first.
+    let s = write(
+        &d,
+        "s.toml",
+        "[[step]]\nduration = \"60 min\"\nrepeat = 10000\ny = { sine = \"5 mT\", frequency = \"1 Hz\" }\n",
+    );
+    let mut child = Command::new(env!("CARGO_BIN_EXE_helmsman"))
+        .args(["preview", &s, "--csv"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start helmsman");
+    let t0 = Instant::now();
+    let stdout = child.stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut lines = std::io::BufReader::new(stdout).lines();
+        let header = lines.next().and_then(Result::ok);
+        let rows = (0..1000).filter(|_| lines.next().is_some()).count();
+        // The reader goes away, as `| head` does.
+        drop(lines);
+        let _ = tx.send((header, rows));
+    });
+    let Ok((header, rows)) = rx.recv_timeout(Duration::from_secs(20)) else {
+        let _ = child.kill();
+        let _ = child.wait();
+        panic!("no rows within 20 s: the preview is computed before it is written");
+    };
+    assert_eq!(header.as_deref(), Some("t_s,bx_mt,by_mt,bz_mt"));
+    assert_eq!(rows, 1000);
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("preview went on after its reader left");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(status.success(), "{status:?}");
+    assert!(t0.elapsed() < Duration::from_secs(20));
+}

@@ -65,17 +65,17 @@ pub fn check(path: &Path, json: bool) -> Result<Code, Failure> {
     }
 }
 
-fn rows(
-    program: &Program,
-    rate: Option<f64>,
-    tick_hz: Option<u32>,
-) -> Result<Vec<preview::Row>, Failure> {
+/// The device configuration previewed: the firmware's, at `tick_hz`.
+fn config(tick_hz: Option<u32>) -> helmsman_firmware::Config {
     let mut config = preview::config(None);
     if let Some(t) = tick_hz {
         config.tick_hz = t;
     }
-    preview::preview(program, config.sanitized(), rate)
-        .map_err(|e| Failure::new(Code::Refused, e.to_string()))
+    config.sanitized()
+}
+
+fn refused(e: preview::PreviewError) -> Failure {
+    Failure::new(Code::Refused, e.to_string())
 }
 
 /// `preview`: the per-tick setpoints as CSV, to a file or standard output.
@@ -89,7 +89,8 @@ pub fn preview(
         super::output::check_writable(o, "--output", super::output::Existing::Replace)?;
     }
     let program = load(path)?;
-    let rows = rows(&program, rate, tick_hz)?;
+    // Written as computed: constant memory, and `| head` ends it early.
+    let rows = preview::rows(&program, config(tick_hz), rate).map_err(refused)?;
     let io =
         |e: std::io::Error| Failure::new(Code::Usage, format!("cannot write the preview: {e}"));
     let quiet_pipe = |r: std::io::Result<()>| match r {
@@ -100,12 +101,12 @@ pub fn preview(
     match output {
         Some(file) => {
             let mut f = std::io::BufWriter::new(std::fs::File::create(file).map_err(io)?);
-            preview::write_csv(&mut f, &rows).map_err(io)?;
+            preview::write_csv_rows(&mut f, rows).map_err(io)?;
         }
         None => {
             let stdout = std::io::stdout();
             let mut lock = std::io::BufWriter::new(stdout.lock());
-            quiet_pipe(preview::write_csv(&mut lock, &rows).and_then(|()| lock.flush()))
+            quiet_pipe(preview::write_csv_rows(&mut lock, rows).and_then(|()| lock.flush()))
                 .map_err(io)?;
         }
     }
@@ -116,8 +117,10 @@ pub fn preview(
 pub fn plot(path: &Path, output: &Path, tick_hz: Option<u32>) -> Result<Code, Failure> {
     super::output::check_plot(output, "--output")?;
     let program = load(path)?;
-    let rows = rows(&program, None, tick_hz)?;
-    let points: Vec<plot::Point> = rows.iter().map(|r| (r.t_s, r.setpoint_mt)).collect();
+    let points: Vec<plot::Point> = preview::rows(&program, config(tick_hz), None)
+        .map_err(refused)?
+        .map(|r| (r.t_s, r.setpoint_mt))
+        .collect();
     plot::fields(
         output,
         &format!("{}: field setpoints", program.name),
