@@ -125,14 +125,27 @@ fn a_script_past_max_segments_is_refused_by_check_preview_and_plot() {
 fn a_file_far_larger_than_any_script_is_refused_unread() {
     let d = dir("large");
     let mut text = steps(1);
-    text.push_str(&"# padding\n".repeat((4 << 20) / 10 + 1));
+    text.push_str(&"# padding\n".repeat((2 << 20) / 10 + 1));
     let big = write(&d, "big.toml", &text);
     let t0 = Instant::now();
     let o = helmsman(&["check", &big]);
     let e = refused(&o, 1);
-    assert!(e.contains("larger than 4 MiB"), "{e}");
+    assert!(e.contains("larger than 2 MiB"), "{e}");
     assert!(e.contains("MAX_SCRIPT_BYTES"), "{e}");
     assert!(t0.elapsed() < Duration::from_secs(20));
+
+    // As many steps as fit: every one is still checked, each in its turn
+    // (not rescanning the text from its start for each).
+    let step = "[[step]]\nduration=\"1ms\"\n";
+    let n = (2 << 20) / step.len();
+    let many = write(&d, "many.toml", &step.repeat(n));
+    let o = helmsman_within(&["check", &many], Duration::from_secs(30));
+    let e = refused(&o, 1);
+    assert!(e.contains(&format!("many.toml:{}:1:", 2 * 4096 + 1)), "{e}");
+    let bad = write(&d, "bad.toml", &step.replace("1ms", "1").repeat(n));
+    let o = helmsman_within(&["check", &bad], Duration::from_secs(30));
+    let e = refused(&o, 1);
+    assert_eq!(e.lines().filter(|l| l.contains("no unit")).count(), n);
 }
 
 #[test]

@@ -18,12 +18,40 @@ struct Ctx<'a> {
     text: &'a str,
     origin: &'a str,
     errors: Vec<Diagnostic>,
+    /// Byte offset of the start of each line: a location is then found
+    /// without scanning the text from its start, which for every segment of
+    /// a long script would take time quadratic in its length.
+    line_starts: Vec<usize>,
 }
 
 impl Ctx<'_> {
+    /// The line and column of byte `offset`.
+    fn location(&self, offset: usize) -> Location {
+        let mut offset = offset.min(self.text.len());
+        while !self.text.is_char_boundary(offset) {
+            offset -= 1;
+        }
+        let line = self.line_starts.partition_point(|&s| s <= offset).max(1);
+        let start = self.line_starts[line - 1];
+        Location {
+            line,
+            column: self.text[start..offset].chars().count() + 1,
+        }
+    }
+
+    /// A diagnostic at `span`.
+    fn diag(&self, span: Range<usize>, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            origin: self.origin.to_owned(),
+            location: self.location(span.start),
+            message: message.into(),
+            limit: None,
+        }
+    }
+
     fn error(&mut self, span: Range<usize>, message: impl Into<String>) {
-        self.errors
-            .push(Diagnostic::at(self.origin, self.text, span, message));
+        let d = self.diag(span, message);
+        self.errors.push(d);
     }
 
     fn quantity(&mut self, value: &Raw, kind: Kind) -> Option<f64> {
@@ -100,10 +128,14 @@ struct Compiled {
 }
 
 pub fn compile(text: &str, origin: &str) -> Result<Program, GaitError> {
+    let line_starts = std::iter::once(0)
+        .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+        .collect();
     let mut ctx = Ctx {
         text,
         origin,
         errors: Vec::new(),
+        line_starts,
     };
     let script: Script = match toml::from_str(text) {
         Ok(s) => s,
@@ -265,10 +297,7 @@ pub fn compile(text: &str, origin: &str) -> Result<Program, GaitError> {
 /// The one error of a program with more than [`MAX_SEGMENTS`] segments, at
 /// the step where it gets there.
 fn too_many(ctx: &Ctx, span: Range<usize>, total: usize) -> Diagnostic {
-    Diagnostic::at(
-        ctx.origin,
-        ctx.text,
-        span,
+    ctx.diag(span,
         format!(
             "the program reaches {total} segments at this step, more than the {MAX_SEGMENTS} a script \
              may have; use fewer steps, or repeat one-segment blocks (each plays as one segment)"
@@ -295,10 +324,7 @@ fn repeat_of(ctx: &mut Ctx, step: &Step, span: Range<usize>) -> Repeat {
                         other => type_name(other).to_owned(),
                     };
                     ctx.errors.push(
-                        Diagnostic::at(
-                            ctx.origin,
-                            ctx.text,
-                            r.span(),
+                        ctx.diag(r.span(),
                             format!(
                                 "repeat must be a plain whole number between 1 and {MAX_REPEAT} (e.g. repeat = 3); found {found}"
                             ),
@@ -313,9 +339,7 @@ fn repeat_of(ctx: &mut Ctx, step: &Step, span: Range<usize>) -> Repeat {
             };
             if v < 1 || v > MAX_REPEAT as i64 {
                 ctx.errors.push(
-                    Diagnostic::at(
-                        ctx.origin,
-                        ctx.text,
+                    ctx.diag(
                         r.span(),
                         format!("repeat {v} is out of range: must be between 1 and {MAX_REPEAT}"),
                     )
@@ -418,7 +442,7 @@ fn segment(
             axis: None,
         };
         ctx.errors.push(
-            Diagnostic::at(ctx.origin, ctx.text, duration.span(), explain::nack(&r))
+            ctx.diag(duration.span(), explain::nack(&r))
                 .with_limit(explain::limit_name(&r)),
         );
         return None;
@@ -461,7 +485,7 @@ fn segment(
             message.push_str(&format!(" (after turning the body frame by {heading} deg)"));
         }
         ctx.errors.push(
-            Diagnostic::at(ctx.origin, ctx.text, at, message)
+            ctx.diag(at, message)
                 .with_limit(explain::limit_name(&reason)),
         );
     }
@@ -472,7 +496,7 @@ fn segment(
         segment,
         source: SegmentSource {
             label,
-            location: Location::of(ctx.text, span.start),
+            location: ctx.location(span.start),
             heading_deg: heading,
         },
     })

@@ -42,10 +42,11 @@ pub use error::{Diagnostic, GaitError, Location};
 /// in a repeat count from allocating without bound.
 pub const MAX_SEGMENTS: usize = 4096;
 
-/// The largest script file read, in bytes. Far above any script of
-/// [`MAX_SEGMENTS`] segments written out one by one; it bounds the memory a
-/// wrong file (a log, a device) can take before it is refused.
-pub const MAX_SCRIPT_BYTES: u64 = 4 << 20;
+/// The largest script file read, in bytes: room for [`MAX_SEGMENTS`]
+/// segments written out one by one with three waveform tables each. It
+/// bounds the memory (about 80 times the text, at worst, while TOML is
+/// read) and the time a wrong file (a log, a device) can take.
+pub const MAX_SCRIPT_BYTES: u64 = 2 << 20;
 
 /// A parsed and checked gait script, ready to upload.
 #[derive(Debug, Clone, PartialEq)]
