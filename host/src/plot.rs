@@ -65,31 +65,132 @@ pub fn format_of(path: &Path) -> Result<Format, PlotError> {
     }
 }
 
-/// Reduces `points` on axis `axis` to at most about [`MAX_POINTS`]: for each
-/// bucket, its minimum and maximum in time order.
-fn envelope(points: &[Point], axis: usize) -> Vec<(f64, f64)> {
-    if points.len() <= MAX_POINTS {
-        return points.iter().map(|p| (p.0, p.1[axis] as f64)).collect();
+/// One axis's extremes over a run of consecutive points: (t, value) of the
+/// lowest and of the highest.
+type Bucket = ((f64, f32), (f64, f32));
+
+/// A field series reduced as it is built: for each axis, the lowest and the
+/// highest point of each bucket of consecutive points, which keeps every
+/// edge of a square wave visible. Up to [`MAX_POINTS`] points every point is
+/// kept; past that, neighbouring buckets merge whenever there are more than
+/// `MAX_POINTS / 2`, so the memory stays bounded however long the series (a
+/// preview of hours of ticks).
+#[derive(Debug, Clone)]
+pub struct Envelope {
+    /// Points per bucket.
+    width: usize,
+    /// Points in the bucket being filled.
+    filling: usize,
+    /// The bucket being filled, per axis.
+    current: [Option<Bucket>; 3],
+    /// The buckets filled, per axis.
+    done: [Vec<Bucket>; 3],
+    /// The first and last times seen.
+    span: Option<(f64, f64)>,
+}
+
+impl Default for Envelope {
+    fn default() -> Self {
+        Envelope::new()
     }
-    let bucket = points.len().div_ceil(MAX_POINTS / 2);
-    let mut out = Vec::with_capacity(MAX_POINTS + 2);
-    for chunk in points.chunks(bucket) {
-        let (mut lo, mut hi) = (&chunk[0], &chunk[0]);
-        for p in chunk {
-            if p.1[axis] < lo.1[axis] {
-                lo = p;
-            }
-            if p.1[axis] > hi.1[axis] {
-                hi = p;
+}
+
+impl Envelope {
+    /// An empty series.
+    pub fn new() -> Envelope {
+        Envelope {
+            width: 1,
+            filling: 0,
+            current: [None; 3],
+            done: Default::default(),
+            span: None,
+        }
+    }
+
+    /// Adds the next point (times in order).
+    pub fn push(&mut self, (t, b): Point) {
+        self.span = Some(self.span.map_or((t, t), |(t0, _)| (t0, t)));
+        for (axis, c) in self.current.iter_mut().enumerate() {
+            let v = b[axis];
+            *c = Some(match *c {
+                None => ((t, v), (t, v)),
+                Some((lo, hi)) => (
+                    if v < lo.1 { (t, v) } else { lo },
+                    if v > hi.1 { (t, v) } else { hi },
+                ),
+            });
+        }
+        self.filling += 1;
+        if self.filling == self.width {
+            self.close_bucket();
+            // One point per bucket up to MAX_POINTS of them; two (the
+            // extremes) per wider bucket, so half as many.
+            let most = if self.width == 1 {
+                MAX_POINTS
+            } else {
+                MAX_POINTS / 2
+            };
+            if self.done[0].len() > most {
+                for d in &mut self.done {
+                    *d = d
+                        .chunks(2)
+                        .map(|pair| {
+                            pair.iter()
+                                .copied()
+                                .reduce(|a, b| {
+                                    (
+                                        if b.0 .1 < a.0 .1 { b.0 } else { a.0 },
+                                        if b.1 .1 > a.1 .1 { b.1 } else { a.1 },
+                                    )
+                                })
+                                .expect("chunks are not empty")
+                        })
+                        .collect();
+                }
+                self.width *= 2;
             }
         }
-        let (a, b) = if lo.0 <= hi.0 { (lo, hi) } else { (hi, lo) };
-        out.push((a.0, a.1[axis] as f64));
-        if b.0 != a.0 {
-            out.push((b.0, b.1[axis] as f64));
-        }
     }
-    out
+
+    fn close_bucket(&mut self) {
+        for (d, c) in self.done.iter_mut().zip(&mut self.current) {
+            d.extend(c.take());
+        }
+        self.filling = 0;
+    }
+
+    /// Whether no point was added.
+    pub fn is_empty(&self) -> bool {
+        self.span.is_none()
+    }
+
+    /// The first and last times.
+    fn times(&self) -> (f64, f64) {
+        self.span.unwrap_or((0.0, 1.0))
+    }
+
+    /// Axis `axis` as a line: each bucket's two extremes in time order.
+    fn series(&self, axis: usize) -> Vec<(f64, f64)> {
+        let mut out = Vec::with_capacity(2 * self.done[axis].len() + 2);
+        for &(lo, hi) in self.done[axis].iter().chain(&self.current[axis]) {
+            let (a, b) = if lo.0 <= hi.0 { (lo, hi) } else { (hi, lo) };
+            out.push((a.0, a.1 as f64));
+            if b.0 != a.0 {
+                out.push((b.0, b.1 as f64));
+            }
+        }
+        out
+    }
+}
+
+impl FromIterator<Point> for Envelope {
+    fn from_iter<I: IntoIterator<Item = Point>>(points: I) -> Envelope {
+        let mut e = Envelope::new();
+        for p in points {
+            e.push(p);
+        }
+        e
+    }
 }
 
 /// Plots `points` to `path` with `title`; `limits_mt` draws each axis's
@@ -102,6 +203,18 @@ pub fn fields(
     path: &Path,
     title: &str,
     points: &[Point],
+    limits_mt: [f32; 3],
+) -> Result<(), PlotError> {
+    let envelope: Envelope = points.iter().copied().collect();
+    fields_of(path, title, &envelope, limits_mt)
+}
+
+/// [`fields`] of a series already reduced as it was built (see
+/// [`Envelope`]).
+pub fn fields_of(
+    path: &Path,
+    title: &str,
+    points: &Envelope,
     limits_mt: [f32; 3],
 ) -> Result<(), PlotError> {
     let format = format_of(path)?;
@@ -150,15 +263,15 @@ pub fn fields(
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
-    points: &[Point],
+    points: &Envelope,
     limits_mt: [f32; 3],
 ) -> Result<(), String> {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
     let root = root.titled(title, ("sans-serif", 24)).map_err(e)?;
     let panels = root.split_evenly((3, 1));
-    let t0 = points.first().map_or(0.0, |p| p.0);
-    let t1 = points.last().map_or(1.0, |p| p.0).max(t0 + 1e-3);
+    let (t0, t1) = points.times();
+    let t1 = t1.max(t0 + 1e-3);
     let colours = [
         RGBColor(200, 40, 40),
         RGBColor(30, 130, 40),
@@ -166,7 +279,7 @@ fn draw<DB: DrawingBackend>(
     ];
     for (axis, panel) in panels.iter().enumerate() {
         let limit = limits_mt[axis] as f64;
-        let series = envelope(points, axis);
+        let series = points.series(axis);
         let peak = series.iter().fold(0.0f64, |m, p| m.max(p.1.abs()));
         let span = (peak.max(1.0) * 1.1).min(limit * 1.1).max(peak * 1.05);
         let mut chart = ChartBuilder::on(panel)
@@ -213,9 +326,27 @@ mod tests {
                 (i as f64 * 1e-4, [v, 0.0, 0.0])
             })
             .collect();
-        let e = envelope(&points, 0);
-        assert!(e.len() <= MAX_POINTS + 2);
+        let e: Envelope = points.iter().copied().collect();
+        let e = e.series(0);
+        assert!(e.len() <= MAX_POINTS + 4, "{}", e.len());
         assert!(e.iter().any(|p| p.1 == 10.0) && e.iter().any(|p| p.1 == -10.0));
         assert!(e.windows(2).all(|w| w[0].0 <= w[1].0));
+        // Every edge of the square wave is kept.
+        let edges = e.windows(2).filter(|w| w[0].1 != w[1].1).count();
+        assert_eq!(edges, 99);
+    }
+
+    #[test]
+    fn short_series_are_drawn_point_for_point() {
+        let points: Vec<Point> = (0..MAX_POINTS)
+            .map(|i| (i as f64, [i as f32, -(i as f32), 0.0]))
+            .collect();
+        let e: Envelope = points.iter().copied().collect();
+        let x = e.series(0);
+        assert_eq!(x.len(), MAX_POINTS);
+        assert!(x
+            .iter()
+            .zip(&points)
+            .all(|(a, p)| a.0 == p.0 && a.1 == p.1[0] as f64));
     }
 }

@@ -117,11 +117,12 @@ pub fn preview(
 pub fn plot(path: &Path, output: &Path, tick_hz: Option<u32>) -> Result<Code, Failure> {
     super::output::check_plot(output, "--output")?;
     let program = load(path)?;
-    let points: Vec<plot::Point> = preview::rows(&program, config(tick_hz), None)
+    // Reduced as computed: a long program's plot takes bounded memory.
+    let points: plot::Envelope = preview::rows(&program, config(tick_hz), None)
         .map_err(refused)?
         .map(|r| (r.t_s, r.setpoint_mt))
         .collect();
-    plot::fields(
+    plot::fields_of(
         output,
         &format!("{}: field setpoints", program.name),
         &points,
