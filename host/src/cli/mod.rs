@@ -40,8 +40,8 @@ pub use exit::{Code, Failure};
 /// the host, with the device's limits) refused a request; 3 the link failed
 /// (no such port, port busy, no reply, disconnected, device silent); 4 the
 /// device speaks another protocol version; 5 a fault latched during a run;
-/// 6 the simulator is missing or failed; 130 stopped by Ctrl-C, fields ramped
-/// down.
+/// 6 the simulator is missing or failed; 129, 130, 143 stopped by SIGHUP,
+/// SIGINT (Ctrl-C) or SIGTERM, fields ramped down.
 #[derive(Debug, Parser)]
 #[command(name = "helmsman", version, about, long_about)]
 pub struct Cli {
@@ -121,7 +121,8 @@ enum Command {
         #[arg(long, short)]
         output: PathBuf,
     },
-    /// Upload and run a script, with progress; Ctrl-C stops with a controlled ramp-down.
+    /// Upload and run a script, with progress; Ctrl-C, SIGTERM or SIGHUP stops with a
+    /// controlled ramp-down, and the recording and plot keep what arrived.
     Run {
         /// The gait script (TOML).
         script: PathBuf,
