@@ -60,12 +60,27 @@ fn refused(o: &Output, code: i32) -> String {
     e
 }
 
-/// A fresh directory for one test.
-fn dir(name: &str) -> PathBuf {
+/// A fresh directory for one test, removed when the test ends.
+struct Dir(PathBuf);
+
+impl std::ops::Deref for Dir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Dir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn dir(name: &str) -> Dir {
     let d = std::env::temp_dir().join(format!("helmsman-hostile-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    d
+    Dir(d)
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> String {
@@ -387,7 +402,7 @@ fn a_recording_is_not_overwritten_without_force_and_outputs_are_checked_first() 
             PathBuf::from("/helmsman-missing/t.csv"),
             "does not exist",
         ),
-        ("--record", d.clone(), "is a directory"),
+        ("--record", d.to_path_buf(), "is a directory"),
     ] {
         let t0 = Instant::now();
         let mut args = vec![
