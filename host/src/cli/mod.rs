@@ -1,9 +1,27 @@
 //! Command-line parsing, dispatch, and the mapping of every failure to one
 //! line of advice and a distinct exit code.
 
+// Printing that cannot panic: `println!` panics when its stream is gone (a
+// closed pipe, a terminal that hung up), and a command that still has to
+// ramp the rig down must not die of a message it could not show.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+macro_rules! note {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
 mod device;
 mod exit;
+mod output;
 mod script;
+mod signals;
 mod sim;
 
 use std::path::PathBuf;
@@ -11,6 +29,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::{Parser, Subcommand};
+use helmsman_host::flags;
 
 pub use exit::{Code, Failure};
 
@@ -21,8 +40,8 @@ pub use exit::{Code, Failure};
 /// the host, with the device's limits) refused a request; 3 the link failed
 /// (no such port, port busy, no reply, disconnected, device silent); 4 the
 /// device speaks another protocol version; 5 a fault latched during a run;
-/// 6 the simulator is missing or failed; 130 stopped by Ctrl-C, fields ramped
-/// down.
+/// 6 the simulator is missing or failed; 129, 130, 143 stopped by SIGHUP,
+/// SIGINT (Ctrl-C) or SIGTERM, fields ramped down.
 #[derive(Debug, Parser)]
 #[command(name = "helmsman", version, about, long_about)]
 pub struct Cli {
@@ -37,10 +56,10 @@ pub struct PortArgs {
     #[arg(long, short)]
     port: String,
     /// Baud rate (ignored by pseudo-terminals).
-    #[arg(long, default_value_t = helmsman_host::serial::DEFAULT_BAUD)]
+    #[arg(long, default_value_t = helmsman_host::serial::DEFAULT_BAUD, value_parser = flags::baud, allow_negative_numbers = true)]
     baud: u32,
-    /// Reply timeout per attempt, in milliseconds.
-    #[arg(long, default_value_t = 300)]
+    /// Reply timeout per attempt, in milliseconds (1 to 60000).
+    #[arg(long, default_value_t = 300, value_parser = flags::timeout_ms, allow_negative_numbers = true)]
     timeout_ms: u64,
 }
 
@@ -84,13 +103,14 @@ enum Command {
         #[arg(long, required = true)]
         csv: bool,
         /// Down-sample to this rate in Hz (picks device ticks, never interpolates).
-        #[arg(long)]
+        #[arg(long, value_parser = flags::rate_hz, allow_negative_numbers = true)]
         rate: Option<f64>,
         /// Write to this file instead of standard output.
         #[arg(long, short)]
         output: Option<PathBuf>,
-        /// Control tick rate of the device to preview (default: the firmware's).
-        #[arg(long)]
+        /// Control tick rate of the device to preview, 1 to 1000000 Hz
+        /// (default: the firmware's).
+        #[arg(long, value_parser = flags::tick_hz, allow_negative_numbers = true)]
         tick_hz: Option<u32>,
     },
     /// Plot the three axes of a script over time (SVG or PNG by extension).
@@ -101,20 +121,25 @@ enum Command {
         #[arg(long, short)]
         output: PathBuf,
     },
-    /// Upload and run a script, with progress; Ctrl-C stops with a controlled ramp-down.
+    /// Upload and run a script, with progress; Ctrl-C, SIGTERM or SIGHUP stops with a
+    /// controlled ramp-down, and the recording and plot keep what arrived.
     Run {
         /// The gait script (TOML).
         script: PathBuf,
         #[command(flatten)]
         port: PortArgs,
-        /// Record the telemetry to this CSV file.
+        /// Record the telemetry to this CSV file, written as it arrives
+        /// (an existing file is kept unless --force).
         #[arg(long)]
         record: Option<PathBuf>,
+        /// Replace an existing --record file.
+        #[arg(long)]
+        force: bool,
         /// Plot the recorded fields to this file (.svg or .png).
         #[arg(long)]
         plot: Option<PathBuf>,
-        /// Telemetry rate in Hz.
-        #[arg(long, default_value_t = 100)]
+        /// Telemetry rate in Hz (1 to 1000).
+        #[arg(long, default_value_t = 100, value_parser = flags::telemetry_hz, allow_negative_numbers = true)]
         telemetry_hz: u16,
         /// Print a JSON summary at the end.
         #[arg(long)]
@@ -124,18 +149,18 @@ enum Command {
     Set {
         #[command(flatten)]
         port: PortArgs,
-        /// Field on x in mT.
-        #[arg(long, allow_negative_numbers = true)]
+        /// Field on x: mT as a number (10, -2.5) or with a unit ("10 mT").
+        #[arg(long, allow_hyphen_values = true, value_parser = flags::field_mt)]
         x: Option<f32>,
-        /// Field on y in mT.
-        #[arg(long, allow_negative_numbers = true)]
+        /// Field on y: mT as a number or with a unit.
+        #[arg(long, allow_hyphen_values = true, value_parser = flags::field_mt)]
         y: Option<f32>,
-        /// Field on z in mT.
-        #[arg(long, allow_negative_numbers = true)]
+        /// Field on z: mT as a number or with a unit.
+        #[arg(long, allow_hyphen_values = true, value_parser = flags::field_mt)]
         z: Option<f32>,
-        /// Hold for this long (e.g. "2 s") instead of until Ctrl-C.
-        #[arg(long = "for")]
-        hold: Option<String>,
+        /// Hold for this long (e.g. "2 s", at most 24 h) instead of until Ctrl-C.
+        #[arg(long = "for", allow_hyphen_values = true, value_parser = flags::hold)]
+        hold: Option<Duration>,
     },
     /// Controlled stop: ramp every axis to zero.
     Stop {
@@ -171,7 +196,17 @@ pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
-            let _ = e.print();
+            match e.kind() {
+                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion => {
+                    let _ = e.print();
+                }
+                // A refusal quotes the value as typed: escape its control
+                // characters (the help and version are this program's text).
+                _ => note!(
+                    "{}",
+                    helmsman_host::text::printable_lines(e.render().to_string().trim_end())
+                ),
+            }
             return match e.kind() {
                 clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion => {
                     ExitCode::SUCCESS
@@ -187,14 +222,14 @@ pub fn main() -> ExitCode {
     {
         Ok(r) => r,
         Err(e) => {
-            eprintln!("error: cannot start the async runtime: {e}");
+            note!("error: cannot start the async runtime: {e}");
             return Code::Usage.into();
         }
     };
     match runtime.block_on(dispatch(cli.command)) {
         Ok(code) => code.into(),
         Err(f) => {
-            eprintln!("error: {}", f.message);
+            note!("error: {}", f.message);
             f.code.into()
         }
     }
@@ -218,6 +253,7 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
             script,
             port,
             record,
+            force,
             plot,
             telemetry_hz,
             json,
@@ -228,6 +264,7 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
                 &program,
                 device::RunOutputs {
                     record: record.as_deref(),
+                    force,
                     plot: plot.as_deref(),
                     telemetry_hz,
                     json,
@@ -241,16 +278,7 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
             y,
             z,
             hold,
-        } => {
-            let hold = hold
-                .map(|h| {
-                    helmsman_host::gait::units::parse(&h, helmsman_host::gait::units::Kind::Time)
-                        .map(Duration::from_secs_f64)
-                        .map_err(|e| Failure::new(Code::Usage, format!("--for: {e}")))
-                })
-                .transpose()?;
-            device::set(&port, [x, y, z], hold).await
-        }
+        } => device::set(&port, [x, y, z], hold).await,
         Command::Stop { port } => device::simple(&port, device::Simple::Stop).await,
         Command::Estop { port } => device::simple(&port, device::Simple::EmergencyStop).await,
         Command::Clear { port } => device::simple(&port, device::Simple::ClearFault).await,
@@ -260,6 +288,78 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
                 Ok(Code::Ok)
             } else {
                 sim::demo(name.as_deref().unwrap_or_default(), out).await
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Every command line with an arbitrary value for each flag that takes
+    /// one.
+    fn command_lines() -> impl Strategy<Value = Vec<String>> {
+        let value = prop_oneof![
+            any::<f64>().prop_map(|v| v.to_string()),
+            any::<i64>().prop_map(|v| v.to_string()),
+            any::<u64>().prop_map(|v| v.to_string()),
+            "[-+0-9.eE]{0,12}( ?(s|ms|mT|T|Hz|min))?",
+            "\\PC{0,16}",
+        ];
+        let before: [&[&str]; 8] = [
+            &["set", "--port", "p", "--x"],
+            &["set", "--port", "p", "--y"],
+            &["set", "--port", "p", "--z", "1", "--for"],
+            &["set", "--port", "p", "--x", "1", "--timeout-ms"],
+            &["info", "--port", "p", "--baud"],
+            &["preview", "s.toml", "--csv", "--tick-hz"],
+            &["preview", "s.toml", "--csv", "--rate"],
+            &["run", "s.toml", "--port", "p", "--telemetry-hz"],
+        ];
+        (0..before.len(), value).prop_map(move |(i, v)| {
+            let mut line: Vec<String> = before[i].iter().map(|s| s.to_string()).collect();
+            line.push(v);
+            line
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+        /// Parsing never panics, and a parsed command holds only values the
+        /// commands can use as they are: nothing is converted after this.
+        #[test]
+        fn any_flag_value_parses_or_is_refused_without_a_panic(args in command_lines()) {
+            let parsed = Cli::try_parse_from(std::iter::once("helmsman".to_owned()).chain(args));
+            match parsed {
+                Ok(Cli { command: Command::Set { x, y, z, hold, port } }) => {
+                    for v in [x, y, z].into_iter().flatten() {
+                        prop_assert!(v.is_finite());
+                    }
+                    if let Some(h) = hold {
+                        prop_assert!(h > Duration::ZERO && h <= flags::MAX_HOLD);
+                    }
+                    prop_assert!(port.timeout_ms >= 1 && port.timeout_ms <= flags::MAX_TIMEOUT_MS);
+                }
+                Ok(Cli { command: Command::Preview { tick_hz, rate, .. } }) => {
+                    if let Some(t) = tick_hz {
+                        prop_assert!((1..=flags::MAX_PREVIEW_TICK_HZ).contains(&t));
+                    }
+                    if let Some(r) = rate {
+                        prop_assert!(r.is_finite() && r > 0.0);
+                    }
+                }
+                Ok(Cli { command: Command::Run { telemetry_hz, .. } }) => {
+                    prop_assert!((1..=helmsman_protocol::limits::MAX_TELEMETRY_HZ).contains(&telemetry_hz));
+                }
+                Ok(Cli { command: Command::Info { port, .. } }) => prop_assert!(port.baud >= 1),
+                Ok(_) => {}
+                Err(e) => {
+                    // A usage error, rendered without a panic.
+                    let _ = e.render().to_string();
+                }
             }
         }
     }
