@@ -3,9 +3,12 @@
 //! the telemetry rate the link sustains with no lost sample.
 //!
 //! ```sh
-//! cargo build --release -p helmsman-sim          # the served binary
 //! cargo bench -p helmsman-tests --bench link
 //! ```
+//!
+//! The served `hil-sim` is built first, in release, by the same cargo
+//! that runs the bench, and taken from where that build says it put it
+//! (`CARGO_TARGET_DIR` or not); `HELMSMAN_HIL_SIM` names another binary.
 //!
 //! Wall-clock numbers only, printed as Markdown; nothing here asserts on
 //! time. The served rig runs in real time, so every number includes the
@@ -13,6 +16,8 @@
 //! wall clock), as a board's would include its UART and tick.
 
 use std::io::{ErrorKind, Read as _, Write as _};
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context as _, Result};
@@ -20,6 +25,7 @@ use helmsman_protocol::frame::{self, Decoder};
 use helmsman_protocol::limits::MAX_TELEMETRY_HZ;
 use helmsman_protocol::{DeviceMessage, HostMessage, Segment, Waveform, MAX_FRAME_LEN};
 use helmsman_tests::{paths, Client, HilSim};
+use serde_json::Value;
 
 /// Pings before the measured ones (page faults, first scheduling).
 const WARM_UP_PINGS: usize = 50;
@@ -36,7 +42,7 @@ const LISTEN: Duration = Duration::from_secs(4);
 
 fn main() -> Result<()> {
     // `cargo bench` passes `--bench` (and a filter, if any); nothing to parse.
-    let sim = HilSim::serve(&paths::hil_sim_binary())?;
+    let sim = HilSim::serve(&served_binary()?)?;
     let port = helmsman_tests::Backend::port(&sim).to_string();
 
     let (mut client, info) = Client::connect(&port)?;
@@ -57,6 +63,39 @@ fn main() -> Result<()> {
 
     print_report(&rtt, &upload, &telemetry);
     Ok(())
+}
+
+/// The `hil-sim` to serve: `HELMSMAN_HIL_SIM`, or the one a release build
+/// of `helmsman-sim` leaves, wherever cargo's account of that build says
+/// it is.
+fn served_binary() -> Result<PathBuf> {
+    if let Some(path) = std::env::var_os("HELMSMAN_HIL_SIM") {
+        return Ok(PathBuf::from(path));
+    }
+    // `cargo bench` names itself in CARGO to what it runs.
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let output = Command::new(&cargo)
+        .args(["build", "--release", "--locked", "-p", "helmsman-sim"])
+        .args([
+            "--bin",
+            "hil-sim",
+            "--message-format=json-render-diagnostics",
+        ])
+        .current_dir(paths::repo_root())
+        .stderr(Stdio::inherit())
+        .output()
+        .with_context(|| format!("cannot run {cargo:?} to build hil-sim"))?;
+    if !output.status.success() {
+        bail!("the release build of hil-sim failed ({})", output.status);
+    }
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    stdout
+        .lines()
+        .rev()
+        .filter_map(|line| serde_json::from_str::<Value>(line).ok())
+        .filter(|m| m["reason"] == "compiler-artifact" && m["target"]["name"] == "hil-sim")
+        .find_map(|m| m["executable"].as_str().map(PathBuf::from))
+        .context("the release build of helmsman-sim reported no hil-sim executable")
 }
 
 /// Round-trip times of `PINGS` pings, sorted, in microseconds.
