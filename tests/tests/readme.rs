@@ -27,7 +27,9 @@
 //!   (the release build would take minutes of the suite for nothing the
 //!   test checks), and every cargo command shares this build's target
 //!   directory through `CARGO_TARGET_DIR`, so dependencies are not built
-//!   twice.
+//!   twice (the copy's own crates are built beside this build's, and the
+//!   binaries it installs are left in that directory's `debug/` too, from
+//!   the same sources).
 //! - **The rig.** In a block that names `/dev/ttyACM0`, the installed
 //!   `hil-sim serve` (default scene) is started before the first such line,
 //!   with its standard input held open (it stops at end of input), and
