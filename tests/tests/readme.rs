@@ -551,7 +551,12 @@ impl Rig {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
-            .map_err(|e| format!("cannot start {}: {e}", hil_sim.display()))?;
+            .map_err(|e| {
+                format!(
+                    "cannot start {} ({e}): does a block before this one install hil-sim?",
+                    hil_sim.display()
+                )
+            })?;
         let stdin = child.stdin.take();
         let log = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
         let (found, port) = mpsc::channel();
