@@ -25,11 +25,11 @@
 //!   `PATH` that holds a `helmsman` or `hil-sim` is dropped, so only what
 //!   the README installs is found. Every `cargo install` is given `--debug`
 //!   (the release build would take minutes of the suite for nothing the
-//!   test checks), and every cargo command shares this build's target
-//!   directory through `CARGO_TARGET_DIR`, so dependencies are not built
-//!   twice (the copy's own crates are built beside this build's, and the
-//!   binaries it installs are left in that directory's `debug/` too, from
-//!   the same sources).
+//!   test checks). Every cargo command builds in a target directory of
+//!   the test's own, `<target>/readme-cargo` (`CARGO_TARGET_DIR`), kept
+//!   from one run to the next: cargo names a workspace crate's artifacts
+//!   by its path inside the workspace, so sharing this build's directory
+//!   would let the copy's builds stand in for the work tree's.
 //! - **The rig.** In a block that names `/dev/ttyACM0`, the installed
 //!   `hil-sim serve` (default scene) is started before the first such line,
 //!   with its standard input held open (it stops at end of input), and
@@ -110,7 +110,7 @@ fn every_command_of_the_readme_and_the_docs_runs_as_written() {
         untagged.join("\n")
     );
 
-    let env = Env::new(&cargo_home, &target);
+    let env = Env::new(&cargo_home, &target.join("readme-cargo"));
     let (mut ran, mut skipped) = (0, 0);
     for block in &blocks {
         let mut cwd = clone.clone();
@@ -395,7 +395,7 @@ struct Env {
     install_root: PathBuf,
     /// `PATH`: `bin` first, no other `helmsman` or `hil-sim`.
     path: OsString,
-    /// This build's target directory.
+    /// The target directory of the commands' cargo builds.
     target: PathBuf,
 }
 
