@@ -547,6 +547,7 @@ impl Rig {
     fn serve(hil_sim: &Path) -> Result<Rig, String> {
         let mut child = Command::new(hil_sim)
             .arg("serve")
+            .arg("--stdin-stop")
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
