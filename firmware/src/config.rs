@@ -133,6 +133,52 @@ pub struct Config {
     pub tracking_error_a: f32,
     /// ... held for longer than this, ms, latches `TrackingError`.
     pub tracking_time_ms: u32,
+    /// The largest current each axis's sensing can report, A (where its
+    /// ADC or amplifier saturates); `f32::INFINITY` (the default) for a
+    /// board whose sensing does not saturate within the coils' range.
+    /// A saturated reading cannot show an overcurrent, so
+    /// [`Config::sanitized`] lowers each overcurrent trip to at most
+    /// [`SENSE_RANGE_USE`] of this.
+    pub sense_range_a: [f32; 3],
+    /// The most timer ticks that may be pending beyond the one being run
+    /// (the board's report to [`crate::Device::note_timing`]) before the
+    /// device latches `TickOverrun` (default 2: the tick may run up to two
+    /// periods late, 200 us at 10 kHz, before the current loop's timing is
+    /// no longer believed). `u32::MAX` turns the check off, for a board
+    /// whose clock may lag on purpose (an emulator on a loaded host).
+    pub max_tick_backlog: u32,
+}
+
+/// The share of a sensing range an overcurrent trip may use: a trip above
+/// it would sit where the reading is near saturation and may never show it.
+pub const SENSE_RANGE_USE: f32 = 0.9;
+
+/// The least ratio of the overcurrent trip to the current of the field
+/// limit ([`Config::sanitized`] lowers the field limit to keep it).
+///
+/// The current reference never exceeds the field limit's current (the
+/// limiter clamps the field, and the reference is the field over `mt_per_a`);
+/// the measured current may pass it by the loop's tracking error (at most
+/// `tracking_error_a`, 1 A by default, for `tracking_time_ms`) or a
+/// driver fault, and the trip sits above that. The reference rig's trip is
+/// 1.2 times the limit's current ([`CoilParams::reference_for`]).
+pub const MIN_TRIP_MARGIN: f32 = 1.1;
+
+/// `i_max` lowered to [`SENSE_RANGE_USE`] of `range_a`; a range that is not
+/// positive (NaN included) gives the smallest accepted trip.
+fn trip_within_sensing(i_max: f32, range_a: f32) -> f32 {
+    let lowest = CoilParams::RANGES[4].0;
+    if range_a > 0.0 {
+        i_max.min(SENSE_RANGE_USE * range_a).max(lowest)
+    } else {
+        lowest
+    }
+}
+
+/// The largest field limit of `coil` whose current stays
+/// [`MIN_TRIP_MARGIN`] below its trip.
+fn reachable_limit_mt(coil: &CoilParams) -> f32 {
+    coil.i_max / MIN_TRIP_MARGIN * coil.mt_per_a
 }
 
 impl Default for Config {
@@ -153,6 +199,8 @@ impl Default for Config {
             current_sense: true,
             tracking_error_a: 1.0,
             tracking_time_ms: 50,
+            sense_range_a: [f32::INFINITY; 3],
+            max_tick_backlog: 2,
         }
     }
 }
@@ -162,6 +210,17 @@ impl Config {
     /// limits (and a non-finite or negative limit to zero), non-positive or
     /// non-finite rates and times replaced by their defaults, a zero tick
     /// rate raised to 1 Hz. The device always runs a sanitized copy.
+    ///
+    /// Then, per axis, the two rules that keep the overcurrent trip able to
+    /// fire and the field limit reachable:
+    ///
+    /// * the trip `i_max` is lowered to at most [`SENSE_RANGE_USE`] of the
+    ///   axis's `sense_range_a` (a range that is not a positive number,
+    ///   NaN included, lowers it to the smallest accepted trip, so such a
+    ///   device faults on any current rather than run without the check);
+    /// * the field limit is lowered until its current, `limit / mt_per_a`,
+    ///   is at most the trip divided by [`MIN_TRIP_MARGIN`], so that a
+    ///   field the device accepts can be held without tripping.
     pub fn sanitized(self) -> Config {
         let d = Config::default();
         let pos = |v: f32, dflt: f32| if v.is_finite() && v > 0.0 { v } else { dflt };
@@ -176,6 +235,8 @@ impl Config {
             };
             c.slew_mt_per_s[i] = pos(c.slew_mt_per_s[i], d.slew_mt_per_s[i]);
             c.coils[i] = c.coils[i].sanitized();
+            c.coils[i].i_max = trip_within_sensing(c.coils[i].i_max, c.sense_range_a[i]);
+            c.limits_mt[i] = c.limits_mt[i].min(reachable_limit_mt(&c.coils[i]));
         }
         c.magnitude_limit_mt = match c.magnitude_limit_mt {
             Some(m) if m.is_finite() => Some(m.max(0.0)),
@@ -281,11 +342,13 @@ mod tests {
                 capabilities: 0,
             };
             let mut d = Device::<4>::new(config, identity);
-            // Hold 1 mT on every axis, so that the current loops and the
-            // thermal model run.
+            // Hold 1 mT, or half the axis's limit where the trip lowered
+            // it below that, on every axis, so that the current loops and
+            // the thermal model run.
             let mut wire = [0u8; helmsman_protocol::MAX_FRAME_LEN];
+            let hold_mt = d.config().limits_mt.map(|l| (l / 2.0).min(1.0));
             let hold = helmsman_protocol::HostMessage::SetWaveforms {
-                axes: [helmsman_protocol::Waveform::constant(1.0); 3],
+                axes: hold_mt.map(helmsman_protocol::Waveform::constant),
             };
             let n = helmsman_protocol::frame::encode(1, &hold, &mut wire).unwrap();
             d.receive(0, &wire[..n]);

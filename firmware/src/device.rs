@@ -26,6 +26,17 @@ pub struct Output {
     pub current_ref_a: [f32; 3],
     /// Current-loop output: the voltage the driver should apply, V.
     pub voltage_v: [f32; 3],
+    /// Whether the drivers' hardware enable line may be high this tick.
+    ///
+    /// False at power-on and whenever the device is idle (nothing to drive:
+    /// no waveform, program or ramp, and a zero setpoint), and false from
+    /// the very tick on which any fault latches or an emergency stop is
+    /// received, until `ClearFault` and a new command that makes a field.
+    /// True while the current loop drives, the link-loss ramp included
+    /// (it needs the drivers to bring the field down under control). A
+    /// board lowers the line whenever this is false, whatever the voltage
+    /// says; `voltage_v` is zero then too.
+    pub drivers_enabled: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,10 +83,20 @@ pub struct Device<const N: usize> {
     supervisor: Supervisor,
     watchdog: Watchdog,
     fault: Option<FaultRecord>,
+    /// Faults reported while one was latched.
+    further_faults: u32,
     /// A fault (other than link loss) or an emergency stop holds the output
     /// at exactly zero until cleared.
     hard_zero: bool,
     now: u64,
+    /// Timer ticks pending beyond the one being run, as the board last
+    /// reported ([`Device::note_timing`]).
+    tick_backlog: u32,
+    /// The largest backlog since the last `GetStatus`.
+    worst_tick_backlog: u32,
+    /// The board's cumulative receive counters ([`Device::note_link_errors`]).
+    rx_overflows: u32,
+    rx_errors: u32,
     telemetry_period: u64,
     last_telemetry: u64,
     current_a: [f32; 3],
@@ -111,8 +132,13 @@ impl<const N: usize> Device<N> {
             supervisor: Supervisor::new(&config),
             watchdog: Watchdog::new(config.ms_to_ticks(config.watchdog_ms)),
             fault: None,
+            further_faults: 0,
             hard_zero: false,
             now: 0,
+            tick_backlog: 0,
+            worst_tick_backlog: 0,
+            rx_overflows: 0,
+            rx_errors: 0,
             telemetry_period: 0,
             last_telemetry: 0,
             current_a: [0.0; 3],
@@ -180,7 +206,32 @@ impl<const N: usize> Device<N> {
             setpoint_mt: self.limiter.setpoint(),
             current_a: self.current_a,
             temperature_rise_k: self.supervisor.temperature_rise_k(),
+            further_faults: self.further_faults,
+            tick_backlog: self.tick_backlog,
+            worst_tick_backlog: self.worst_tick_backlog,
+            rx_overflows: self.rx_overflows,
+            rx_errors: self.rx_errors,
         }
+    }
+
+    /// The board's report on the timing of the tick it is about to run:
+    /// `backlog_ticks` timer ticks are pending beyond that one (0 when the
+    /// ticks keep up). Called before each [`Device::tick`]. The backlog and
+    /// its worst value since the last `GetStatus` are reported in `Status`;
+    /// a backlog above `Config::max_tick_backlog` latches
+    /// `Fault::TickOverrun` on the next tick.
+    pub fn note_timing(&mut self, backlog_ticks: u32) {
+        self.tick_backlog = backlog_ticks;
+        self.worst_tick_backlog = self.worst_tick_backlog.max(backlog_ticks);
+    }
+
+    /// The board's cumulative receive counters since power-on: bytes lost
+    /// because the receiver was not read in time (`rx_overflows`) and
+    /// bytes received with a framing, parity or noise error (`rx_errors`).
+    /// Reported in `Status` as given.
+    pub fn note_link_errors(&mut self, rx_overflows: u32, rx_errors: u32) {
+        self.rx_overflows = rx_overflows;
+        self.rx_errors = rx_errors;
     }
 
     /// Next frame to send to the host, encoded with the protocol's framing:
@@ -272,7 +323,13 @@ impl<const N: usize> Device<N> {
                 }
             }
             HostMessage::Ping | HostMessage::Heartbeat => Ok(()),
-            HostMessage::GetStatus => return DeviceMessage::Status(self.status()),
+            HostMessage::GetStatus => {
+                let status = self.status();
+                // The worst lateness is "since the last GetStatus": the
+                // next interval starts from the backlog now.
+                self.worst_tick_backlog = self.tick_backlog;
+                return DeviceMessage::Status(status);
+            }
             HostMessage::SetWaveforms { axes } => self.set_waveforms(axes),
             HostMessage::ProgramBegin {
                 id,
@@ -362,6 +419,7 @@ impl<const N: usize> Device<N> {
 
     fn clear_fault(&mut self) {
         self.fault = None;
+        self.further_faults = 0;
         self.hard_zero = false;
         self.supervisor.reset_tracking();
         self.mode = if self.limiter.is_zero() {
@@ -402,6 +460,7 @@ impl<const N: usize> Device<N> {
     /// zeroes the output at once.
     fn latch(&mut self, fault: Fault, now: u64) {
         if self.fault.is_some() {
+            self.further_faults = self.further_faults.saturating_add(1);
             return;
         }
         let record = FaultRecord { fault, tick: now };
@@ -433,6 +492,9 @@ impl<const N: usize> Device<N> {
     /// outputs out. Constant work per call, whatever the state.
     pub fn tick(&mut self, now: u64, measured_a: [f32; 3]) -> Output {
         self.now = now;
+        if self.tick_backlog > self.config.max_tick_backlog {
+            self.latch(Fault::TickOverrun, now);
+        }
         if self.fault.is_none() && self.watchdog.expired(now) && self.guarded() {
             self.latch(Fault::LinkLost, now);
         }
@@ -480,6 +542,7 @@ impl<const N: usize> Device<N> {
         let current = if sense { measured_a } else { out.current_ref_a };
         let driving =
             !self.hard_zero && (!matches!(self.mode, Mode::Idle) || !self.limiter.is_zero());
+        out.drivers_enabled = driving;
         for (i, l) in self.loops.iter_mut().enumerate() {
             out.voltage_v[i] = if !driving {
                 l.reset();

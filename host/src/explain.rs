@@ -133,6 +133,7 @@ pub fn fault(fault: &Fault) -> String {
         Fault::TrackingError { axis } => {
             format!("current on {axis} did not follow its setpoint (open coil or stuck driver)")
         }
+        Fault::TickOverrun => "control ticks fell behind their timer".into(),
     }
 }
 

@@ -289,12 +289,13 @@ mod tests {
     #[test]
     fn other_version_is_reported_with_its_seq() {
         let mut wire = [0u8; MAX_FRAME_LEN];
-        let n = encode_versioned(2, 77, &HostMessage::Ping, &mut wire).unwrap();
+        let other = PROTOCOL_VERSION.wrapping_add(1);
+        let n = encode_versioned(other, 77, &HostMessage::Ping, &mut wire).unwrap();
         let (out, _) = decode_all(&wire[..n]);
         assert_eq!(
             out[0],
             Some(Err(FrameError::VersionMismatch {
-                version: 2,
+                version: other,
                 seq: 77
             }))
         );

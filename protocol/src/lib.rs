@@ -48,4 +48,7 @@ pub use waveform::{Shape, Waveform};
 /// with [`NackReason::VersionMismatch`], never with a guess at its bytes.
 /// Bump it whenever an existing encoding changes; appending an enum variant
 /// at the end does not need a bump, reordering or removing one does.
-pub const PROTOCOL_VERSION: u8 = 1;
+///
+/// Version 2 appended the timing, receive-error and further-fault counters
+/// to [`Status`].
+pub const PROTOCOL_VERSION: u8 = 2;

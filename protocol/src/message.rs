@@ -284,6 +284,9 @@ pub enum Fault {
         /// The axis.
         axis: Axis,
     },
+    /// The control ticks fell behind their timer by more than the device's
+    /// bound: the loop no longer runs at its rate.
+    TickOverrun,
 }
 
 /// A fault and the tick on which it latched.
@@ -314,6 +317,20 @@ pub struct Status {
     pub current_a: [f32; 3],
     /// Estimated coil temperature rise per axis in K.
     pub temperature_rise_k: [f32; 3],
+    /// Faults reported while `fault` was already latched (the first fault's
+    /// record is kept; these are only counted), saturating.
+    pub further_faults: u32,
+    /// Timer ticks pending beyond the one being run, at the last tick.
+    pub tick_backlog: u32,
+    /// The largest `tick_backlog` since the previous `GetStatus` (this
+    /// answer's included): how late the control ticks ran at worst.
+    pub worst_tick_backlog: u32,
+    /// Bytes the device's receiver lost because it was not read in time,
+    /// since power-on (as counted by the board).
+    pub rx_overflows: u32,
+    /// Bytes received with a framing, parity or noise error, since
+    /// power-on (as counted by the board).
+    pub rx_errors: u32,
 }
 
 /// A periodic sample sent while subscribed.

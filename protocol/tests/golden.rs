@@ -77,7 +77,15 @@ fn examples() -> Vec<(&'static str, Example)> {
         ],
     };
     vec![
-        ("hello", H(1, HostMessage::Hello { version: 1 })),
+        (
+            "hello",
+            H(
+                1,
+                HostMessage::Hello {
+                    version: PROTOCOL_VERSION,
+                },
+            ),
+        ),
         ("ping", H(2, HostMessage::Ping)),
         (
             "set-waveforms",
@@ -211,6 +219,11 @@ fn examples() -> Vec<(&'static str, Example)> {
                     setpoint_mt: [0.0, 10.0, -10.0],
                     current_a: [0.0, 5.0, -5.0],
                     temperature_rise_k: [0.0, 1.5, 1.5],
+                    further_faults: 0,
+                    tick_backlog: 1,
+                    worst_tick_backlog: 3,
+                    rx_overflows: 2,
+                    rx_errors: 300,
                 }),
             ),
         ),

@@ -80,6 +80,7 @@ fn fault() -> impl Strategy<Value = Fault> {
         axis().prop_map(|axis| Fault::Overcurrent { axis }),
         axis().prop_map(|axis| Fault::OverTemperature { axis }),
         axis().prop_map(|axis| Fault::TrackingError { axis }),
+        Just(Fault::TickOverrun),
     ]
 }
 
@@ -183,8 +184,9 @@ fn device_message() -> impl Strategy<Value = DeviceMessage> {
         prop::option::of(any::<u32>()),
         prop::option::of(any::<u16>()),
         [[f(), f(), f()], [f(), f(), f()], [f(), f(), f()]],
+        any::<[u32; 5]>(),
     )
-        .prop_map(|(tick, state, fault, program, segment, v)| Status {
+        .prop_map(|(tick, state, fault, program, segment, v, n)| Status {
             tick,
             state,
             fault,
@@ -193,6 +195,11 @@ fn device_message() -> impl Strategy<Value = DeviceMessage> {
             setpoint_mt: v[0],
             current_a: v[1],
             temperature_rise_k: v[2],
+            further_faults: n[0],
+            tick_backlog: n[1],
+            worst_tick_backlog: n[2],
+            rx_overflows: n[3],
+            rx_errors: n[4],
         });
     let telemetry = (
         any::<u64>(),

@@ -59,8 +59,9 @@ fn a_port_that_vanishes_and_returns_under_another_name() {
 
 #[test]
 fn a_device_of_another_protocol_version_is_named() {
-    // A device that speaks only version 2: every frame it gets is answered
-    // with a version-2 frame saying so.
+    // A device that speaks only the next version: every frame it gets is
+    // answered with a frame of that version saying so.
+    let other = helmsman_protocol::PROTOCOL_VERSION + 1;
     let pty = nix::pty::openpty(None, None).expect("openpty");
     let path = nix::unistd::ttyname(&pty.slave).expect("ttyname");
     let mut t = nix::sys::termios::tcgetattr(&pty.slave).expect("tcgetattr");
@@ -85,8 +86,8 @@ fn a_device_of_another_protocol_version_is_named() {
                     None => continue,
                 };
                 let mut wire = [0u8; MAX_FRAME_LEN];
-                let reply = DeviceMessage::Nack(NackReason::VersionMismatch { device: 2 });
-                if let Ok(n) = frame::encode_versioned(2, seq, &reply, &mut wire) {
+                let reply = DeviceMessage::Nack(NackReason::VersionMismatch { device: other });
+                if let Ok(n) = frame::encode_versioned(other, seq, &reply, &mut wire) {
                     let _ = writer.write_all(&wire[..n]);
                 }
             }
@@ -95,7 +96,7 @@ fn a_device_of_another_protocol_version_is_named() {
     let o = helmsman(&["info", "--port", path.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(4), "{}", text(&o));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("version 2"), "{err}");
+    assert!(err.contains(&format!("version {other}")), "{err}");
 }
 
 #[test]
