@@ -41,15 +41,28 @@ impl Coils {
     }
 
     /// Applies `voltage_v` for one tick, clipped to the driver's supply as
-    /// an H-bridge would.
-    pub fn step(&mut self, voltage_v: [f32; 3]) {
+    /// an H-bridge would, if `enabled` (the drivers' enable line is high).
+    /// With the line low the bridges conduct nothing of their own: the
+    /// coil current freewheels through their diodes into the supply, which
+    /// drives it towards zero with the full supply voltage, and stops
+    /// there.
+    pub fn step(&mut self, voltage_v: [f32; 3], enabled: bool) {
         for (i, command) in voltage_v.into_iter().enumerate() {
-            let v = if command.is_finite() {
+            let now = self.current_a[i];
+            let v = if !enabled {
+                -self.v_max[i] * now.signum()
+            } else if command.is_finite() {
                 command.clamp(-self.v_max[i], self.v_max[i])
             } else {
                 0.0
             };
-            self.current_a[i] = self.current_a[i] * self.decay[i] + v * self.gain[i];
+            let next = now * self.decay[i] + v * self.gain[i];
+            // The diodes block once the current has reached zero.
+            self.current_a[i] = if !enabled && next * now <= 0.0 {
+                0.0
+            } else {
+                next
+            };
         }
     }
 }

@@ -10,8 +10,12 @@
 #![no_main]
 
 mod coil;
+mod drivers;
 mod tick;
 mod uart;
+mod watchdog;
+
+use core::sync::atomic::Ordering;
 
 use cortex_m::peripheral::NVIC;
 use cortex_m_rt::entry;
@@ -29,11 +33,17 @@ const PROGRAM_CAPACITY: usize = 64;
 /// delays a tick by much.
 const RX_CHUNK: usize = 32;
 
+/// Watchdog timeout, ms: how long after the last completed tick the chip
+/// resets. Two hundred ticks; the longest request the core handles delays
+/// a tick by far less.
+const WATCHDOG_MS: u32 = 20;
+
 #[entry]
 fn main() -> ! {
     let Some(cp) = cortex_m::Peripherals::take() else {
         panic!("core peripherals taken twice");
     };
+    drivers::init();
     let device = make_device();
     let mut coils = coil::Coils::new(&device.config().coils, device.config().dt());
 
@@ -44,8 +54,15 @@ fn main() -> ! {
     unsafe {
         NVIC::unmask(lm3s6965::Interrupt::UART0)
     };
+    watchdog::start(tick::CORE_HZ, WATCHDOG_MS);
     tick::start(cp.SYST);
 
+    // The watchdog is fed after a tick only if no more than this many
+    // were pending behind it: the backlog past which the core latches
+    // `TickOverrun`. A loop that stays further behind its timer no longer
+    // proves that it keeps pace, and the watchdog runs out unless it
+    // catches up.
+    let max_backlog = device.config().max_tick_backlog;
     let mut clock = tick::Clock::new();
     let mut done: u64 = 0;
     let mut rx = [0u8; RX_CHUNK];
@@ -57,11 +74,28 @@ fn main() -> ! {
         // the core falls behind the timer (QEMU on a loaded host gives the
         // guest fewer instructions per tick), device time lags but requests
         // are still answered and no telemetry sample overwrites the last.
-        if done < clock.now() {
+        let now = clock.now();
+        if done < now {
+            // Timer ticks pending beyond the one run now: zero while the
+            // loop keeps pace.
+            let backlog = u32::try_from(now - done - 1).unwrap_or(u32::MAX);
             done += 1;
+            device.note_link_errors(
+                uart::RX_OVERFLOWS.load(Ordering::Relaxed),
+                uart::RX_ERRORS.load(Ordering::Relaxed),
+            );
+            device.note_timing(backlog);
             // The coil currents that the previous tick's voltage produced.
             let out = device.tick(done, coils.current_a());
-            coils.step(out.voltage_v);
+            drivers::set_enabled(out.drivers_enabled);
+            // The model obeys the pin, not the core's wish.
+            coils.step(out.voltage_v, drivers::enabled());
+            // Fed only by ticks that complete and keep pace: a stopped
+            // timer or a loop that cannot keep up ends in a reset, however
+            // busy the line keeps the loop.
+            if backlog <= max_backlog {
+                watchdog::feed();
+            }
             busy = true;
         }
 
@@ -73,10 +107,23 @@ fn main() -> ! {
         busy |= tx.pump(device);
 
         if !busy {
-            // SysTick or UART0 wakes the core; at worst one tick later.
-            cortex_m::asm::wfi();
+            idle(&mut clock, done);
         }
     }
+}
+
+/// Sleeps until SysTick or UART0 interrupts, unless one already has work
+/// waiting. The check runs with interrupts masked: an interrupt that comes
+/// after it stays pending, and a pending interrupt makes `wfi` return even
+/// while masked, so it is taken once they are unmasked. Checked unmasked,
+/// a tick that came between the check and `wfi` would sleep until the
+/// next interrupt, up to a tick late, and then two would run back to back.
+fn idle(clock: &mut tick::Clock, done: u64) {
+    cortex_m::interrupt::free(|cs| {
+        if done == clock.now() && !uart::has_input(cs) {
+            cortex_m::asm::wfi();
+        }
+    });
 }
 
 /// The frame being sent, fed byte by byte into the UART's FIFO.
@@ -143,10 +190,54 @@ fn make_device() -> &'static mut Device<PROGRAM_CAPACITY> {
     }
 }
 
+/// What every fatal path leaves behind: interrupts off and the drivers'
+/// enable line low, so the virtual bridges conduct nothing (the coil model
+/// is no longer stepped either). Touches no stack beyond its own frame
+/// and no state but the pin.
+fn safe_state() {
+    cortex_m::interrupt::disable();
+    drivers::set_enabled(false);
+}
+
 #[panic_handler]
 fn panic(info: &core::panic::PanicInfo) -> ! {
-    cortex_m::interrupt::disable();
+    safe_state();
     cortex_m_semihosting::hprintln!("helmsman-qemu: {}", info);
+    exit_failure()
+}
+
+// The HardFault vector. A HardFault may be a stack overflow (the stack
+// sits at the bottom of RAM, below `.data` and `.bss`, so running off its
+// end faults on the RAM boundary instead of overwriting the device); then
+// the stack pointer is below RAM and the first push would fault again and
+// lock the core up. So before anything else the stack pointer goes back
+// to the top of the stack: nothing returns from a HardFault here, and
+// what the stack held is not needed any more.
+core::arch::global_asm!(
+    ".section .text.HardFault, \"ax\", %progbits",
+    ".global HardFault",
+    ".type HardFault, %function",
+    ".thumb_func",
+    "HardFault:",
+    "movw r0, :lower16:_stack_start",
+    "movt r0, :upper16:_stack_start",
+    "msr msp, r0",
+    "b {handler}",
+    handler = sym hard_fault,
+);
+
+/// The HardFault handler proper, entered with a fresh stack: the same safe
+/// state as a panic, then QEMU ends with a failure status so that a test
+/// sees the fault.
+extern "C" fn hard_fault() -> ! {
+    safe_state();
+    cortex_m_semihosting::hprintln!("helmsman-qemu: HardFault");
+    exit_failure()
+}
+
+/// Ends QEMU with a failure status (semihosting); stops here if the
+/// debugger does not take the request.
+fn exit_failure() -> ! {
     cortex_m_semihosting::debug::exit(cortex_m_semihosting::debug::EXIT_FAILURE);
     loop {
         cortex_m::asm::wfi();

@@ -20,6 +20,14 @@ pub const TICK_HZ: u32 = 10_000;
 
 static COUNT: AtomicU32 = AtomicU32::new(0);
 
+/// Fault injection for the QEMU safety tests: while a debugger holds this
+/// non-zero, SysTick still interrupts but counts nothing, as if the tick
+/// timer had stopped while the UART kept delivering frames. Nothing in
+/// the image writes it; it is zero from reset.
+#[no_mangle]
+#[allow(unsafe_code)] // `no_mangle`: the tests find it by name in the ELF.
+pub static HELMSMAN_INJECT_TICK_STALL: AtomicU32 = AtomicU32::new(0);
+
 /// Starts SysTick.
 pub fn start(mut syst: SYST) {
     syst.set_clock_source(SystClkSource::Core);
@@ -46,5 +54,7 @@ impl Clock {
 
 #[exception]
 fn SysTick() {
-    COUNT.fetch_add(1, Ordering::Relaxed);
+    if HELMSMAN_INJECT_TICK_STALL.load(Ordering::Relaxed) == 0 {
+        COUNT.fetch_add(1, Ordering::Relaxed);
+    }
 }

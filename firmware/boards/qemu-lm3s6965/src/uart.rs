@@ -52,10 +52,14 @@ pub static RX_OVERFLOWS: AtomicU32 = AtomicU32::new(0);
 pub static RX_ERRORS: AtomicU32 = AtomicU32::new(0);
 
 fn read(offset: usize) -> u32 {
-    // SAFETY: an aligned, always-mapped PL011 register of this chip.
+    read_at(BASE + offset)
+}
+
+fn read_at(address: usize) -> u32 {
+    // SAFETY: an aligned, always-mapped peripheral register of this chip.
     #[allow(unsafe_code)]
     unsafe {
-        read_volatile((BASE + offset) as *const u32)
+        read_volatile(address as *const u32)
     }
 }
 
@@ -75,8 +79,8 @@ fn write(offset: usize, value: u32) {
 /// Clocks, pins (PA0/PA1), 115200 8N1 at `core_hz`, FIFOs and the receive
 /// interrupt.
 pub fn init(core_hz: u32) {
-    write_at(SYSCTL_RCGC1, 1); // UART0 clock
-    write_at(SYSCTL_RCGC2, 1); // GPIO port A clock
+    write_at(SYSCTL_RCGC1, read_at(SYSCTL_RCGC1) | 1); // UART0 clock
+    write_at(SYSCTL_RCGC2, read_at(SYSCTL_RCGC2) | 1); // GPIO port A clock
     write_at(GPIOA_AFSEL, 0b11);
     write_at(GPIOA_DEN, 0b11);
     write(CTL, 0);
@@ -104,6 +108,13 @@ pub fn take(out: &mut [u8]) -> usize {
         }
         n
     })
+}
+
+/// Whether received bytes wait in the ring buffer. Takes the critical
+/// section of the caller, which checks this and sleeps without letting an
+/// interrupt in between.
+pub fn has_input(cs: &cortex_m::interrupt::CriticalSection) -> bool {
+    !RX.borrow(cs).borrow().is_empty()
 }
 
 /// Queues `byte` for sending if the transmit FIFO has room.
