@@ -34,9 +34,19 @@ const PROGRAM_CAPACITY: usize = 64;
 const RX_CHUNK: usize = 32;
 
 /// Watchdog timeout, ms: how long after the last completed tick the chip
-/// resets. Two hundred ticks; the longest request the core handles delays
-/// a tick by far less.
-const WATCHDOG_MS: u32 = 20;
+/// resets. Longer than a board's (the Nucleo's is 20 ms) because QEMU's
+/// guest clock can leap: with `-icount shift=2` a sleeping guest's clock
+/// follows the host's, and on a loaded host QEMU may run late and then
+/// make up the whole delay at once, expiring the watchdog twice (a reset)
+/// before the guest runs again. 500 ms is the leap the link watchdog
+/// (500 ms) already has to survive.
+const WATCHDOG_MS: u32 = 500;
+
+/// The tick backlog past which the core latches `TickOverrun` here (a
+/// board uses the core's default of 2): a leap of the guest clock (see
+/// [`WATCHDOG_MS`]) makes SysTick catch up with back-to-back interrupts,
+/// so this image tolerates a backlog of the same 500 ms.
+const MAX_TICK_BACKLOG: u32 = 5000;
 
 #[entry]
 fn main() -> ! {
@@ -172,6 +182,7 @@ impl Transmitter {
 fn make_device() -> &'static mut Device<PROGRAM_CAPACITY> {
     let config = Config {
         tick_hz: tick::TICK_HZ,
+        max_tick_backlog: MAX_TICK_BACKLOG,
         ..Config::default()
     };
     let identity = Identity {
