@@ -104,6 +104,13 @@ impl Link {
     }
 }
 
+/// Whether received bytes wait in the ring buffer. Takes the critical
+/// section of the caller, which checks this and sleeps without letting an
+/// interrupt in between.
+pub fn has_input(cs: &cortex_m::interrupt::CriticalSection) -> bool {
+    !RING.borrow(cs).borrow().is_empty()
+}
+
 #[interrupt]
 fn USART2() {
     cortex_m::interrupt::free(|cs| {

@@ -13,6 +13,8 @@ mod link;
 mod sense;
 mod tick;
 
+use core::sync::atomic::Ordering;
+
 use cortex_m_rt::entry;
 use helmsman_firmware::{Config, CurrentSense, Device, HBridge, Identity, OutputStage};
 use helmsman_protocol::Info;
@@ -35,10 +37,11 @@ const PWM_HZ: u32 = 20_000;
 /// Bridge supply, V: the reference rig's 48 V (`CoilParams::v_max`).
 const SUPPLY_V: f32 = 48.0;
 
-/// Independent-watchdog timeout, ms. The main loop feeds it once per pass
-/// (every tick at most); if the firmware hangs, the chip resets, the PWM
-/// and enable pins float, and the pull-downs on the drivers' inputs turn
-/// the bridges off.
+/// Independent-watchdog timeout, ms. Only a completed tick that kept pace
+/// feeds it (see the main loop): if the firmware hangs, or TIM2 stops
+/// while the line keeps the loop busy, the chip resets, the PWM and enable
+/// pins float, and the pull-downs on the drivers' inputs turn the bridges
+/// off.
 const IWDG_MS: u32 = 20;
 
 /// Bytes handed to the core per call: small, so that no burst of input
@@ -101,27 +104,57 @@ fn main() -> ! {
     let mut link = link::Link::new(dp.USART2, (gpioa.pa2, gpioa.pa3), &mut rcc);
     let mut status_led = gpioa.pa5.into_push_pull_output();
 
+    // The drivers stay disabled until the first tick says they may
+    // conduct.
     apply(&mut x, &mut y, &mut z, [0.0; 3]);
-    enable.set_high();
     tick::start(dp.TIM2, &mut rcc);
 
+    // The watchdog is fed after a tick only if no more than this many
+    // were pending behind it: the backlog past which the core latches
+    // `TickOverrun`. A loop that stays further behind its timer no longer
+    // proves that it keeps pace, and the watchdog runs out unless it
+    // catches up.
+    let max_backlog = device.config().max_tick_backlog;
     let mut clock = tick::Clock::new();
     let mut done: u64 = 0;
     let mut rx = [0u8; RX_CHUNK];
     loop {
-        watchdog.feed();
-
         // At most one tick per pass, the line served after each.
-        if done < clock.now() {
+        let now = clock.now();
+        if done < now {
+            // Timer ticks pending beyond the one run now: zero while the
+            // loop keeps pace.
+            let backlog = u32::try_from(now - done - 1).unwrap_or(u32::MAX);
             done += 1;
+            device.note_link_errors(
+                link::RX_OVERFLOWS.load(Ordering::Relaxed),
+                link::RX_ERRORS.load(Ordering::Relaxed),
+            );
+            device.note_timing(backlog);
             let Ok(measured) = sense.read();
             let out = device.tick(done, measured);
+            // Disabled before the voltages change, enabled only after:
+            // a fault or an emergency stop takes the bridges off on the
+            // tick it arrives, whatever their PWM inputs do (a shorted
+            // bridge conducts at duty 0).
+            if !out.drivers_enabled {
+                enable.set_low();
+            }
             apply(&mut x, &mut y, &mut z, out.voltage_v);
+            if out.drivers_enabled {
+                enable.set_high();
+            }
             // LD2 lit while any field is commanded.
             if out.setpoint_mt == [0.0; 3] {
                 status_led.set_low();
             } else {
                 status_led.set_high();
+            }
+            // Fed only by ticks that complete and keep pace: a stopped
+            // TIM2 or a loop that cannot keep up ends in a reset, however
+            // busy the line keeps the loop.
+            if backlog <= max_backlog {
+                watchdog.feed();
             }
         }
 
@@ -131,11 +164,22 @@ fn main() -> ! {
         }
         while link.pump(|frame| device.pop_tx(frame)) {}
 
-        if done == clock.now() {
-            // TIM2 or USART2 wakes the core.
+        idle(&mut clock, done);
+    }
+}
+
+/// Sleeps until TIM2 or USART2 interrupts, unless one already has work
+/// waiting. The check runs with interrupts masked: an interrupt that comes
+/// after it stays pending, and a pending interrupt makes `wfi` return even
+/// while masked, so it is taken once they are unmasked. Checked unmasked,
+/// a tick that came between the check and `wfi` would sleep until the
+/// next interrupt, up to a tick late, and then two would run back to back.
+fn idle(clock: &mut tick::Clock, done: u64) {
+    cortex_m::interrupt::free(|cs| {
+        if done == clock.now() && !link::has_input(cs) {
             cortex_m::asm::wfi();
         }
-    }
+    });
 }
 
 /// Applies the three voltages. GPIO and PWM writes on this chip cannot
@@ -159,6 +203,9 @@ fn make_device() -> &'static mut Device<PROGRAM_CAPACITY> {
     let config = Config {
         tick_hz: tick::TICK_HZ,
         current_sense: true,
+        // Past it a reading saturates and could not show an overcurrent:
+        // the core keeps each trip below 0.9 of it (14.85 A).
+        sense_range_a: [sense::RANGE_A; 3],
         ..Config::default()
     };
     let identity = Identity {
@@ -172,24 +219,61 @@ fn make_device() -> &'static mut Device<PROGRAM_CAPACITY> {
     }
 }
 
-/// On a panic the interrupts stop and the watchdog is no longer fed: the
-/// chip resets within [`IWDG_MS`], and the pull-downs hold the drivers off.
-/// The PWM compare registers are zeroed first so that the bridges stop at
-/// once, not after the timeout.
-#[panic_handler]
-fn panic(_info: &core::panic::PanicInfo) -> ! {
+/// What every fatal path leaves behind: interrupts off, the PWM compare
+/// registers zeroed and the drivers' enable line low, so the bridges stop
+/// at once; nothing feeds the watchdog any more, so the chip resets within
+/// [`IWDG_MS`] and the pull-downs hold the drivers off. Uses no state of
+/// the code that failed, and little stack.
+fn safe_state() {
     cortex_m::interrupt::disable();
     // SAFETY: nothing else runs any more; writing the compare registers
     // and the enable pin's reset bit cannot break an invariant of code
     // that will never run again.
     #[allow(unsafe_code)]
     unsafe {
+        (*pac::GPIOC::ptr()).bsrr().write(|w| w.br7().set_bit());
         let tim1 = &*pac::TIM1::ptr();
         tim1.ccr(0).write(|w| w.bits(0));
         tim1.ccr(1).write(|w| w.bits(0));
         tim1.ccr(2).write(|w| w.bits(0));
-        (*pac::GPIOC::ptr()).bsrr().write(|w| w.br7().set_bit());
     }
+}
+
+#[panic_handler]
+fn panic(_info: &core::panic::PanicInfo) -> ! {
+    safe_state();
+    wait_for_reset()
+}
+
+// The HardFault vector. A HardFault may be a stack overflow (the stack
+// sits at the bottom of RAM, below `.data` and `.bss`, so running off its
+// end faults on the RAM boundary instead of overwriting the device); then
+// the stack pointer is below RAM and the first push would fault again and
+// lock the core up with the PWM running. So before anything else the
+// stack pointer goes back to the top of the stack: nothing returns from a
+// HardFault here, and what the stack held is not needed any more.
+core::arch::global_asm!(
+    ".section .text.HardFault, \"ax\", %progbits",
+    ".global HardFault",
+    ".type HardFault, %function",
+    ".thumb_func",
+    "HardFault:",
+    "movw r0, :lower16:_stack_start",
+    "movt r0, :upper16:_stack_start",
+    "msr msp, r0",
+    "b {handler}",
+    handler = sym hard_fault,
+);
+
+/// The HardFault handler proper, entered with a fresh stack: the same safe
+/// state as a panic.
+extern "C" fn hard_fault() -> ! {
+    safe_state();
+    wait_for_reset()
+}
+
+/// Spins until the unfed watchdog resets the chip.
+fn wait_for_reset() -> ! {
     loop {
         cortex_m::asm::nop();
     }

@@ -21,6 +21,10 @@ pub const SHUNT_OHM: f32 = 0.005;
 pub const AMP_GAIN: f32 = 20.0;
 /// Amplifier output at zero current, V (half the 3.3 V reference).
 pub const ZERO_V: f32 = 1.65;
+/// The largest current the sensing reports, either way, A: the amplifier's
+/// swing from [`ZERO_V`] to either rail of the ADC, 16.5 A. Beyond it the
+/// reading saturates, so the core keeps its overcurrent trip below it.
+pub const RANGE_A: f32 = ZERO_V / (AMP_GAIN * SHUNT_OHM);
 /// ADC reference (VDDA on the Nucleo), V.
 const VREF_V: f32 = 3.3;
 /// Full scale of the 12-bit ADC.
