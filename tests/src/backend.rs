@@ -4,11 +4,11 @@
 
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStdin, Command, Stdio};
+use std::process::{Child, ChildStdin, Command, ExitStatus, Stdio};
 use std::sync::mpsc;
 use std::sync::{Arc, Mutex};
 use std::thread;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 
@@ -134,6 +134,12 @@ pub struct Qemu {
 impl Qemu {
     /// Boots `image` (see [`paths::qemu_image`]).
     pub fn boot(image: &Path) -> Result<Self> {
+        Self::boot_with(image, &[])
+    }
+
+    /// Boots `image` with `extra` arguments after those of [`qemu_args`]
+    /// (a GDB stub, `-S` to wait for it before the first instruction).
+    pub fn boot_with(image: &Path, extra: &[String]) -> Result<Self> {
         if !image.is_file() {
             bail!(
                 "QEMU firmware image {} is missing: build it with scripts/build-firmware",
@@ -145,9 +151,29 @@ impl Qemu {
              the QEMU conformance tests cannot run without it",
         )?;
         let mut command = Command::new(qemu);
-        command.args(qemu_args(image)).stdin(Stdio::null());
+        command
+            .args(qemu_args(image))
+            .args(extra)
+            .stdin(Stdio::null());
         let served = Served::spawn(command, "qemu-system-arm", qemu_pty)?;
         Ok(Qemu { served })
+    }
+}
+
+impl Qemu {
+    /// Waits up to `timeout` for QEMU to end: its exit status, or `None`
+    /// if it still runs.
+    pub fn wait_exit(&mut self, timeout: Duration) -> Result<Option<ExitStatus>> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Some(status) = self.served.child.try_wait()? {
+                return Ok(Some(status));
+            }
+            if Instant::now() >= deadline {
+                return Ok(None);
+            }
+            thread::sleep(Duration::from_millis(20));
+        }
     }
 }
 
