@@ -39,8 +39,14 @@ pub struct Output {
     pub drivers_enabled: bool,
 }
 
+/// What the device is doing: mode and fault in one state, so that no
+/// combination the device must not be in (a fault latched while a
+/// waveform plays, a hard-zeroed output with no fault to clear) can be
+/// written down. The table of `firmware/README.md` (*States*) says what
+/// each fault and each message does in each state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Mode {
+    /// Zero setpoint, nothing to play, drivers off.
     Idle,
     /// Playing `SetWaveforms`; time counts from `start` (the first tick).
     Holding {
@@ -49,7 +55,43 @@ enum Mode {
     },
     /// A program is armed or playing in the sequencer.
     Program,
+    /// Slewing to zero after `Stop`, a program's end, or `ClearFault`
+    /// during a link-loss ramp; then `Idle`.
     RampingDown,
+    /// `LinkLost` latched: slewing to zero under the slew limit (the host
+    /// is gone, not the hardware); then `Faulted` with the same record.
+    LinkLossRamp { latched: Latched },
+    /// A fault latched: the output is exactly zero and the drivers are off
+    /// until `ClearFault`.
+    Faulted { latched: Latched },
+}
+
+/// A latched fault: the first one's record, and how many came after it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Latched {
+    record: FaultRecord,
+    /// Faults reported while this one was latched, saturating.
+    further: u32,
+}
+
+impl Latched {
+    /// This fault with one more reported after it.
+    fn and_one_more(self) -> Latched {
+        Latched {
+            further: self.further.saturating_add(1),
+            ..self
+        }
+    }
+}
+
+impl Mode {
+    /// The latched fault, in the two states that hold one.
+    fn latched(&self) -> Option<Latched> {
+        match *self {
+            Mode::LinkLossRamp { latched } | Mode::Faulted { latched } => Some(latched),
+            _ => None,
+        }
+    }
 }
 
 /// How many recently executed frames the device remembers, so that a late
@@ -82,12 +124,6 @@ pub struct Device<const N: usize> {
     loops: [CurrentLoop; 3],
     supervisor: Supervisor,
     watchdog: Watchdog,
-    fault: Option<FaultRecord>,
-    /// Faults reported while one was latched.
-    further_faults: u32,
-    /// A fault (other than link loss) or an emergency stop holds the output
-    /// at exactly zero until cleared.
-    hard_zero: bool,
     now: u64,
     /// Timer ticks pending beyond the one being run, as the board last
     /// reported ([`Device::note_timing`]).
@@ -131,9 +167,6 @@ impl<const N: usize> Device<N> {
             ],
             supervisor: Supervisor::new(&config),
             watchdog: Watchdog::new(config.ms_to_ticks(config.watchdog_ms)),
-            fault: None,
-            further_faults: 0,
-            hard_zero: false,
             now: 0,
             tick_backlog: 0,
             worst_tick_backlog: 0,
@@ -153,7 +186,7 @@ impl<const N: usize> Device<N> {
 
     /// The latched fault, if any.
     pub fn fault(&self) -> Option<FaultRecord> {
-        self.fault
+        self.mode.latched().map(|l| l.record)
     }
 
     /// Frames dropped because the host did not read them in time.
@@ -179,19 +212,13 @@ impl<const N: usize> Device<N> {
 
     /// What the device is doing.
     pub fn state(&self) -> State {
-        if self.fault.is_some() {
-            return if self.hard_zero || self.limiter.is_zero() {
-                State::Faulted
-            } else {
-                State::RampingDown
-            };
-        }
         match self.mode {
             Mode::Idle => State::Idle,
             Mode::Holding { .. } => State::Holding,
             Mode::Program if self.sequencer.is_playing() => State::Running,
             Mode::Program => State::Armed,
-            Mode::RampingDown => State::RampingDown,
+            Mode::RampingDown | Mode::LinkLossRamp { .. } => State::RampingDown,
+            Mode::Faulted { .. } => State::Faulted,
         }
     }
 
@@ -200,13 +227,13 @@ impl<const N: usize> Device<N> {
         Status {
             tick: self.now,
             state: self.state(),
-            fault: self.fault,
+            fault: self.fault(),
             program: self.programs.committed_id(),
             segment: self.sequencer.segment(),
             setpoint_mt: self.limiter.setpoint(),
             current_a: self.current_a,
             temperature_rise_k: self.supervisor.temperature_rise_k(),
-            further_faults: self.further_faults,
+            further_faults: self.mode.latched().map_or(0, |l| l.further),
             tick_backlog: self.tick_backlog,
             worst_tick_backlog: self.worst_tick_backlog,
             rx_overflows: self.rx_overflows,
@@ -282,20 +309,35 @@ impl<const N: usize> Device<N> {
     /// is executed, whatever the frame holds. `Hello` starts a session: it is
     /// always executed and forgets the frames before it, so a new host that
     /// counts from 1 again is not mistaken for a repeat of the last one.
+    ///
+    /// `Stop` and `EmergencyStop` are the exception: an intact one is
+    /// executed whenever it arrives, repeat or not. Both are idempotent, so
+    /// running a repeat again is harmless, whereas answering a stop from
+    /// the record of another frame that shares its number (a host that
+    /// reused a number, or one that lost count) would leave the field on.
+    /// A stop whose number is already recorded does not replace that
+    /// record, so a late copy of the older frame is still not executed.
     fn execute(&mut self, now: u64, seq: u16, message: HostMessage) {
         if matches!(message, HostMessage::Hello { .. }) {
             self.recent.clear();
-        } else if let Some(done) = self.recent.iter().find(|e| e.seq == seq) {
+        }
+        let recorded = self.recent.iter().find(|e| e.seq == seq);
+        let stop = matches!(message, HostMessage::Stop | HostMessage::EmergencyStop);
+        if let (Some(done), false) = (recorded, stop) {
             let reply = done.reply.clone();
             self.outbox.reply(seq, reply);
             return;
         }
+        let recorded = recorded.is_some();
         let urgent = matches!(message, HostMessage::EmergencyStop);
         let reply = self.command(now, &message);
         if urgent {
             self.outbox.reply_first(seq, reply.clone());
         } else {
             self.outbox.reply(seq, reply.clone());
+        }
+        if recorded {
+            return;
         }
         if self.recent.is_full() {
             self.recent.pop_front();
@@ -305,7 +347,7 @@ impl<const N: usize> Device<N> {
     }
 
     fn refuse_if_faulted(&self) -> Result<(), NackReason> {
-        match self.fault {
+        match self.fault() {
             Some(r) => Err(NackReason::Faulted { fault: r.fault }),
             None => Ok(()),
         }
@@ -358,7 +400,8 @@ impl<const N: usize> Device<N> {
                 Ok(())
             }
             HostMessage::EmergencyStop => {
-                self.emergency_stop(now);
+                // A fault like any other: zero at once, in every state.
+                self.raise(Fault::EmergencyStop, now);
                 Ok(())
             }
             HostMessage::ClearFault => {
@@ -404,29 +447,25 @@ impl<const N: usize> Device<N> {
         Ok(())
     }
 
+    /// `Stop`: what plays ramps down under the slew limit. Idle, ramping
+    /// and faulted states are already on their way to zero, or at it.
     fn stop(&mut self) {
-        self.sequencer.cancel();
-        if !matches!(self.mode, Mode::Idle) {
+        if matches!(self.mode, Mode::Holding { .. } | Mode::Program) {
+            self.sequencer.cancel();
             self.mode = Mode::RampingDown;
         }
     }
 
-    fn emergency_stop(&mut self, now: u64) {
-        self.latch(Fault::EmergencyStop, now);
-        // Zero at once even if another fault (a link-loss ramp) came first.
-        self.zero_output();
-    }
-
+    /// `ClearFault`: a faulted device (at zero) becomes idle; during a
+    /// link-loss ramp the fault is cleared and the ramp finishes. In any
+    /// other state there is nothing to clear.
     fn clear_fault(&mut self) {
-        self.fault = None;
-        self.further_faults = 0;
-        self.hard_zero = false;
-        self.supervisor.reset_tracking();
-        self.mode = if self.limiter.is_zero() {
-            Mode::Idle
-        } else {
-            Mode::RampingDown
+        self.mode = match self.mode {
+            Mode::Faulted { .. } => Mode::Idle,
+            Mode::LinkLossRamp { .. } => Mode::RampingDown,
+            other => return self.mode = other,
         };
+        self.supervisor.reset_tracking();
     }
 
     fn subscribe(&mut self, now: u64, rate_hz: u16) -> Result<(), NackReason> {
@@ -445,32 +484,30 @@ impl<const N: usize> Device<N> {
         Ok(())
     }
 
-    fn zero_output(&mut self) {
-        self.hard_zero = true;
+    /// `fault` was found at `now`, in whatever state the device is.
+    ///
+    /// The first fault latches and is reported (in `Status` and once as a
+    /// `Fault` event); one found while a fault is latched is counted and
+    /// keeps the first one's record. Every fault but the first link loss
+    /// sets the output to exactly zero at once and leaves the device
+    /// `Faulted`, a link-loss ramp included; the first link loss ramps down
+    /// under the slew limit instead. The current loops are reset by the
+    /// tick, which does not drive while faulted.
+    fn raise(&mut self, fault: Fault, now: u64) {
+        let latched = match self.mode.latched() {
+            Some(first) => first.and_one_more(),
+            None => {
+                let record = FaultRecord { fault, tick: now };
+                self.outbox.fault(record);
+                Latched { record, further: 0 }
+            }
+        };
         self.sequencer.cancel();
-        self.mode = Mode::Idle;
-        self.limiter.zero();
-        for l in self.loops.iter_mut() {
-            l.reset();
-        }
-    }
-
-    /// Latches `fault` at `now` unless one is latched already (the first
-    /// cause is the one reported). Link loss ramps down; every other fault
-    /// zeroes the output at once.
-    fn latch(&mut self, fault: Fault, now: u64) {
-        if self.fault.is_some() {
-            self.further_faults = self.further_faults.saturating_add(1);
-            return;
-        }
-        let record = FaultRecord { fault, tick: now };
-        self.fault = Some(record);
-        self.outbox.fault(record);
-        if fault == Fault::LinkLost {
-            self.sequencer.cancel();
-            self.mode = Mode::RampingDown;
+        if fault == Fault::LinkLost && latched.further == 0 {
+            self.mode = Mode::LinkLossRamp { latched };
         } else {
-            self.zero_output();
+            self.mode = Mode::Faulted { latched };
+            self.limiter.zero();
         }
     }
 
@@ -485,6 +522,8 @@ impl<const N: usize> Device<N> {
                 !gens.iter().all(Generator::is_zero) || !self.limiter.is_zero()
             }
             Mode::Idle | Mode::RampingDown => !self.limiter.is_zero(),
+            // A latched fault is not watched again.
+            Mode::LinkLossRamp { .. } | Mode::Faulted { .. } => false,
         }
     }
 
@@ -493,14 +532,16 @@ impl<const N: usize> Device<N> {
     pub fn tick(&mut self, now: u64, measured_a: [f32; 3]) -> Output {
         self.now = now;
         if self.tick_backlog > self.config.max_tick_backlog {
-            self.latch(Fault::TickOverrun, now);
+            self.raise(Fault::TickOverrun, now);
         }
-        if self.fault.is_none() && self.watchdog.expired(now) && self.guarded() {
-            self.latch(Fault::LinkLost, now);
+        if self.watchdog.expired(now) && self.guarded() {
+            self.raise(Fault::LinkLost, now);
         }
 
         let target = match &mut self.mode {
-            Mode::Idle | Mode::RampingDown => [0.0; 3],
+            Mode::Idle | Mode::RampingDown | Mode::LinkLossRamp { .. } | Mode::Faulted { .. } => {
+                [0.0; 3]
+            }
             Mode::Holding { gens, start } => {
                 let s = *start.get_or_insert(now);
                 waveform::values(gens, now.saturating_sub(s))
@@ -516,14 +557,18 @@ impl<const N: usize> Device<N> {
             },
         };
 
-        let setpoint = if self.hard_zero {
+        let setpoint = if let Mode::Faulted { .. } = self.mode {
             self.limiter.zero();
             [0.0; 3]
         } else {
             self.limiter.step(target)
         };
-        if matches!(self.mode, Mode::RampingDown) && self.limiter.is_zero() {
-            self.mode = Mode::Idle;
+        if self.limiter.is_zero() {
+            match self.mode {
+                Mode::RampingDown => self.mode = Mode::Idle,
+                Mode::LinkLossRamp { latched } => self.mode = Mode::Faulted { latched },
+                _ => {}
+            }
         }
 
         let mut out = Output {
@@ -540,8 +585,12 @@ impl<const N: usize> Device<N> {
         }
         let sense = self.config.current_sense;
         let current = if sense { measured_a } else { out.current_ref_a };
-        let driving =
-            !self.hard_zero && (!matches!(self.mode, Mode::Idle) || !self.limiter.is_zero());
+        // Idle is only ever entered at zero, and Faulted holds zero: neither
+        // drives.
+        let driving = matches!(
+            self.mode,
+            Mode::Holding { .. } | Mode::Program | Mode::RampingDown | Mode::LinkLossRamp { .. }
+        );
         out.drivers_enabled = driving;
         for (i, l) in self.loops.iter_mut().enumerate() {
             out.voltage_v[i] = if !driving {
@@ -559,10 +608,8 @@ impl<const N: usize> Device<N> {
             .supervisor
             .check(current, out.current_ref_a, driving && sense)
         {
-            if self.fault.is_none() {
-                self.latch(f, now);
-                out = Output::default();
-            }
+            self.raise(f, now);
+            out = Output::default();
         }
 
         if self.telemetry_period > 0

@@ -172,11 +172,19 @@ fn a_repeated_frame_is_answered_again_but_not_executed_twice() {
     // The rule is the sequence number alone: a different message under
     // the last executed number is taken for a retransmission too.
     let busy_seq = rig.seq;
-    rig.send_seq(busy_seq, &H::Stop);
+    let hold = H::SetWaveforms {
+        axes: [Waveform::constant(2.0), Waveform::ZERO, Waveform::ZERO],
+    };
+    rig.send_seq(busy_seq, &hold);
     assert_eq!(rig.drain()[0].message, D::Nack(NackReason::Busy));
     rig.tick();
     assert_eq!(rig.dev.status().state, State::Running);
-    assert_eq!(rig.ask(&H::Stop), D::Ack);
+    // Except a stop, which is executed whatever its number (see
+    // `stops_are_executed_under_a_repeated_number`).
+    rig.send_seq(busy_seq, &H::Stop);
+    assert_eq!(rig.drain()[0].message, D::Ack);
+    rig.run(10);
+    assert_eq!(rig.dev.status().state, State::Idle);
 }
 
 #[test]
