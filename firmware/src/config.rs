@@ -226,17 +226,23 @@ impl Config {
         let pos = |v: f32, dflt: f32| if v.is_finite() && v > 0.0 { v } else { dflt };
         let mut c = self;
         c.tick_hz = c.tick_hz.max(1);
-        for (i, &hard) in FIELD_LIMIT_MT.iter().enumerate() {
-            let l = c.limits_mt[i];
-            c.limits_mt[i] = if l.is_finite() && l > 0.0 {
+        let axes = c
+            .limits_mt
+            .iter_mut()
+            .zip(c.slew_mt_per_s.iter_mut())
+            .zip(c.coils.iter_mut())
+            .zip(FIELD_LIMIT_MT.iter().zip(&c.sense_range_a));
+        for (((limit, slew), coil), (&hard, &range)) in axes {
+            let l = *limit;
+            *limit = if l.is_finite() && l > 0.0 {
                 l.min(hard)
             } else {
                 0.0
             };
-            c.slew_mt_per_s[i] = pos(c.slew_mt_per_s[i], d.slew_mt_per_s[i]);
-            c.coils[i] = c.coils[i].sanitized();
-            c.coils[i].i_max = trip_within_sensing(c.coils[i].i_max, c.sense_range_a[i]);
-            c.limits_mt[i] = c.limits_mt[i].min(reachable_limit_mt(&c.coils[i]));
+            *slew = pos(*slew, DEFAULT_SLEW_MT_PER_S);
+            *coil = coil.sanitized();
+            coil.i_max = trip_within_sensing(coil.i_max, range);
+            *limit = limit.min(reachable_limit_mt(coil));
         }
         c.magnitude_limit_mt = match c.magnitude_limit_mt {
             Some(m) if m.is_finite() => Some(m.max(0.0)),
@@ -265,8 +271,8 @@ impl Config {
     /// rounding of the `f32` steps).
     pub fn ramp_down_ticks(&self) -> u64 {
         let mut worst = 0f32;
-        for i in 0..3 {
-            let t = self.limits_mt[i] / self.slew_mt_per_s[i];
+        for (limit, slew) in self.limits_mt.iter().zip(&self.slew_mt_per_s) {
+            let t = limit / slew;
             if t > worst {
                 worst = t;
             }
@@ -311,6 +317,62 @@ mod tests {
         for v in [mt.0, mt.1] {
             let c = CoilParams { mt_per_a: v, ..r };
             assert_eq!(c.sanitized(), c);
+        }
+    }
+
+    #[test]
+    fn the_trip_stays_inside_the_sensing_range_and_the_limit_below_the_trip() {
+        // The reference rig keeps its limits and trips (1.2 times the
+        // limit's current is above the 1.1 margin).
+        let d = Config::default().sanitized();
+        assert_eq!(d.limits_mt, FIELD_LIMIT_MT);
+        assert_eq!(d.coils, Config::default().coils);
+        // Sensing that saturates at 16.5 A (the NUCLEO-F446RE's): x's
+        // 18 A trip could never be seen, so it comes down to 14.85 A, and
+        // x's limit to the field whose current is 1.1 times below that.
+        let c = Config {
+            sense_range_a: [16.5; 3],
+            ..Config::default()
+        }
+        .sanitized();
+        let trips = c.coils.map(|c| c.i_max);
+        assert!((trips[0] - 14.85).abs() < 1e-4, "{trips:?}");
+        assert!(
+            (trips[1] - 14.85).abs() < 1e-4 && trips[2] == 9.0,
+            "{trips:?}"
+        );
+        assert!((c.limits_mt[0] - 27.0).abs() < 1e-4, "{:?}", c.limits_mt);
+        assert_eq!(&c.limits_mt[1..], &[25.0, 15.0]);
+        for i in 0..3 {
+            assert!(c.coils[i].i_max <= SENSE_RANGE_USE * 16.5);
+            let current = c.limits_mt[i] / c.coils[i].mt_per_a;
+            assert!(current * MIN_TRIP_MARGIN <= c.coils[i].i_max * 1.000_001);
+        }
+        // A trip below the limit's current lowers the limit the same way.
+        let low = Config {
+            coils: [CoilParams {
+                i_max: 11.0,
+                ..CoilParams::REFERENCE
+            }; 3],
+            ..Config::default()
+        }
+        .sanitized();
+        assert!(
+            (low.limits_mt[0] - 20.0).abs() < 1e-4,
+            "{:?}",
+            low.limits_mt
+        );
+        assert_eq!(low.limits_mt[2], 15.0);
+        // A range that is not a positive number gives the smallest trip:
+        // such a device faults on any current instead of running unwatched.
+        for bad in [0.0, -1.0, f32::NAN] {
+            let c = Config {
+                sense_range_a: [bad, 16.5, f32::INFINITY],
+                ..Config::default()
+            }
+            .sanitized();
+            assert_eq!(c.coils[0].i_max, CoilParams::RANGES[4].0, "{bad}");
+            assert_eq!(c.coils[2].i_max, 9.0);
         }
     }
 

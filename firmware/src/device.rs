@@ -592,14 +592,19 @@ impl<const N: usize> Device<N> {
             Mode::Holding { .. } | Mode::Program | Mode::RampingDown | Mode::LinkLossRamp { .. }
         );
         out.drivers_enabled = driving;
-        for (i, l) in self.loops.iter_mut().enumerate() {
-            out.voltage_v[i] = if !driving {
+        let axes = out
+            .voltage_v
+            .iter_mut()
+            .zip(self.loops.iter_mut())
+            .zip(out.current_ref_a.iter().zip(measured_a));
+        for ((v, l), (&i_ref, measured)) in axes {
+            *v = if !driving {
                 l.reset();
                 0.0
             } else if sense {
-                l.step(out.current_ref_a[i], measured_a[i])
+                l.step(i_ref, measured)
             } else {
-                l.open_loop(out.current_ref_a[i])
+                l.open_loop(i_ref)
             };
         }
         self.current_a = current;

@@ -19,11 +19,10 @@ use crate::config::Config;
 /// magnitude limit. The first refusal wins.
 pub fn check_axes(config: &Config, axes: &[Waveform; 3]) -> Result<(), NackReason> {
     for axis in Axis::ALL {
-        let i = axis.index();
-        let w = &axes[i];
-        w.check_against(axis, config.limits_mt[i])?;
+        let w = axis.of(axes);
+        w.check_against(axis, *axis.of(&config.limits_mt))?;
         if let Some(slope) = w.max_slope_mt_per_s() {
-            let limit = config.slew_mt_per_s[i];
+            let limit = *axis.of(&config.slew_mt_per_s);
             if slope > limit {
                 return Err(NackReason::SlewExceeded {
                     axis,
@@ -105,13 +104,8 @@ impl Limiter {
     /// setpoint starts inside the limit, it never leaves it.
     pub fn step(&mut self, target: [f32; 3]) -> [f32; 3] {
         let mut t = [0f32; 3];
-        for i in 0..3 {
-            let v = if target[i].is_finite() {
-                target[i]
-            } else {
-                0.0
-            };
-            t[i] = clip(v, self.limits[i]);
+        for ((t, v), &limit) in t.iter_mut().zip(target).zip(&self.limits) {
+            *t = clip(if v.is_finite() { v } else { 0.0 }, limit);
         }
         if let Some(m) = self.magnitude {
             let norm = libm::sqrtf(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
@@ -123,14 +117,14 @@ impl Limiter {
             }
         }
         let mut next = self.setpoint;
-        for i in 0..3 {
-            let e = t[i] - self.setpoint[i];
+        for (((n, &s), t), &step) in next.iter_mut().zip(&self.setpoint).zip(t).zip(&self.step) {
+            let e = t - s;
             // Land exactly on the target when within one step, so a ramp
             // down ends at exactly zero.
-            next[i] = if e.abs() <= self.step[i] {
-                t[i]
+            *n = if e.abs() <= step {
+                t
             } else {
-                self.setpoint[i] + self.step[i].copysign(e)
+                s + step.copysign(e)
             };
         }
         if let Some(m) = self.magnitude {

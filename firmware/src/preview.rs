@@ -117,8 +117,8 @@ impl Iterator for Preview<'_> {
             self.done = true;
         }
         let mut current = [0f32; 3];
-        for (i, c) in current.iter_mut().enumerate() {
-            *c = setpoint[i] / self.config.coils[i].mt_per_a;
+        for ((c, s), coil) in current.iter_mut().zip(setpoint).zip(&self.config.coils) {
+            *c = s / coil.mt_per_a;
         }
         let sample = Sample {
             tick: self.tick,

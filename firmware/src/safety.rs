@@ -127,25 +127,28 @@ impl Supervisor {
         tracking: bool,
     ) -> Option<Fault> {
         let mut found = None;
-        for axis in Axis::ALL {
-            let i = axis.index();
-            let measured = current_a[i];
-            let hot = self.thermal[i].update(if measured.is_finite() { measured } else { 0.0 });
+        let axes = Axis::ALL
+            .into_iter()
+            .zip(current_a.into_iter().zip(current_ref_a))
+            .zip(self.thermal.iter_mut().zip(&self.i_max))
+            .zip(self.off_track.iter_mut());
+        for (((axis, (measured, reference)), (thermal, &i_max)), off_track) in axes {
+            let hot = thermal.update(if measured.is_finite() { measured } else { 0.0 });
             let fault = if !measured.is_finite() {
                 Some(Fault::TrackingError { axis })
-            } else if measured.abs() > self.i_max[i] {
+            } else if measured.abs() > i_max {
                 Some(Fault::Overcurrent { axis })
             } else if hot {
                 Some(Fault::OverTemperature { axis })
-            } else if tracking && (current_ref_a[i] - measured).abs() > self.tracking_error_a {
-                self.off_track[i] = self.off_track[i].saturating_add(1);
-                if self.off_track[i] > self.tracking_ticks {
+            } else if tracking && (reference - measured).abs() > self.tracking_error_a {
+                *off_track = off_track.saturating_add(1);
+                if *off_track > self.tracking_ticks {
                     Some(Fault::TrackingError { axis })
                 } else {
                     None
                 }
             } else {
-                self.off_track[i] = 0;
+                *off_track = 0;
                 None
             };
             if found.is_none() {

@@ -48,10 +48,15 @@ impl<S: SpiDevice> CurrentSense for SpiAdc<S> {
     fn read(&mut self) -> Result<[f32; 3], Self::Error> {
         let mut raw = [0u8; 6];
         self.spi.read(&mut raw)?;
+        let [x0, x1, y0, y1, z0, z1] = raw;
+        let codes = [[x0, x1], [y0, y1], [z0, z1]].map(i16::from_be_bytes);
         let mut out = [0f32; 3];
-        for (i, (o, pair)) in out.iter_mut().zip(raw.chunks_exact(2)).enumerate() {
-            let code = i16::from_be_bytes([pair[0], pair[1]]);
-            *o = code as f32 * self.amps_per_lsb[i] + self.offset_a[i];
+        for ((o, code), (k, offset)) in out
+            .iter_mut()
+            .zip(codes)
+            .zip(self.amps_per_lsb.iter().zip(&self.offset_a))
+        {
+            *o = code as f32 * k + offset;
         }
         Ok(out)
     }

@@ -107,6 +107,10 @@ const fn const_sin(x: f64) -> f64 {
 
 /// A full-wave table of `L` values: `L - 1` intervals (a power of two) and a
 /// guard entry equal to the first, so interpolation never wraps.
+// Evaluated at compile time only (the tables are constants, and a `const
+// fn` has no iterators): an index out of bounds fails the build, never the
+// firmware.
+#[allow(clippy::indexing_slicing)]
 const fn make_table<const L: usize>() -> [f32; L] {
     let mut t = [0f32; L];
     let intervals = (L - 1) as f64;

@@ -298,3 +298,42 @@ fn the_receive_counters_are_reported() {
     let st = status(&mut rig);
     assert_eq!((st.rx_overflows, st.rx_errors), (4, 9));
 }
+
+/// The NUCLEO-F446RE's sensing: saturates at 16.5 A on every axis.
+fn nucleo_like() -> Config {
+    Config {
+        sense_range_a: [16.5; 3],
+        ..Config::default()
+    }
+}
+
+#[test]
+fn a_saturated_reading_trips_the_overcurrent_while_holding() {
+    let mut rig = Rig::new(nucleo_like());
+    let limit = rig.dev.config().limits_mt[0];
+    assert!(limit < 30.0, "{limit}");
+    assert_eq!(rig.ask(&hold(limit, 0.0, 0.0)), D::Ack);
+    rig.run(1_000);
+    assert_eq!(rig.dev.fault(), None, "the limit is held without a trip");
+    // A driver fault drives the current past the sensing range: the
+    // reading sticks at 16.5 A, which is past the lowered trip.
+    let out = rig.dev.tick(rig.now, [16.5, 0.0, 0.0]);
+    assert!(is_zero(&out) && !out.drivers_enabled, "{out:?}");
+    assert_eq!(
+        rig.dev.fault().map(|r| r.fault),
+        Some(Fault::Overcurrent { axis: Axis::X })
+    );
+}
+
+#[test]
+fn a_saturated_reading_trips_the_overcurrent_while_idle() {
+    // Idle, the tracking check is off; the overcurrent check must still
+    // see a current the device is not commanding.
+    let mut rig = Rig::new(nucleo_like());
+    rig.run(10);
+    rig.dev.tick(rig.now, [-16.5, 0.0, 0.0]);
+    assert_eq!(
+        rig.dev.fault().map(|r| r.fault),
+        Some(Fault::Overcurrent { axis: Axis::X })
+    );
+}

@@ -26,6 +26,16 @@ impl Axis {
         }
     }
 
+    /// This axis's value of a per-axis array (`values[self.index()]`,
+    /// without an index that could be out of bounds).
+    pub const fn of<T>(self, values: &[T; 3]) -> &T {
+        match self {
+            Axis::X => &values[0],
+            Axis::Y => &values[1],
+            Axis::Z => &values[2],
+        }
+    }
+
     /// The lower-case letter naming this axis (`"x"`, `"y"`, `"z"`).
     pub const fn name(self) -> &'static str {
         match self {

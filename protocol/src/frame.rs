@@ -119,10 +119,19 @@ pub fn encode_versioned<M: Serialize>(
     let payload_len = postcard::to_slice(message, &mut raw[HEADER_LEN..MAX_RAW_LEN - CRC_LEN])
         .map_err(|_| FrameError::Oversize)?
         .len();
+    // The payload ends at least CRC_LEN bytes before the buffer does, so
+    // neither range can fail; `Oversize` stands for that impossible case.
     let body_len = HEADER_LEN + payload_len;
-    let crc = CRC32.checksum(&raw[..body_len]);
-    raw[body_len..body_len + CRC_LEN].copy_from_slice(&crc.to_le_bytes());
-    encode_raw(&raw[..body_len + CRC_LEN], out)
+    let body = raw.get(..body_len).ok_or(FrameError::Oversize)?;
+    let crc = CRC32.checksum(body).to_le_bytes();
+    let trailer = raw
+        .get_mut(body_len..body_len + CRC_LEN)
+        .ok_or(FrameError::Oversize)?;
+    trailer.copy_from_slice(&crc);
+    encode_raw(
+        raw.get(..body_len + CRC_LEN).ok_or(FrameError::Oversize)?,
+        out,
+    )
 }
 
 /// COBS-encodes an already built raw frame and appends the delimiter.
@@ -138,17 +147,20 @@ pub fn decode_raw<M: DeserializeOwned>(raw: &[u8]) -> Result<Frame<M>, FrameErro
     if raw.len() < HEADER_LEN + 1 + CRC_LEN {
         return Err(FrameError::TooShort);
     }
-    let (body, crc_bytes) = raw.split_at(raw.len() - CRC_LEN);
-    let sent = u32::from_le_bytes([crc_bytes[0], crc_bytes[1], crc_bytes[2], crc_bytes[3]]);
-    if CRC32.checksum(body) != sent {
+    let Some((body, crc_bytes)) = raw.split_last_chunk::<CRC_LEN>() else {
+        return Err(FrameError::TooShort);
+    };
+    if CRC32.checksum(body) != u32::from_le_bytes(*crc_bytes) {
         return Err(FrameError::Crc);
     }
-    let version = body[0];
-    let seq = u16::from_le_bytes([body[1], body[2]]);
+    let Some((&[version, seq_lo, seq_hi], payload)) = body.split_first_chunk::<HEADER_LEN>() else {
+        return Err(FrameError::TooShort);
+    };
+    let seq = u16::from_le_bytes([seq_lo, seq_hi]);
     if version != PROTOCOL_VERSION {
         return Err(FrameError::VersionMismatch { version, seq });
     }
-    match postcard::take_from_bytes::<M>(&body[HEADER_LEN..]) {
+    match postcard::take_from_bytes::<M>(payload) {
         Ok((message, [])) => Ok(Frame { seq, message }),
         Ok(_) => Err(FrameError::TrailingBytes { seq }),
         Err(_) => Err(FrameError::UnknownMessage { seq }),
@@ -209,8 +221,16 @@ impl Decoder {
             return None;
         }
         let mut raw = [0u8; MAX_FRAME_LEN];
-        let result = match cobs::decode(&self.buf[..len], &mut raw) {
-            Ok(n) if n <= MAX_RAW_LEN => decode_raw(&raw[..n]),
+        // `len` never passes the buffer (`push` stops at its end), and COBS
+        // never decodes to more bytes than it was given.
+        let Some(encoded) = self.buf.get(..len) else {
+            return Some(Err(FrameError::Oversize));
+        };
+        let result = match cobs::decode(encoded, &mut raw) {
+            Ok(n) if n <= MAX_RAW_LEN => match raw.get(..n) {
+                Some(decoded) => decode_raw(decoded),
+                None => Err(FrameError::Oversize),
+            },
             Ok(_) => Err(FrameError::Oversize),
             Err(_) => Err(FrameError::Cobs),
         };

@@ -131,7 +131,7 @@ impl Waveform {
     /// Checks this waveform for `axis` against the rig's hard limit
     /// ([`FIELD_LIMIT_MT`]). See [`Waveform::check_against`].
     pub fn check(&self, axis: Axis) -> Result<(), NackReason> {
-        self.check_against(axis, FIELD_LIMIT_MT[axis.index()])
+        self.check_against(axis, *axis.of(&FIELD_LIMIT_MT))
     }
 
     /// Checks every value of this waveform and its peak against `limit_mt`.
@@ -209,7 +209,7 @@ impl Waveform {
 /// Checks all three axes of a field command; the first refusal wins.
 pub fn check_axes(axes: &[Waveform; 3]) -> Result<(), NackReason> {
     for axis in Axis::ALL {
-        axes[axis.index()].check(axis)?;
+        axis.of(axes).check(axis)?;
     }
     Ok(())
 }
