@@ -293,4 +293,103 @@ mod tests {
         assert_eq!(lp.step(1.0, f32::NAN), 0.0);
         assert!(lp.step(1.0, 0.0).is_finite());
     }
+
+    #[test]
+    fn saturated_negative_step_recovers_without_undershoot() {
+        // The mirror of the positive step: -15 A, the PI at the -48 V rail.
+        let coil = CoilParams::REFERENCE;
+        let mut lp = CurrentLoop::new(&coil, 0.005, DT).with_feed_forward(false);
+        let mut plant = reference_plant();
+        let mut i = 0f32;
+        let mut low = 0f32;
+        let mut saturated_ticks = 0;
+        for n in 0..5_000 {
+            let v = lp.step(-15.0, i);
+            assert!((-48.0..=48.0).contains(&v));
+            if lp.saturated() {
+                assert_eq!(v, -48.0, "tick {n}");
+                saturated_ticks += 1;
+            }
+            i = plant.step(v);
+            low = low.min(i);
+        }
+        assert!(low > -15.0 * 1.01, "undershoot to {low}");
+        assert!((i + 15.0).abs() < 1e-2, "{i}");
+        assert!(saturated_ticks > 10, "{saturated_ticks}");
+        assert!(!lp.saturated());
+    }
+
+    #[test]
+    fn the_first_output_is_feed_forward_plus_proportional() {
+        let coil = CoilParams::REFERENCE;
+        let g = Gains::for_coil(&coil, 0.005);
+        // kp = L ln 9 / tr, ki = R ln 9 / tr.
+        assert!((g.kp - 0.033 * LN_9 / 0.005).abs() < 1e-3, "{g:?}");
+        assert!((g.ki - 2.4 * LN_9 / 0.005).abs() < 1e-2, "{g:?}");
+        let mut lp = CurrentLoop::new(&coil, 0.005, DT);
+        assert_eq!(lp.gains(), g);
+        // 0.1 A asked, 0.05 A measured: R I* + L/dt (I* - 0) + kp e.
+        let v = lp.step(0.1, 0.05);
+        let expect = 2.4 * 0.1 + 0.033 / DT * 0.1 + g.kp * 0.05;
+        assert!((v - expect).abs() < 1e-3, "{v} vs {expect}");
+        assert!(!lp.saturated());
+        // Without feed-forward, the PI alone.
+        let mut pi = CurrentLoop::new(&coil, 0.005, DT).with_feed_forward(false);
+        let v = pi.step(0.1, 0.05);
+        assert!((v - g.kp * 0.05).abs() < 1e-5, "{v}");
+        // The next tick adds the integral of the first error.
+        let v = pi.step(0.1, 0.05);
+        assert!((v - g.kp * 0.05 - g.ki * DT * 0.05).abs() < 1e-5, "{v}");
+    }
+
+    #[test]
+    fn reset_forgets_the_integrator_and_the_last_setpoint() {
+        let coil = CoilParams::REFERENCE;
+        let fresh = CurrentLoop::new(&coil, 0.005, DT);
+        let mut lp = fresh;
+        // A coil that never answers: the integrator winds to its clip
+        // and the output sits at the rail.
+        for _ in 0..2_000 {
+            lp.step(10.0, 0.0);
+        }
+        assert!(lp.saturated());
+        assert_ne!(lp, fresh);
+        lp.reset();
+        assert!(!lp.saturated());
+        // Zero asked and measured: a fresh loop gives exactly zero.
+        assert_eq!(lp.step(0.0, 0.0), 0.0);
+        let mut lp2 = fresh;
+        for _ in 0..2_000 {
+            lp2.step(-10.0, 0.0);
+        }
+        lp2.reset();
+        let mut f = fresh;
+        assert_eq!(lp2.step(0.5, 0.2), f.step(0.5, 0.2));
+    }
+
+    #[test]
+    fn open_loop_applies_the_coil_model_alone() {
+        let coil = CoilParams::REFERENCE;
+        let mut lp = CurrentLoop::new(&coil, 0.005, DT);
+        // A step of 0.1 A: R I + L dI/dt.
+        let v = lp.open_loop(0.1);
+        assert!((v - (2.4 * 0.1 + 0.033 / DT * 0.1)).abs() < 1e-3, "{v}");
+        assert!(!lp.saturated());
+        // Held: R I.
+        assert!((lp.open_loop(0.1) - 0.24).abs() < 1e-5);
+        assert!((lp.open_loop(-5.0) + 48.0).abs() < 1e-5);
+        assert!(lp.saturated());
+        assert!((lp.open_loop(-5.0) + 12.0).abs() < 1e-4);
+        assert!(!lp.saturated());
+        // A reading plays no part: the plant follows the model.
+        let mut plant = reference_plant();
+        let mut lp = CurrentLoop::new(&coil, 0.005, DT);
+        let mut i = 0.0;
+        for n in 0..2_000 {
+            let target = (n as f32 * DT * 250.0).min(10.0);
+            i = plant.step(lp.open_loop(target));
+        }
+        assert!((i - 10.0).abs() < 0.05, "{i}");
+        assert_eq!(lp.open_loop(f32::NAN), 0.0);
+    }
 }

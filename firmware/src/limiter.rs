@@ -100,8 +100,9 @@ impl Limiter {
     /// magnitude limit (a non-finite target counts as zero). Each axis then
     /// moves by at most its slew step. If the moved point would leave the
     /// magnitude limit (axes moving at different rates can bulge outward),
-    /// only the axes whose magnitude shrinks move this tick; since the
-    /// setpoint starts inside the limit, it never leaves it.
+    /// only the axes whose magnitude shrinks move this tick, unless the
+    /// moved point is the (scaled) target itself; since the setpoint
+    /// starts inside the limit, it never leaves it.
     pub fn step(&mut self, target: [f32; 3]) -> [f32; 3] {
         let mut t = [0f32; 3];
         for ((t, v), &limit) in t.iter_mut().zip(target).zip(&self.limits) {
@@ -129,7 +130,10 @@ impl Limiter {
         }
         if let Some(m) = self.magnitude {
             let norm2 = next[0] * next[0] + next[1] * next[1] + next[2] * next[2];
-            if norm2 > m * m {
+            // The target itself is inside the limit (scaled onto it above),
+            // though its square may pass m² by a rounding: it is never held
+            // back.
+            if norm2 > m * m && next != t {
                 for (n, s) in next.iter_mut().zip(self.setpoint) {
                     if n.abs() > s.abs() {
                         *n = s;
@@ -337,5 +341,167 @@ mod tests {
                 assert!(n <= 20.0 * 1.000_01, "{s:?}");
             }
         }
+    }
+
+    fn norm(s: [f32; 3]) -> f32 {
+        libm::sqrtf(s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
+    }
+
+    #[test]
+    fn a_slope_at_the_slew_limit_is_accepted_and_one_above_refused() {
+        let c = config();
+        // A ramp's slope is frequency times amplitude: 50 Hz x 10 mT is
+        // exactly the 500 mT/s limit.
+        let ramp = |f: f32| Waveform {
+            frequency_hz: f,
+            ..Waveform::ramp(0.0, 10.0, 1.0)
+        };
+        for axis in Axis::ALL {
+            let mut axes = [Waveform::ZERO; 3];
+            axes[axis.index()] = ramp(50.0);
+            assert_eq!(check_axes(&c, &axes), Ok(()), "{axis}");
+            axes[axis.index()] = ramp(50.01);
+            assert!(
+                matches!(check_axes(&c, &axes), Err(NackReason::SlewExceeded { axis: a, .. }) if a == axis),
+                "{axis}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_magnitude_check_on_requests_takes_every_axis() {
+        let c = Config {
+            magnitude_limit_mt: Some(20.0),
+            ..config()
+        };
+        let k = Waveform::constant;
+        // At the limit exactly (12² + 16² = 20²), on every pair of axes.
+        for axes in [
+            [k(12.0), k(16.0), Waveform::ZERO],
+            [k(16.0), Waveform::ZERO, k(-12.0)],
+            [Waveform::ZERO, k(-16.0), k(12.0)],
+        ] {
+            assert_eq!(check_axes(&c, &axes), Ok(()), "{axes:?}");
+        }
+        // Past it, on one axis alone and on each pair.
+        for (axes, bound) in [
+            ([k(25.0), Waveform::ZERO, Waveform::ZERO], 25.0),
+            ([Waveform::ZERO, k(20.5), Waveform::ZERO], 20.5),
+            ([k(16.0), Waveform::ZERO, k(-12.1)], 20.06),
+            ([Waveform::ZERO, k(16.0), k(12.1)], 20.06),
+            ([k(-12.1), k(16.0), Waveform::ZERO], 20.07),
+        ] {
+            match check_axes(&c, &axes) {
+                Err(NackReason::MagnitudeExceeded {
+                    requested_mt,
+                    limit_mt,
+                }) => {
+                    assert_eq!(limit_mt, 20.0);
+                    assert!(
+                        (requested_mt - bound).abs() < 0.01,
+                        "{axes:?}: {requested_mt}"
+                    );
+                }
+                other => panic!("{axes:?}: {other:?}"),
+            }
+        }
+        // The bound is taken over the peaks: a sine's offset plus amplitude.
+        let sine = Waveform::sine(8.0, 1.0, 0.0);
+        let axes = [
+            Waveform {
+                offset_mt: 8.0,
+                ..sine
+            },
+            k(12.5),
+            Waveform::ZERO,
+        ];
+        assert!(matches!(
+            check_axes(&c, &axes),
+            Err(NackReason::MagnitudeExceeded { .. })
+        ));
+    }
+
+    #[test]
+    fn a_target_past_the_magnitude_limit_is_scaled_onto_it_in_its_direction() {
+        let c = Config {
+            magnitude_limit_mt: Some(10.0),
+            ..config()
+        };
+        for target in [
+            [0.0, 0.0, 15.0],
+            [0.0, -20.0, 0.0],
+            [30.0, 0.0, 0.0],
+            [12.0, -9.0, 8.0],
+            [-30.0, 25.0, -15.0],
+        ] {
+            let mut l = Limiter::new(&c);
+            for _ in 0..2_000 {
+                l.step(target);
+            }
+            let s = l.setpoint();
+            let k = 10.0 / norm(target);
+            for i in 0..3 {
+                assert!((s[i] - target[i] * k).abs() < 1e-4, "{target:?}: {s:?}");
+            }
+            // It stays there.
+            assert_eq!(l.step(target), s);
+        }
+        // Inside the limit a target is not scaled.
+        let mut l = Limiter::new(&c);
+        for _ in 0..2_000 {
+            l.step([6.0, -8.0, 0.0]);
+        }
+        assert_eq!(l.setpoint(), [6.0, -8.0, 0.0]);
+    }
+
+    #[test]
+    fn the_magnitude_holds_between_two_targets_whatever_axis_lags() {
+        // From one axis at the limit to another, the slow axis moving at a
+        // fifth of the speed of the fast one: moving each axis by its own
+        // step would bulge out to sqrt(2) times the limit.
+        for slow in 0..3 {
+            let mut slew = [500.0; 3];
+            slew[slow] = 100.0;
+            let c = Config {
+                magnitude_limit_mt: Some(15.0),
+                slew_mt_per_s: slew,
+                ..config()
+            };
+            for fast in (0..3).filter(|&f| f != slow) {
+                let mut from = [0.0; 3];
+                from[slow] = 15.0;
+                let mut to = [0.0; 3];
+                to[fast] = 15.0;
+                let mut l = Limiter::new(&c);
+                for _ in 0..5_000 {
+                    l.step(from);
+                }
+                assert_eq!(l.setpoint(), from);
+                let mut worst = 0f32;
+                for _ in 0..5_000 {
+                    worst = worst.max(norm(l.step(to)));
+                }
+                assert!(worst <= 15.0 * 1.000_01, "slow {slow} fast {fast}: {worst}");
+                assert_eq!(l.setpoint(), to, "slow {slow} fast {fast}");
+            }
+        }
+    }
+
+    #[test]
+    fn each_axis_moves_by_exactly_its_step_toward_the_target() {
+        let c = Config {
+            slew_mt_per_s: [100.0, 200.0, 300.0],
+            ..config()
+        };
+        let mut l = Limiter::new(&c);
+        let s = l.step([10.0, -10.0, 10.0]);
+        let expect = [0.01, -0.02, 0.03];
+        for i in 0..3 {
+            assert!((s[i] - expect[i]).abs() < 1e-7, "{s:?}");
+        }
+        // Within one step of the target it lands on it exactly.
+        let mut l = Limiter::new(&c);
+        assert_eq!(l.step([0.01, -0.02, 0.03]), [0.01, -0.02, 0.03]);
+        assert_eq!(l.step([0.0; 3]), [0.0; 3]);
     }
 }

@@ -384,3 +384,75 @@ fn preview_matches_the_device_tick_for_tick() {
         Some((1, NackReason::LimitExceeded { axis: Axis::Z, .. }))
     ));
 }
+
+#[test]
+fn without_current_sensing_the_loop_runs_on_the_coil_model() {
+    let cfg = Config {
+        current_sense: false,
+        ..Config::default()
+    };
+    let mut rig = Rig::new(cfg);
+    rig.ask(&H::SetWaveforms {
+        axes: [Waveform::constant(10.0), Waveform::ZERO, Waveform::ZERO],
+    });
+    // Whatever the inputs say is ignored: no reading is believed.
+    let mut out = rig.dev.tick(rig.now, [f32::NAN, 100.0, -100.0]);
+    for n in 1..1_000 {
+        out = rig.dev.tick(rig.now + n, [f32::NAN, 100.0, -100.0]);
+    }
+    assert_eq!(rig.dev.fault(), None);
+    assert!(out.drivers_enabled);
+    assert_eq!(out.setpoint_mt, [10.0, 0.0, 0.0]);
+    assert_eq!(out.current_ref_a, [5.0, 0.0, 0.0]);
+    // Feed-forward alone: R I on a held field.
+    assert!((out.voltage_v[0] - 2.4 * 5.0).abs() < 1e-4, "{out:?}");
+    assert_eq!(&out.voltage_v[1..], &[0.0, 0.0]);
+    // The current reported is the reference, and it heats the model.
+    let st = rig.dev.status();
+    assert_eq!(st.current_a, [5.0, 0.0, 0.0]);
+    assert!(st.temperature_rise_k[0] > 0.0 && st.temperature_rise_k[1] == 0.0);
+    // On the way up the model's L dI/dt is in the voltage too.
+    let mut rig = Rig::new(cfg);
+    rig.ask(&H::SetWaveforms {
+        axes: [Waveform::ZERO, Waveform::constant(-10.0), Waveform::ZERO],
+    });
+    let out = rig.tick();
+    let di = -500.0 / 10_000.0 / 2.0;
+    let expect = 2.4 * di + 0.033 * 10_000.0 * di;
+    assert!((out.voltage_v[1] - expect).abs() < 1e-3, "{out:?}");
+}
+
+#[test]
+fn a_restart_after_a_fault_starts_from_a_fresh_loop() {
+    // A reading stuck at 14 A while 5 A is asked: the integrator winds
+    // toward -48 V until the tracking check latches.
+    let mut rig = Rig::new(Config::default());
+    let hold = H::SetWaveforms {
+        axes: [Waveform::constant(10.0), Waveform::ZERO, Waveform::ZERO],
+    };
+    assert_eq!(rig.ask(&hold), D::Ack);
+    let mut n = 0;
+    while rig.dev.fault().is_none() {
+        rig.dev.tick(rig.now, [14.0, 0.0, 0.0]);
+        rig.now += 1;
+        n += 1;
+        assert!(n < 5_000, "no tracking fault");
+    }
+    assert_eq!(
+        rig.dev.fault().map(|r| r.fault),
+        Some(Fault::TrackingError { axis: Axis::X })
+    );
+    rig.run(10);
+    assert_eq!(rig.ask(&H::ClearFault), D::Ack);
+    // The same hold on a healthy coil, from rest: the voltages are those of
+    // a device that never faulted, tick for tick.
+    rig.measured = [0.0; 3];
+    rig.plants.iter_mut().for_each(|p| p.i = 0.0);
+    assert_eq!(rig.ask(&hold), D::Ack);
+    let mut fresh = Rig::new(Config::default());
+    assert_eq!(fresh.ask(&hold), D::Ack);
+    for n in 0..50 {
+        let (a, b) = (rig.tick(), fresh.tick());
+        assert_eq!(a.voltage_v, b.voltage_v, "tick {n}");
+    }
+}

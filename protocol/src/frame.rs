@@ -336,4 +336,78 @@ mod tests {
             Err(FrameError::TrailingBytes { seq: 5 })
         );
     }
+
+    /// A raw frame: `version | seq | payload | CRC`, the CRC right.
+    fn raw_frame(payload: &[u8], out: &mut [u8]) -> usize {
+        let n = HEADER_LEN + payload.len();
+        out[0] = PROTOCOL_VERSION;
+        out[1..3].copy_from_slice(&9u16.to_le_bytes());
+        out[HEADER_LEN..n].copy_from_slice(payload);
+        let crc = CRC32.checksum(&out[..n]);
+        out[n..n + CRC_LEN].copy_from_slice(&crc.to_le_bytes());
+        n + CRC_LEN
+    }
+
+    #[test]
+    fn frames_shorter_than_eight_bytes_are_too_short_even_with_a_right_crc() {
+        let mut raw = [0u8; 16];
+        // 8 bytes: the shortest frame, a one-byte message.
+        let n = raw_frame(&[1], &mut raw);
+        assert_eq!(n, 8);
+        assert_eq!(
+            decode_raw::<HostMessage>(&raw[..n]),
+            Ok(Frame {
+                seq: 9,
+                message: HostMessage::Ping
+            })
+        );
+        // 7 bytes: a header and a CRC, no message.
+        let n = raw_frame(&[], &mut raw);
+        assert_eq!(
+            decode_raw::<HostMessage>(&raw[..n]),
+            Err(FrameError::TooShort)
+        );
+        // 6 and fewer: not even a header. The last four bytes are made the
+        // CRC of those before them, so only the length can refuse them.
+        for len in 0..=6usize {
+            let mut short = [PROTOCOL_VERSION, 9, 0, 0, 0, 0];
+            let body = len.saturating_sub(CRC_LEN);
+            if len >= CRC_LEN {
+                let crc = CRC32.checksum(&short[..body]).to_le_bytes();
+                short[body..len].copy_from_slice(&crc);
+            }
+            assert_eq!(
+                decode_raw::<HostMessage>(&short[..len]),
+                Err(FrameError::TooShort),
+                "{len} bytes"
+            );
+        }
+    }
+
+    #[test]
+    fn decoded_frames_past_the_raw_limit_are_oversize() {
+        // A Ping with junk after it, the CRC right: at the limit (252 raw
+        // bytes) it is an intact frame with bytes left over; past it,
+        // up to the 255 that 256 encoded bytes can hold, it is refused
+        // whole as oversize.
+        for len in [MAX_RAW_LEN - 1, MAX_RAW_LEN, 253, 254, 255] {
+            let mut payload = [0xAAu8; 255];
+            payload[0] = 1;
+            let mut raw = [0u8; 300];
+            let n = raw_frame(&payload[..len - HEADER_LEN - CRC_LEN], &mut raw);
+            assert_eq!(n, len);
+            let mut wire = [0u8; 300];
+            let m = cobs::encode(&raw[..n], &mut wire);
+            assert!(m <= MAX_FRAME_LEN, "{len}: {m}");
+            wire[m] = 0;
+            let (out, count) = decode_all(&wire[..m + 1]);
+            assert_eq!(count, 1);
+            let expect = if len <= MAX_RAW_LEN {
+                Err(FrameError::TrailingBytes { seq: 9 })
+            } else {
+                Err(FrameError::Oversize)
+            };
+            assert_eq!(out[0], Some(expect), "{len} bytes");
+        }
+    }
 }
