@@ -252,4 +252,71 @@ mod tests {
         // t = -tau ln(1 - 60/173.4) = 42.5 ms.
         assert!((420..=430).contains(&n), "{n}");
     }
+
+    #[test]
+    fn each_check_fires_only_past_its_bound() {
+        let c = Config::default();
+        let mut s = Supervisor::new(&c);
+        // At the 18 A trip exactly: not an overcurrent; past it, one.
+        assert_eq!(s.check([-18.0, 0.0, 0.0], [0.0; 3], false), None);
+        assert_eq!(
+            s.check([18.001, 0.0, 0.0], [0.0; 3], false),
+            Some(Fault::Overcurrent { axis: Axis::X })
+        );
+        // Off track by exactly the 1 A allowed, for ever: no fault; by a
+        // hair more, a fault after the allowed 500 ticks.
+        let mut s = Supervisor::new(&c);
+        for _ in 0..2_000 {
+            assert_eq!(s.check([0.0, 4.0, 0.0], [0.0, 5.0, 0.0], true), None);
+        }
+        for _ in 0..500 {
+            assert_eq!(s.check([0.0, 3.99, 0.0], [0.0, 5.0, 0.0], true), None);
+        }
+        assert_eq!(
+            s.check([0.0, 3.99, 0.0], [0.0, 5.0, 0.0], true),
+            Some(Fault::TrackingError { axis: Axis::Y })
+        );
+        // On track at a large current: no fault, however long.
+        let mut s = Supervisor::new(&c);
+        for _ in 0..2_000 {
+            assert_eq!(s.check([0.0, 0.0, 7.0], [0.0, 0.0, 7.0], true), None);
+        }
+        // The temperature estimate is reported per axis.
+        let t = s.temperature_rise_k();
+        assert!(t[0] == 0.0 && t[1] == 0.0 && t[2] > 0.0, "{t:?}");
+    }
+
+    #[test]
+    fn reset_tracking_forgets_the_time_off_track() {
+        let mut s = Supervisor::new(&Config::default());
+        for _ in 0..400 {
+            assert_eq!(s.check([0.0; 3], [5.0, 0.0, 0.0], true), None);
+        }
+        s.reset_tracking();
+        for _ in 0..500 {
+            assert_eq!(s.check([0.0; 3], [5.0, 0.0, 0.0], true), None);
+        }
+        assert!(s.check([0.0; 3], [5.0, 0.0, 0.0], true).is_some());
+    }
+
+    #[test]
+    fn the_temperature_limit_is_passed_only_above_it() {
+        // 1 ohm, 1 K/W: 4 A settles at 16 K. A period far longer than the
+        // time constant settles in one update, exactly.
+        let coil = CoilParams {
+            r_ohm: 1.0,
+            thermal_r_k_per_w: 1.0,
+            thermal_tau_s: 1.0,
+            temp_rise_limit_k: 16.0,
+            ..CoilParams::REFERENCE
+        };
+        let mut t = Thermal::new(&coil, 1_000.0);
+        assert!(!t.update(4.0));
+        assert_eq!(t.rise_k(), 16.0);
+        assert!(t.update(4.001));
+        assert!(!t.update(-4.0));
+        // A non-finite square leaves the estimate where it was.
+        assert!(!t.update(f32::MAX));
+        assert_eq!(t.rise_k(), 16.0);
+    }
 }
