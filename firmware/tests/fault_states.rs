@@ -337,3 +337,25 @@ fn a_saturated_reading_trips_the_overcurrent_while_idle() {
         Some(Fault::Overcurrent { axis: Axis::X })
     );
 }
+
+#[test]
+fn repeated_stops_do_not_crowd_out_the_record() {
+    // Four frames recorded; stops under the last one's number, however
+    // many, leave all four in the record, so a late copy of the first is
+    // still answered rather than run.
+    let mut rig = Rig::new(Config::default());
+    let first = rig.send(&hold(1.0, 0.0, 0.0));
+    rig.send(&hold(2.0, 0.0, 0.0));
+    rig.send(&hold(3.0, 0.0, 0.0));
+    let last = rig.send(&hold(4.0, 0.0, 0.0));
+    for _ in 0..3 {
+        rig.send_seq(last, &H::Stop);
+    }
+    rig.drain();
+    rig.run(400);
+    assert_eq!(rig.dev.state(), State::Idle);
+    rig.send_seq(first, &hold(1.0, 0.0, 0.0));
+    assert_eq!(rig.drain()[0].message, D::Ack);
+    rig.run(100);
+    assert_eq!(rig.dev.state(), State::Idle, "the late copy was run");
+}

@@ -170,7 +170,8 @@ fn noise_and_reorders() -> Faults {
 /// The device's rule for a repeated frame (`docs/protocol.md` §2): a frame
 /// with the sequence number of one of the last `RECENT_FRAMES` executed
 /// frames is answered, not executed; `Hello` is always executed and forgets
-/// them.
+/// them; `Stop` and `EmergencyStop` are always executed, and recorded only
+/// under a number not recorded yet.
 fn executed(accepted: &[Frame<HostMessage>]) -> Vec<&HostMessage> {
     use helmsman_firmware::device::RECENT_FRAMES;
     let mut recent = std::collections::VecDeque::new();
@@ -178,10 +179,16 @@ fn executed(accepted: &[Frame<HostMessage>]) -> Vec<&HostMessage> {
     for f in accepted {
         if matches!(f.message, HostMessage::Hello { .. }) {
             recent.clear();
-        } else if recent.contains(&f.seq) {
+        }
+        let stop = matches!(f.message, HostMessage::Stop | HostMessage::EmergencyStop);
+        let recorded = recent.contains(&f.seq);
+        if recorded && !stop {
             continue;
         }
         out.push(&f.message);
+        if recorded {
+            continue;
+        }
         if recent.len() == RECENT_FRAMES {
             recent.pop_front();
         }
@@ -222,11 +229,13 @@ async fn each_command_runs_once(faults: Faults, seed: u64) -> (fault::Stats, fau
         };
         assert!(known, "seed {seed:#x}: the device accepted {f:?}");
     }
-    // Every command ran exactly once, in order.
-    let ran: Vec<&HostMessage> = executed(&bench.accepted)
+    // Every command ran exactly once, in order; a stop, being idempotent,
+    // may run again when the line repeats it.
+    let mut ran: Vec<&HostMessage> = executed(&bench.accepted)
         .into_iter()
         .filter(|m| matches!(m, HostMessage::SetWaveforms { .. } | HostMessage::Stop))
         .collect();
+    ran.dedup_by(|a, b| a == b && matches!(a, HostMessage::Stop));
     let mut want: Vec<&HostMessage> = sent.iter().collect();
     want.push(&HostMessage::Stop);
     assert!(ran == want, "seed {seed:#x}: the device ran\n{ran:?}");
