@@ -110,7 +110,9 @@ impl Limiter {
         }
         if let Some(m) = self.magnitude {
             let norm = libm::sqrtf(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
-            if norm > m && norm > 0.0 {
+            // `m` is finite and at least zero (sanitized), so `norm` is
+            // positive here.
+            if norm > m {
                 let k = m / norm;
                 for v in t.iter_mut() {
                     *v *= k;
