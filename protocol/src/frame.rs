@@ -410,4 +410,42 @@ mod tests {
             assert_eq!(out[0], Some(expect), "{len} bytes");
         }
     }
+
+    /// Bytes that postcard writes as a varint length and the bytes.
+    struct Bytes<'a>(&'a [u8]);
+
+    impl serde::Serialize for Bytes<'_> {
+        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            s.serialize_bytes(self.0)
+        }
+    }
+
+    #[test]
+    fn the_largest_payload_fits_one_frame_and_one_byte_more_does_not() {
+        let data = [0x11u8; 300];
+        // 243 bytes and their two-byte length: MAX_PAYLOAD_LEN, 245.
+        let mut wire = [0u8; MAX_FRAME_LEN];
+        let n = encode(3, &Bytes(&data[..243]), &mut wire).unwrap();
+        let mut raw = [0u8; MAX_FRAME_LEN];
+        let m = cobs::decode(&wire[..n - 1], &mut raw).unwrap();
+        assert_eq!(m, MAX_RAW_LEN);
+        assert_eq!(m - HEADER_LEN - CRC_LEN, MAX_PAYLOAD_LEN);
+        assert_eq!(
+            CRC32.checksum(&raw[..m - CRC_LEN]).to_le_bytes(),
+            raw[m - CRC_LEN..m]
+        );
+        assert_eq!(wire[n - 1], 0);
+        assert_eq!(
+            encode(3, &Bytes(&data[..244]), &mut wire),
+            Err(FrameError::Oversize)
+        );
+        // An output buffer too small for the encoded frame is refused.
+        let mut small = [0u8; 8];
+        assert_eq!(
+            encode(3, &HostMessage::Ping, &mut small),
+            Err(FrameError::BufferTooSmall)
+        );
+        let mut exact = [0u8; 10];
+        assert_eq!(encode(3, &HostMessage::Ping, &mut exact), Ok(10));
+    }
 }
