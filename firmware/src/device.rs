@@ -463,7 +463,7 @@ impl<const N: usize> Device<N> {
         self.mode = match self.mode {
             Mode::Faulted { .. } => Mode::Idle,
             Mode::LinkLossRamp { .. } => Mode::RampingDown,
-            other => return self.mode = other,
+            _ => return,
         };
         self.supervisor.reset_tracking();
     }
