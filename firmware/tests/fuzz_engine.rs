@@ -10,7 +10,7 @@
 
 use helmsman_firmware::{Config, Device, Identity};
 use helmsman_protocol::frame;
-use helmsman_protocol::{HostMessage, Segment, Shape, Start, Waveform, MAX_FRAME_LEN};
+use helmsman_protocol::{HostMessage, Segment, Shape, Start, State, Waveform, MAX_FRAME_LEN};
 use proptest::prelude::*;
 
 const IDENTITY: Identity = Identity {
@@ -147,6 +147,21 @@ proptest! {
                                 "axis {} setpoint {} at tick {}", i, b, now);
                             prop_assert!(out.voltage_v[i].is_finite());
                             prop_assert!(out.current_ref_a[i].is_finite());
+                        }
+                        // Drivers off means no drive at all, and a
+                        // latched fault means drivers off, except for the
+                        // link-loss ramp (reported as ramping down).
+                        if !out.drivers_enabled {
+                            prop_assert!(out.voltage_v == [0.0; 3], "tick {}: {:?}", now, out);
+                        }
+                        let st = dev.status();
+                        if st.state == State::Faulted {
+                            prop_assert!(st.fault.is_some());
+                            prop_assert!(!out.drivers_enabled && out.setpoint_mt == [0.0; 3],
+                                "tick {}: faulted but {:?}", now, out);
+                        }
+                        if st.fault.is_some() {
+                            prop_assert!(matches!(st.state, State::Faulted | State::RampingDown));
                         }
                         measured = out.current_ref_a;
                     }
