@@ -127,25 +127,28 @@ impl Supervisor {
         tracking: bool,
     ) -> Option<Fault> {
         let mut found = None;
-        for axis in Axis::ALL {
-            let i = axis.index();
-            let measured = current_a[i];
-            let hot = self.thermal[i].update(if measured.is_finite() { measured } else { 0.0 });
+        let axes = Axis::ALL
+            .into_iter()
+            .zip(current_a.into_iter().zip(current_ref_a))
+            .zip(self.thermal.iter_mut().zip(&self.i_max))
+            .zip(self.off_track.iter_mut());
+        for (((axis, (measured, reference)), (thermal, &i_max)), off_track) in axes {
+            let hot = thermal.update(if measured.is_finite() { measured } else { 0.0 });
             let fault = if !measured.is_finite() {
                 Some(Fault::TrackingError { axis })
-            } else if measured.abs() > self.i_max[i] {
+            } else if measured.abs() > i_max {
                 Some(Fault::Overcurrent { axis })
             } else if hot {
                 Some(Fault::OverTemperature { axis })
-            } else if tracking && (current_ref_a[i] - measured).abs() > self.tracking_error_a {
-                self.off_track[i] = self.off_track[i].saturating_add(1);
-                if self.off_track[i] > self.tracking_ticks {
+            } else if tracking && (reference - measured).abs() > self.tracking_error_a {
+                *off_track = off_track.saturating_add(1);
+                if *off_track > self.tracking_ticks {
                     Some(Fault::TrackingError { axis })
                 } else {
                     None
                 }
             } else {
-                self.off_track[i] = 0;
+                *off_track = 0;
                 None
             };
             if found.is_none() {
@@ -248,5 +251,72 @@ mod tests {
         assert_eq!(f, Fault::OverTemperature { axis: Axis::X });
         // t = -tau ln(1 - 60/173.4) = 42.5 ms.
         assert!((420..=430).contains(&n), "{n}");
+    }
+
+    #[test]
+    fn each_check_fires_only_past_its_bound() {
+        let c = Config::default();
+        let mut s = Supervisor::new(&c);
+        // At the 18 A trip exactly: not an overcurrent; past it, one.
+        assert_eq!(s.check([-18.0, 0.0, 0.0], [0.0; 3], false), None);
+        assert_eq!(
+            s.check([18.001, 0.0, 0.0], [0.0; 3], false),
+            Some(Fault::Overcurrent { axis: Axis::X })
+        );
+        // Off track by exactly the 1 A allowed, for ever: no fault; by a
+        // hair more, a fault after the allowed 500 ticks.
+        let mut s = Supervisor::new(&c);
+        for _ in 0..2_000 {
+            assert_eq!(s.check([0.0, 4.0, 0.0], [0.0, 5.0, 0.0], true), None);
+        }
+        for _ in 0..500 {
+            assert_eq!(s.check([0.0, 3.99, 0.0], [0.0, 5.0, 0.0], true), None);
+        }
+        assert_eq!(
+            s.check([0.0, 3.99, 0.0], [0.0, 5.0, 0.0], true),
+            Some(Fault::TrackingError { axis: Axis::Y })
+        );
+        // On track at a large current: no fault, however long.
+        let mut s = Supervisor::new(&c);
+        for _ in 0..2_000 {
+            assert_eq!(s.check([0.0, 0.0, 7.0], [0.0, 0.0, 7.0], true), None);
+        }
+        // The temperature estimate is reported per axis.
+        let t = s.temperature_rise_k();
+        assert!(t[0] == 0.0 && t[1] == 0.0 && t[2] > 0.0, "{t:?}");
+    }
+
+    #[test]
+    fn reset_tracking_forgets_the_time_off_track() {
+        let mut s = Supervisor::new(&Config::default());
+        for _ in 0..400 {
+            assert_eq!(s.check([0.0; 3], [5.0, 0.0, 0.0], true), None);
+        }
+        s.reset_tracking();
+        for _ in 0..500 {
+            assert_eq!(s.check([0.0; 3], [5.0, 0.0, 0.0], true), None);
+        }
+        assert!(s.check([0.0; 3], [5.0, 0.0, 0.0], true).is_some());
+    }
+
+    #[test]
+    fn the_temperature_limit_is_passed_only_above_it() {
+        // 1 ohm, 1 K/W: 4 A settles at 16 K. A period far longer than the
+        // time constant settles in one update, exactly.
+        let coil = CoilParams {
+            r_ohm: 1.0,
+            thermal_r_k_per_w: 1.0,
+            thermal_tau_s: 1.0,
+            temp_rise_limit_k: 16.0,
+            ..CoilParams::REFERENCE
+        };
+        let mut t = Thermal::new(&coil, 1_000.0);
+        assert!(!t.update(4.0));
+        assert_eq!(t.rise_k(), 16.0);
+        assert!(t.update(4.001));
+        assert!(!t.update(-4.0));
+        // A non-finite square leaves the estimate where it was.
+        assert!(!t.update(f32::MAX));
+        assert_eq!(t.rise_k(), 16.0);
     }
 }
