@@ -252,11 +252,14 @@ fn drivers_enable_line_follows_an_emergency_stop() {
             "the enable line is low while holding 10 mT"
         );
 
-        // The stop is acknowledged when it is received and acts on the
-        // next tick: the first status after the acknowledgement was
-        // answered after that tick.
+        // The stop latches when it is received and acts on the next tick:
+        // wait for a status answered after a tick later than the latch.
         client.command(&HostMessage::EmergencyStop)?;
-        let latched = client.status()?;
+        let latched = wait_for(
+            &mut client,
+            "a tick after the stop",
+            |s| matches!(s.fault, Some(record) if s.tick > record.tick),
+        )?;
         ensure!(
             matches!(latched.fault, Some(record) if record.fault == Fault::EmergencyStop),
             "no emergency stop latched: {latched:?}"
@@ -429,6 +432,15 @@ fn status_reports_tick_backlog_and_receive_counters() {
             committed.worst_tick_backlog
         );
 
+        // The board hands the core its counters before every tick.
+        rig.poke(RX_OVERFLOWS, 3)?;
+        rig.poke(RX_ERRORS, 2)?;
+        wait_for(
+            &mut client,
+            "the receive counters (3 overflows, 2 errors)",
+            |s| s.rx_overflows == 3 && s.rx_errors == 2,
+        )?;
+
         // Timer ticks added while the loop is about to sleep with none
         // pending: it sleeps until the next one and then finds `n` more
         // pending than the tick it runs.
@@ -467,13 +479,6 @@ fn status_reports_tick_backlog_and_receive_counters() {
             "the enable line is high after a tick overrun"
         );
 
-        rig.poke(RX_OVERFLOWS, 3)?;
-        rig.poke(RX_ERRORS, 2)?;
-        let counted = client.status()?;
-        ensure!(
-            counted.rx_overflows == 3 && counted.rx_errors == 2,
-            "the receive counters (3 overflows, 2 errors) are not in the status: {counted:?}"
-        );
         Ok(())
     });
 }
