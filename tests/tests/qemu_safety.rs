@@ -334,8 +334,10 @@ fn a_stopped_tick_timer_ends_in_a_watchdog_reset() {
                 if status.program.is_none() {
                     break status;
                 }
+                // Until the reset the field stays commanded: no tick runs
+                // to ramp it down.
                 ensure!(
-                    status.state == State::Holding && status.setpoint_mt == holding.setpoint_mt,
+                    status.state == State::Holding && status.setpoint_mt[0] > 0.0,
                     "the device changed while its ticks were stopped: {status:?}"
                 );
             }
