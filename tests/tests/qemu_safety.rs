@@ -8,9 +8,9 @@
 //! and disturbs the emulated chip from outside as a debugger on a bench
 //! would: it reads the enable pin in the GPIO data register, paints and
 //! reads the stack, writes a counter or the image's fault-injection flag,
-//! moves the stack pointer. Attaching pauses the guest, and with
-//! `-icount` guest time pauses with it, so a look costs the device no
-//! ticks.
+//! moves the stack pointer, stops on an instruction. Attaching pauses
+//! the guest; the tests that count ticks run its clock on instructions
+//! only (see [`Clock`]), so that a look costs the device no ticks.
 //!
 //! Needs the image (`scripts/build-firmware qemu-lm3s6965`) and
 //! `qemu-system-arm`; fails, never skips, without them.
