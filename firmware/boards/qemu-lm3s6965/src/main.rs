@@ -4,8 +4,10 @@
 //! Thin binding of the device core to this chip: SysTick is the control
 //! tick, UART0 carries the protocol, and a first-order R-L model per axis
 //! plays the coils, so the core's current loop and safety checks run as on
-//! a board and telemetry shows coil currents. A panic ends QEMU with a
-//! failure status (semihosting), so a test sees it.
+//! a board and telemetry shows coil currents. PB0 is the drivers' enable
+//! line, which the coil model obeys; the chip's watchdog is fed by
+//! completed ticks only. A panic or a HardFault ends QEMU with a failure
+//! status (semihosting), so a test sees it.
 #![no_std]
 #![no_main]
 
