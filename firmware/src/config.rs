@@ -133,6 +133,52 @@ pub struct Config {
     pub tracking_error_a: f32,
     /// ... held for longer than this, ms, latches `TrackingError`.
     pub tracking_time_ms: u32,
+    /// The largest current each axis's sensing can report, A (where its
+    /// ADC or amplifier saturates); `f32::INFINITY` (the default) for a
+    /// board whose sensing does not saturate within the coils' range.
+    /// A saturated reading cannot show an overcurrent, so
+    /// [`Config::sanitized`] lowers each overcurrent trip to at most
+    /// [`SENSE_RANGE_USE`] of this.
+    pub sense_range_a: [f32; 3],
+    /// The most timer ticks that may be pending beyond the one being run
+    /// (the board's report to [`crate::Device::note_timing`]) before the
+    /// device latches `TickOverrun` (default 2: the tick may run up to two
+    /// periods late, 200 us at 10 kHz, before the current loop's timing is
+    /// no longer believed). `u32::MAX` turns the check off, for a board
+    /// whose clock may lag on purpose (an emulator on a loaded host).
+    pub max_tick_backlog: u32,
+}
+
+/// The share of a sensing range an overcurrent trip may use: a trip above
+/// it would sit where the reading is near saturation and may never show it.
+pub const SENSE_RANGE_USE: f32 = 0.9;
+
+/// The least ratio of the overcurrent trip to the current of the field
+/// limit ([`Config::sanitized`] lowers the field limit to keep it).
+///
+/// The current reference never exceeds the field limit's current (the
+/// limiter clamps the field, and the reference is the field over `mt_per_a`);
+/// the measured current may pass it by the loop's tracking error (at most
+/// `tracking_error_a`, 1 A by default, for `tracking_time_ms`) or a
+/// driver fault, and the trip sits above that. The reference rig's trip is
+/// 1.2 times the limit's current ([`CoilParams::reference_for`]).
+pub const MIN_TRIP_MARGIN: f32 = 1.1;
+
+/// `i_max` lowered to [`SENSE_RANGE_USE`] of `range_a`; a range that is not
+/// positive (NaN included) gives the smallest accepted trip.
+fn trip_within_sensing(i_max: f32, range_a: f32) -> f32 {
+    let lowest = CoilParams::RANGES[4].0;
+    if range_a > 0.0 {
+        i_max.min(SENSE_RANGE_USE * range_a).max(lowest)
+    } else {
+        lowest
+    }
+}
+
+/// The largest field limit of `coil` whose current stays
+/// [`MIN_TRIP_MARGIN`] below its trip.
+fn reachable_limit_mt(coil: &CoilParams) -> f32 {
+    coil.i_max / MIN_TRIP_MARGIN * coil.mt_per_a
 }
 
 impl Default for Config {
@@ -153,6 +199,8 @@ impl Default for Config {
             current_sense: true,
             tracking_error_a: 1.0,
             tracking_time_ms: 50,
+            sense_range_a: [f32::INFINITY; 3],
+            max_tick_backlog: 2,
         }
     }
 }
@@ -162,20 +210,39 @@ impl Config {
     /// limits (and a non-finite or negative limit to zero), non-positive or
     /// non-finite rates and times replaced by their defaults, a zero tick
     /// rate raised to 1 Hz. The device always runs a sanitized copy.
+    ///
+    /// Then, per axis, the two rules that keep the overcurrent trip able to
+    /// fire and the field limit reachable:
+    ///
+    /// * the trip `i_max` is lowered to at most [`SENSE_RANGE_USE`] of the
+    ///   axis's `sense_range_a` (a range that is not a positive number,
+    ///   NaN included, lowers it to the smallest accepted trip, so such a
+    ///   device faults on any current rather than run without the check);
+    /// * the field limit is lowered until its current, `limit / mt_per_a`,
+    ///   is at most the trip divided by [`MIN_TRIP_MARGIN`], so that a
+    ///   field the device accepts can be held without tripping.
     pub fn sanitized(self) -> Config {
         let d = Config::default();
         let pos = |v: f32, dflt: f32| if v.is_finite() && v > 0.0 { v } else { dflt };
         let mut c = self;
         c.tick_hz = c.tick_hz.max(1);
-        for (i, &hard) in FIELD_LIMIT_MT.iter().enumerate() {
-            let l = c.limits_mt[i];
-            c.limits_mt[i] = if l.is_finite() && l > 0.0 {
+        let axes = c
+            .limits_mt
+            .iter_mut()
+            .zip(c.slew_mt_per_s.iter_mut())
+            .zip(c.coils.iter_mut())
+            .zip(FIELD_LIMIT_MT.iter().zip(&c.sense_range_a));
+        for (((limit, slew), coil), (&hard, &range)) in axes {
+            let l = *limit;
+            *limit = if l.is_finite() && l > 0.0 {
                 l.min(hard)
             } else {
                 0.0
             };
-            c.slew_mt_per_s[i] = pos(c.slew_mt_per_s[i], d.slew_mt_per_s[i]);
-            c.coils[i] = c.coils[i].sanitized();
+            *slew = pos(*slew, DEFAULT_SLEW_MT_PER_S);
+            *coil = coil.sanitized();
+            coil.i_max = trip_within_sensing(coil.i_max, range);
+            *limit = limit.min(reachable_limit_mt(coil));
         }
         c.magnitude_limit_mt = match c.magnitude_limit_mt {
             Some(m) if m.is_finite() => Some(m.max(0.0)),
@@ -204,8 +271,8 @@ impl Config {
     /// rounding of the `f32` steps).
     pub fn ramp_down_ticks(&self) -> u64 {
         let mut worst = 0f32;
-        for i in 0..3 {
-            let t = self.limits_mt[i] / self.slew_mt_per_s[i];
+        for (limit, slew) in self.limits_mt.iter().zip(&self.slew_mt_per_s) {
+            let t = limit / slew;
             if t > worst {
                 worst = t;
             }
@@ -254,6 +321,62 @@ mod tests {
     }
 
     #[test]
+    fn the_trip_stays_inside_the_sensing_range_and_the_limit_below_the_trip() {
+        // The reference rig keeps its limits and trips (1.2 times the
+        // limit's current is above the 1.1 margin).
+        let d = Config::default().sanitized();
+        assert_eq!(d.limits_mt, FIELD_LIMIT_MT);
+        assert_eq!(d.coils, Config::default().coils);
+        // Sensing that saturates at 16.5 A (the NUCLEO-F446RE's): x's
+        // 18 A trip could never be seen, so it comes down to 14.85 A, and
+        // x's limit to the field whose current is 1.1 times below that.
+        let c = Config {
+            sense_range_a: [16.5; 3],
+            ..Config::default()
+        }
+        .sanitized();
+        let trips = c.coils.map(|c| c.i_max);
+        assert!((trips[0] - 14.85).abs() < 1e-4, "{trips:?}");
+        assert!(
+            (trips[1] - 14.85).abs() < 1e-4 && trips[2] == 9.0,
+            "{trips:?}"
+        );
+        assert!((c.limits_mt[0] - 27.0).abs() < 1e-4, "{:?}", c.limits_mt);
+        assert_eq!(&c.limits_mt[1..], &[25.0, 15.0]);
+        for i in 0..3 {
+            assert!(c.coils[i].i_max <= SENSE_RANGE_USE * 16.5);
+            let current = c.limits_mt[i] / c.coils[i].mt_per_a;
+            assert!(current * MIN_TRIP_MARGIN <= c.coils[i].i_max * 1.000_001);
+        }
+        // A trip below the limit's current lowers the limit the same way.
+        let low = Config {
+            coils: [CoilParams {
+                i_max: 11.0,
+                ..CoilParams::REFERENCE
+            }; 3],
+            ..Config::default()
+        }
+        .sanitized();
+        assert!(
+            (low.limits_mt[0] - 20.0).abs() < 1e-4,
+            "{:?}",
+            low.limits_mt
+        );
+        assert_eq!(low.limits_mt[2], 15.0);
+        // A range that is not a positive number gives the smallest trip:
+        // such a device faults on any current instead of running unwatched.
+        for bad in [0.0, -1.0, f32::NAN] {
+            let c = Config {
+                sense_range_a: [bad, 16.5, f32::INFINITY],
+                ..Config::default()
+            }
+            .sanitized();
+            assert_eq!(c.coils[0].i_max, CoilParams::RANGES[4].0, "{bad}");
+            assert_eq!(c.coils[2].i_max, 9.0);
+        }
+    }
+
+    #[test]
     fn a_device_at_the_ends_of_the_ranges_stays_finite() {
         // The reciprocals and products the device takes once are finite at
         // every corner of the ranges, so a tick's outputs are too.
@@ -281,11 +404,13 @@ mod tests {
                 capabilities: 0,
             };
             let mut d = Device::<4>::new(config, identity);
-            // Hold 1 mT on every axis, so that the current loops and the
-            // thermal model run.
+            // Hold 1 mT, or half the axis's limit where the trip lowered
+            // it below that, on every axis, so that the current loops and
+            // the thermal model run.
             let mut wire = [0u8; helmsman_protocol::MAX_FRAME_LEN];
+            let hold_mt = d.config().limits_mt.map(|l| (l / 2.0).min(1.0));
             let hold = helmsman_protocol::HostMessage::SetWaveforms {
-                axes: [helmsman_protocol::Waveform::constant(1.0); 3],
+                axes: hold_mt.map(helmsman_protocol::Waveform::constant),
             };
             let n = helmsman_protocol::frame::encode(1, &hold, &mut wire).unwrap();
             d.receive(0, &wire[..n]);

@@ -119,10 +119,19 @@ pub fn encode_versioned<M: Serialize>(
     let payload_len = postcard::to_slice(message, &mut raw[HEADER_LEN..MAX_RAW_LEN - CRC_LEN])
         .map_err(|_| FrameError::Oversize)?
         .len();
+    // The payload ends at least CRC_LEN bytes before the buffer does, so
+    // neither range can fail; `Oversize` stands for that impossible case.
     let body_len = HEADER_LEN + payload_len;
-    let crc = CRC32.checksum(&raw[..body_len]);
-    raw[body_len..body_len + CRC_LEN].copy_from_slice(&crc.to_le_bytes());
-    encode_raw(&raw[..body_len + CRC_LEN], out)
+    let body = raw.get(..body_len).ok_or(FrameError::Oversize)?;
+    let crc = CRC32.checksum(body).to_le_bytes();
+    let trailer = raw
+        .get_mut(body_len..body_len + CRC_LEN)
+        .ok_or(FrameError::Oversize)?;
+    trailer.copy_from_slice(&crc);
+    encode_raw(
+        raw.get(..body_len + CRC_LEN).ok_or(FrameError::Oversize)?,
+        out,
+    )
 }
 
 /// COBS-encodes an already built raw frame and appends the delimiter.
@@ -138,17 +147,20 @@ pub fn decode_raw<M: DeserializeOwned>(raw: &[u8]) -> Result<Frame<M>, FrameErro
     if raw.len() < HEADER_LEN + 1 + CRC_LEN {
         return Err(FrameError::TooShort);
     }
-    let (body, crc_bytes) = raw.split_at(raw.len() - CRC_LEN);
-    let sent = u32::from_le_bytes([crc_bytes[0], crc_bytes[1], crc_bytes[2], crc_bytes[3]]);
-    if CRC32.checksum(body) != sent {
+    let Some((body, crc_bytes)) = raw.split_last_chunk::<CRC_LEN>() else {
+        return Err(FrameError::TooShort);
+    };
+    if CRC32.checksum(body) != u32::from_le_bytes(*crc_bytes) {
         return Err(FrameError::Crc);
     }
-    let version = body[0];
-    let seq = u16::from_le_bytes([body[1], body[2]]);
+    let Some((&[version, seq_lo, seq_hi], payload)) = body.split_first_chunk::<HEADER_LEN>() else {
+        return Err(FrameError::TooShort);
+    };
+    let seq = u16::from_le_bytes([seq_lo, seq_hi]);
     if version != PROTOCOL_VERSION {
         return Err(FrameError::VersionMismatch { version, seq });
     }
-    match postcard::take_from_bytes::<M>(&body[HEADER_LEN..]) {
+    match postcard::take_from_bytes::<M>(payload) {
         Ok((message, [])) => Ok(Frame { seq, message }),
         Ok(_) => Err(FrameError::TrailingBytes { seq }),
         Err(_) => Err(FrameError::UnknownMessage { seq }),
@@ -209,8 +221,16 @@ impl Decoder {
             return None;
         }
         let mut raw = [0u8; MAX_FRAME_LEN];
-        let result = match cobs::decode(&self.buf[..len], &mut raw) {
-            Ok(n) if n <= MAX_RAW_LEN => decode_raw(&raw[..n]),
+        // `len` never passes the buffer (`push` stops at its end), and COBS
+        // never decodes to more bytes than it was given.
+        let Some(encoded) = self.buf.get(..len) else {
+            return Some(Err(FrameError::Oversize));
+        };
+        let result = match cobs::decode(encoded, &mut raw) {
+            Ok(n) if n <= MAX_RAW_LEN => match raw.get(..n) {
+                Some(decoded) => decode_raw(decoded),
+                None => Err(FrameError::Oversize),
+            },
             Ok(_) => Err(FrameError::Oversize),
             Err(_) => Err(FrameError::Cobs),
         };
@@ -289,12 +309,13 @@ mod tests {
     #[test]
     fn other_version_is_reported_with_its_seq() {
         let mut wire = [0u8; MAX_FRAME_LEN];
-        let n = encode_versioned(2, 77, &HostMessage::Ping, &mut wire).unwrap();
+        let other = PROTOCOL_VERSION.wrapping_add(1);
+        let n = encode_versioned(other, 77, &HostMessage::Ping, &mut wire).unwrap();
         let (out, _) = decode_all(&wire[..n]);
         assert_eq!(
             out[0],
             Some(Err(FrameError::VersionMismatch {
-                version: 2,
+                version: other,
                 seq: 77
             }))
         );
@@ -314,5 +335,117 @@ mod tests {
             decode_raw::<HostMessage>(&raw[..9]),
             Err(FrameError::TrailingBytes { seq: 5 })
         );
+    }
+
+    /// A raw frame: `version | seq | payload | CRC`, the CRC right.
+    fn raw_frame(payload: &[u8], out: &mut [u8]) -> usize {
+        let n = HEADER_LEN + payload.len();
+        out[0] = PROTOCOL_VERSION;
+        out[1..3].copy_from_slice(&9u16.to_le_bytes());
+        out[HEADER_LEN..n].copy_from_slice(payload);
+        let crc = CRC32.checksum(&out[..n]);
+        out[n..n + CRC_LEN].copy_from_slice(&crc.to_le_bytes());
+        n + CRC_LEN
+    }
+
+    #[test]
+    fn frames_shorter_than_eight_bytes_are_too_short_even_with_a_right_crc() {
+        let mut raw = [0u8; 16];
+        // 8 bytes: the shortest frame, a one-byte message.
+        let n = raw_frame(&[1], &mut raw);
+        assert_eq!(n, 8);
+        assert_eq!(
+            decode_raw::<HostMessage>(&raw[..n]),
+            Ok(Frame {
+                seq: 9,
+                message: HostMessage::Ping
+            })
+        );
+        // 7 bytes: a header and a CRC, no message.
+        let n = raw_frame(&[], &mut raw);
+        assert_eq!(
+            decode_raw::<HostMessage>(&raw[..n]),
+            Err(FrameError::TooShort)
+        );
+        // 6 and fewer: not even a header. The last four bytes are made the
+        // CRC of those before them, so only the length can refuse them.
+        for len in 0..=6usize {
+            let mut short = [PROTOCOL_VERSION, 9, 0, 0, 0, 0];
+            let body = len.saturating_sub(CRC_LEN);
+            if len >= CRC_LEN {
+                let crc = CRC32.checksum(&short[..body]).to_le_bytes();
+                short[body..len].copy_from_slice(&crc);
+            }
+            assert_eq!(
+                decode_raw::<HostMessage>(&short[..len]),
+                Err(FrameError::TooShort),
+                "{len} bytes"
+            );
+        }
+    }
+
+    #[test]
+    fn decoded_frames_past_the_raw_limit_are_oversize() {
+        // A Ping with junk after it, the CRC right: at the limit (252 raw
+        // bytes) it is an intact frame with bytes left over; past it,
+        // up to the 255 that 256 encoded bytes can hold, it is refused
+        // whole as oversize.
+        for len in [MAX_RAW_LEN - 1, MAX_RAW_LEN, 253, 254, 255] {
+            let mut payload = [0xAAu8; 255];
+            payload[0] = 1;
+            let mut raw = [0u8; 300];
+            let n = raw_frame(&payload[..len - HEADER_LEN - CRC_LEN], &mut raw);
+            assert_eq!(n, len);
+            let mut wire = [0u8; 300];
+            let m = cobs::encode(&raw[..n], &mut wire);
+            assert!(m <= MAX_FRAME_LEN, "{len}: {m}");
+            wire[m] = 0;
+            let (out, count) = decode_all(&wire[..m + 1]);
+            assert_eq!(count, 1);
+            let expect = if len <= MAX_RAW_LEN {
+                Err(FrameError::TrailingBytes { seq: 9 })
+            } else {
+                Err(FrameError::Oversize)
+            };
+            assert_eq!(out[0], Some(expect), "{len} bytes");
+        }
+    }
+
+    /// Bytes that postcard writes as a varint length and the bytes.
+    struct Bytes<'a>(&'a [u8]);
+
+    impl serde::Serialize for Bytes<'_> {
+        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            s.serialize_bytes(self.0)
+        }
+    }
+
+    #[test]
+    fn the_largest_payload_fits_one_frame_and_one_byte_more_does_not() {
+        let data = [0x11u8; 300];
+        // 243 bytes and their two-byte length: MAX_PAYLOAD_LEN, 245.
+        let mut wire = [0u8; MAX_FRAME_LEN];
+        let n = encode(3, &Bytes(&data[..243]), &mut wire).unwrap();
+        let mut raw = [0u8; MAX_FRAME_LEN];
+        let m = cobs::decode(&wire[..n - 1], &mut raw).unwrap();
+        assert_eq!(m, MAX_RAW_LEN);
+        assert_eq!(m - HEADER_LEN - CRC_LEN, MAX_PAYLOAD_LEN);
+        assert_eq!(
+            CRC32.checksum(&raw[..m - CRC_LEN]).to_le_bytes(),
+            raw[m - CRC_LEN..m]
+        );
+        assert_eq!(wire[n - 1], 0);
+        assert_eq!(
+            encode(3, &Bytes(&data[..244]), &mut wire),
+            Err(FrameError::Oversize)
+        );
+        // An output buffer too small for the encoded frame is refused.
+        let mut small = [0u8; 8];
+        assert_eq!(
+            encode(3, &HostMessage::Ping, &mut small),
+            Err(FrameError::BufferTooSmall)
+        );
+        let mut exact = [0u8; 10];
+        assert_eq!(encode(3, &HostMessage::Ping, &mut exact), Ok(10));
     }
 }
