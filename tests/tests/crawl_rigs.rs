@@ -11,6 +11,7 @@
 use helmsman_firmware::Config;
 use helmsman_host::gait::Program;
 use helmsman_sim::coil::Rig;
+use helmsman_sim::robot::world::Sample;
 use helmsman_sim::scenes;
 use helmsman_sim::sim::{device_config, Simulator};
 
@@ -44,9 +45,7 @@ fn quarter_blocks(program: &Program) -> (f64, f64) {
 }
 
 /// Advance per period (mm, body Y = global y at heading 0) of the crawl
-/// script's two quarter-period blocks on `rig` driven by `config`, each
-/// measured over the block's last three periods (the first lets the robot
-/// settle into the new gait).
+/// script's two quarter-period blocks on `rig` driven by `config`.
 fn quarter_crawl(rig: Rig, config: Config) -> Result<(f64, f64), String> {
     let scene = scenes::load("crawl").unwrap();
     let program = crawl_script();
@@ -64,6 +63,14 @@ fn quarter_crawl(rig: Rig, config: Config) -> Result<(f64, f64), String> {
         .iter()
         .filter_map(|r| r.world.clone())
         .collect();
+    Ok(advances(&samples, t0, forward_at, back_at))
+}
+
+/// Advance per period (mm along global y) of the blocks starting at
+/// program times `forward_at` and `back_at`, each over its last three of
+/// four periods (the first lets the robot settle into the new gait), in
+/// `samples` whose program starts at simulated time `t0`.
+fn advances(samples: &[Sample], t0: f64, forward_at: f64, back_at: f64) -> (f64, f64) {
     let y_at = |t: f64| {
         let want = t0 + t;
         let s = samples
@@ -73,7 +80,7 @@ fn quarter_crawl(rig: Rig, config: Config) -> Result<(f64, f64), String> {
         s.modules[0].y_m * 1e3
     };
     let per_period = |a: f64| (y_at(a + 4.0) - y_at(a + 1.0)) / 6.0;
-    Ok((per_period(forward_at), per_period(back_at)))
+    (per_period(forward_at), per_period(back_at))
 }
 
 /// The default rig with every pair's inductance scaled by `k`, and the
@@ -184,15 +191,7 @@ fn ideal_quarter_crawl() -> (f64, f64) {
     let program = crawl_script();
     let (forward_at, back_at) = quarter_blocks(&program);
     let samples = helmsman_sim::ideal::run(&scene, &program.segments, 0.0).unwrap();
-    let y_at = |t: f64| {
-        let s = samples
-            .iter()
-            .min_by(|a, b| (a.t_s - t).abs().total_cmp(&(b.t_s - t).abs()))
-            .unwrap();
-        s.modules[0].y_m * 1e3
-    };
-    let per_period = |a: f64| (y_at(a + 4.0) - y_at(a + 1.0)) / 6.0;
-    (per_period(forward_at), per_period(back_at))
+    advances(&samples, 0.0, forward_at, back_at)
 }
 
 #[test]

@@ -1,112 +1,19 @@
-//! The study's demonstrations, end to end: each example gait script runs
-//! with `helmsman run` against `hil-sim serve` over a pseudo-terminal; the
-//! recorded telemetry must equal `helmsman preview` of the same script (the
-//! firmware core computes both), and the simulated robot must do what the
-//! study observed. The expected behaviour of each scene is physics.md §3.
+//! The crawl, the L path, the swim, the push and the stent end to end: each
+//! example gait script runs with `helmsman run` against `hil-sim serve`
+//! over a pseudo-terminal; the recorded telemetry must equal `helmsman
+//! preview` of the same script (the firmware core computes both), and the
+//! simulated robot must do what the study observed, or, where the model
+//! misses, what docs/robot-model.md §8 says it does instead. Switching,
+//! rotation and logic have their own files (`demo_*.rs`).
 
 mod common;
+mod demo_common;
 
-use common::{helmsman, out_dir, repo, text, Csv, Sim};
-
-/// Control ticks per second of the simulated device (from its `Info`).
-const TICK_HZ: f64 = 10_000.0;
-
-/// One demonstration run over the serial path, with what it left behind.
-struct Run {
-    telemetry: Csv,
-    trajectory: Csv,
-    /// Simulated time at which the program started (its tick 0), s.
-    start_s: f64,
-}
-
-impl Run {
-    /// Runs `examples/NAME.toml` against `hil-sim serve --scene NAME`.
-    fn of(name: &str) -> Run {
-        let dir = out_dir(&format!("demo-{name}"));
-        let out = dir.to_string_lossy().to_string();
-        let sim = Sim::serve(&["--scene", name, "--out", &out]);
-        let script = repo().join(format!("examples/{name}.toml"));
-        let telemetry = dir.join("telemetry.csv");
-        let o = helmsman(&[
-            "run",
-            &script.to_string_lossy(),
-            "--port",
-            &sim.port,
-            "--record",
-            &telemetry.to_string_lossy(),
-        ]);
-        assert!(o.status.success(), "helmsman run {name}: {}", text(&o));
-        sim.finish();
-        let telemetry = Csv::read(&telemetry);
-        let (t, tick) = (telemetry.f64s("t_s"), telemetry.f64s("tick"));
-        let start_s = tick[0] / TICK_HZ - t[0];
-        let run = Run {
-            telemetry,
-            trajectory: Csv::read(&dir.join("trajectory.csv")),
-            start_s,
-        };
-        run.telemetry_matches_preview(name);
-        run
-    }
-
-    /// Every telemetry sample while the program runs equals the preview's
-    /// setpoint at the same tick, to the last printed digit.
-    fn telemetry_matches_preview(&self, name: &str) {
-        let script = repo().join(format!("examples/{name}.toml"));
-        let o = helmsman(&["preview", &script.to_string_lossy(), "--csv"]);
-        assert!(o.status.success(), "preview {name}: {}", text(&o));
-        let preview = Csv::parse(&String::from_utf8_lossy(&o.stdout));
-        let state = self.telemetry.col("state");
-        let t = self.telemetry.f64s("t_s");
-        let mut compared = 0;
-        for (i, row) in self.telemetry.rows.iter().enumerate() {
-            if row[state] != "Running" {
-                continue;
-            }
-            let k = (t[i] * TICK_HZ).round() as usize;
-            let Some(p) = preview.rows.get(k) else {
-                continue;
-            };
-            for axis in ["bx_mt", "by_mt", "bz_mt"] {
-                let got: f64 = row[self.telemetry.col(axis)].parse().unwrap();
-                let want: f64 = p[preview.col(axis)].parse().unwrap();
-                assert_eq!(
-                    got, want,
-                    "{name}: {axis} at program tick {k}: telemetry {got}, preview {want}"
-                );
-            }
-            compared += 1;
-        }
-        assert!(
-            compared * 2 > self.telemetry.rows.len(),
-            "{name}: only {compared} of {} telemetry rows were compared",
-            self.telemetry.rows.len()
-        );
-    }
-
-    /// The trajectory row nearest program time `t` (s).
-    fn at(&self, t: f64) -> usize {
-        let ts = self.trajectory.f64s("t_s");
-        let want = t + self.start_s;
-        (0..ts.len())
-            .min_by(|&a, &b| (ts[a] - want).abs().total_cmp(&(ts[b] - want).abs()))
-            .expect("trajectory has rows")
-    }
-
-    /// A column's value at program time `t`.
-    fn value(&self, column: &str, t: f64) -> f64 {
-        self.trajectory.f64s(column)[self.at(t)]
-    }
-
-    /// Change of a column between program times `a` and `b`.
-    fn delta(&self, column: &str, a: f64, b: f64) -> f64 {
-        self.value(column, b) - self.value(column, a)
-    }
-}
+use demo_common::Outcome;
 
 #[test]
 fn crawl_through_the_rig_by_its_quarter_period_gait() {
-    let r = Run::of("crawl");
+    let r = Outcome::served("crawl");
     // 4 s phase 0, 4 s phase pi, 2 s By alone, 2 s Bz alone, then 4 s with
     // Bz a quarter period early and 4 s with it a quarter period late, at
     // 2 Hz. Net motion is measured over whole periods, one period after each
@@ -160,7 +67,7 @@ fn crawl_through_the_rig_by_its_quarter_period_gait() {
 
 #[test]
 fn l_path_goes_down_turns_clockwise_and_goes_left() {
-    let r = Run::of("l-path");
+    let r = Outcome::served("l-path");
     // Crawl down (0-2.5 s), rest (to 2.75 s), +By switch (to 3.75 s), +Bx
     // turn (to 5.25 s), -Bx switch back (to 6.25 s), rest (to 6.5 s), crawl
     // left with Bx+Bz (to 9 s).
@@ -220,7 +127,7 @@ fn l_path_goes_down_turns_clockwise_and_goes_left() {
 
 #[test]
 fn swimming_starts_with_a_crawl_into_the_water() {
-    let r = Run::of("swim");
+    let r = Outcome::served("swim");
     // Crawl into the water (0-6 s, body Y along global +x; the water starts
     // 30 mm ahead, at x = 0), +Bz (6-7 s), swim phase 0 (7-10 s), phase pi
     // (10-13 s).
@@ -251,7 +158,7 @@ fn swimming_starts_with_a_crawl_into_the_water() {
 
 #[test]
 fn the_snap_pushes_the_cylinder() {
-    let r = Run::of("push");
+    let r = Outcome::served("push");
     let end = *r.trajectory.f64s("t_s").last().unwrap() - r.start_s;
     assert_eq!(r.value("m0_state", 1.9), 1.0, "+By snaps the unit open");
     let pushed = r.delta("cyl_y_mm", 0.0, end);
@@ -266,7 +173,7 @@ fn the_snap_pushes_the_cylinder() {
 
 #[test]
 fn the_stent_crawls_into_the_channel_deploys_and_crawls_out() {
-    let r = Run::of("stent");
+    let r = Outcome::served("stent");
     // Crawl in (0-4 s), rest (to 4.25 s), deploy (to 5.75 s), hold (to
     // 7.25 s), retract (to 8.75 s), rest (to 9 s), crawl out (to 13 s).
     let rest = r.value("wall_mm", 0.0);

@@ -549,14 +549,8 @@ mod tests {
     /// waves of 10 mT at 2 Hz in antiphase, edges smoothed over 20 ms as
     /// the firmware's slew limit does.
     fn crawl(t: f64) -> [f64; 3] {
-        let phase = (2.0 * t).fract();
-        let edge = |x: f64| (x / 0.02).clamp(0.0, 1.0);
-        let s = if phase < 0.5 {
-            -1.0 + 2.0 * edge(phase)
-        } else {
-            1.0 - 2.0 * edge(phase - 0.5)
-        };
-        [0.0, 10.0 * s, -10.0 * s]
+        let s = square(t, 0.0);
+        [0.0, s, -s]
     }
 
     fn advance(world: &mut World, t_end: f64, currents: Currents<'_>, tol: f64) -> Stats {
