@@ -227,6 +227,8 @@ async fn a_closed_stream_is_a_disconnect() {
 
 #[tokio::test]
 async fn a_device_of_another_protocol_version_is_named() {
+    // A device one protocol version ahead of this host.
+    const OTHER: u8 = helmsman_protocol::PROTOCOL_VERSION + 1;
     let (near, far) = tokio::io::duplex(4096);
     tokio::spawn(async move {
         let (mut rd, mut wr) = tokio::io::split(far);
@@ -236,15 +238,16 @@ async fn a_device_of_another_protocol_version_is_named() {
             for &b in &buf[..n] {
                 if let Some(Ok(f)) = d.push::<HostMessage>(b) {
                     let mut wire = [0u8; MAX_FRAME_LEN];
-                    let reply = DeviceMessage::Nack(NackReason::VersionMismatch { device: 2 });
-                    let n = frame::encode_versioned(2, f.seq, &reply, &mut wire).unwrap();
+                    let reply = DeviceMessage::Nack(NackReason::VersionMismatch { device: OTHER });
+                    let n = frame::encode_versioned(OTHER, f.seq, &reply, &mut wire).unwrap();
                     wr.write_all(&wire[..n]).await.unwrap();
                 }
             }
         }
     });
     match Client::connect(near, fast()).await {
-        Err(Error::VersionMismatch { device: 2, host: 1 }) => {}
+        Err(Error::VersionMismatch { device, host })
+            if device == OTHER && host == helmsman_protocol::PROTOCOL_VERSION => {}
         other => panic!("{:?}", other.map(|_| ())),
     }
 }
