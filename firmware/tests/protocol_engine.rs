@@ -516,3 +516,54 @@ fn run_at_a_tick_waits_and_past_ticks_are_refused() {
     assert_eq!(rig.dev.status().segment, Some(0));
     assert!(rig.last.setpoint_mt[0] > 0.0);
 }
+
+#[test]
+fn the_edges_of_the_telemetry_rate_and_the_start_tick() {
+    let mut rig = Rig::new(Config::default());
+    // The fastest rate accepted is 1000 Hz: a sample every 10 ticks at 10 kHz.
+    assert_eq!(rig.ask(&H::Subscribe { rate_hz: 1_000 }), D::Ack);
+    assert_eq!(
+        rig.ask(&H::Subscribe { rate_hz: 1_001 }),
+        D::Nack(NackReason::InvalidValue {
+            field: Field::TelemetryRate,
+            axis: None
+        })
+    );
+    // Read after every tick: unread telemetry keeps only the last sample.
+    let mut ticks = Vec::new();
+    for _ in 0..101 {
+        rig.tick();
+        for f in rig.drain() {
+            if let D::Telemetry(t) = f.message {
+                ticks.push(t.tick);
+            }
+        }
+    }
+    assert_eq!(ticks, (1..=10).map(|k| k * 10).collect::<Vec<u64>>());
+    assert_eq!(rig.ask(&H::Subscribe { rate_hz: 0 }), D::Ack);
+    // A start on the current tick is not in the past.
+    upload(&mut rig, 5, &[seg(10_000, Waveform::constant(2.0))]);
+    let now = rig.now;
+    assert_eq!(
+        rig.ask(&H::Run {
+            id: 5,
+            start: Start::AtTick(now)
+        }),
+        D::Ack
+    );
+    rig.tick();
+    assert_eq!(rig.dev.status().state, State::Running);
+}
+
+#[test]
+fn replies_the_host_does_not_read_are_counted_as_dropped() {
+    let mut rig = Rig::new(Config::default());
+    assert_eq!(rig.dev.dropped_frames(), 0);
+    for _ in 0..200 {
+        rig.send(&H::Ping);
+    }
+    let dropped = rig.dev.dropped_frames();
+    let kept = rig.drain().len() as u32;
+    assert!(dropped > 1, "{dropped}");
+    assert_eq!(dropped + kept, 200);
+}

@@ -456,3 +456,49 @@ fn a_restart_after_a_fault_starts_from_a_fresh_loop() {
         assert_eq!(a.voltage_v, b.voltage_v, "tick {n}");
     }
 }
+
+#[test]
+fn zero_waveforms_need_no_feeding_but_a_ramp_to_them_does() {
+    // Holding zero on every axis, at zero: nothing to guard.
+    let mut rig = Rig::new(Config::default());
+    rig.ask(&H::SetWaveforms {
+        axes: [Waveform::ZERO; 3],
+    });
+    rig.run(20_000);
+    assert_eq!(rig.dev.fault(), None);
+    assert_eq!(rig.dev.status().state, State::Holding);
+    // A slow slew (10 mT/s): switching 10 mT to zero takes a second, past
+    // the 500 ms watchdog, and the link falls silent as it starts. The
+    // ramp is guarded until the setpoint is zero.
+    let mut rig = Rig::new(Config {
+        slew_mt_per_s: [10.0; 3],
+        ..Config::default()
+    });
+    rig.ask(&H::SetWaveforms {
+        axes: [Waveform::constant(10.0), Waveform::ZERO, Waveform::ZERO],
+    });
+    for _ in 0..11_000 {
+        if rig.now % 1_000 == 0 {
+            rig.send(&H::Heartbeat);
+            rig.drain();
+        }
+        rig.tick();
+    }
+    assert_eq!(rig.last.setpoint_mt[0], 10.0);
+    rig.ask(&H::SetWaveforms {
+        axes: [Waveform::ZERO; 3],
+    });
+    rig.run(6_000);
+    assert_eq!(rig.dev.fault().map(|r| r.fault), Some(Fault::LinkLost));
+}
+
+#[test]
+fn an_idle_device_does_not_track_an_offset_reading() {
+    // Idle, the loop does not drive: a sensor offset of 2 A (below the
+    // trip) is no tracking error however long it lasts.
+    let mut rig = Rig::new(Config::default());
+    for n in 0..2_000 {
+        rig.dev.tick(n, [2.0, -2.0, 2.0]);
+    }
+    assert_eq!(rig.dev.fault(), None);
+}
