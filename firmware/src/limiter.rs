@@ -506,4 +506,56 @@ mod tests {
         assert_eq!(l.step([0.01, -0.02, 0.03]), [0.01, -0.02, 0.03]);
         assert_eq!(l.step([0.0; 3]), [0.0; 3]);
     }
+
+    /// A limiter at 1024 Hz, where the slew steps below are exact binary
+    /// fractions, with a 5 mT magnitude limit.
+    fn exact(slew: [f32; 3]) -> Limiter {
+        Limiter::new(&Config {
+            tick_hz: 1024,
+            slew_mt_per_s: slew,
+            magnitude_limit_mt: Some(5.0),
+            ..config()
+        })
+    }
+
+    /// Steps toward `target` until it is reached.
+    fn settle(l: &mut Limiter, target: [f32; 3]) {
+        for _ in 0..1_000 {
+            l.step(target);
+        }
+        assert_eq!(l.setpoint(), target);
+    }
+
+    #[test]
+    fn a_point_on_the_magnitude_limit_is_inside_it() {
+        // Steps of 0.125 mT: from (3.125, 3.875, 0) toward (0, 5, 0) the
+        // next point is (3, 4, 0), exactly on the 5 mT sphere. It is taken.
+        let mut l = exact([128.0; 3]);
+        settle(&mut l, [3.125, 3.875, 0.0]);
+        assert_eq!(l.step([0.0, 5.0, 0.0]), [3.0, 4.0, 0.0]);
+    }
+
+    #[test]
+    fn an_axis_crossing_zero_keeps_moving_when_the_others_are_held() {
+        // Steps of 0.125, 0.0625 and 0.25 mT. From (0.0625, 4, 2.875)
+        // toward (-0.0625, 0, 4): x crosses zero to -0.0625, y shrinks,
+        // z would grow past the 5 mT sphere and is held. x's magnitude does
+        // not grow, so x moves.
+        let mut l = exact([128.0, 64.0, 256.0]);
+        settle(&mut l, [0.0625, 4.0, 2.875]);
+        assert_eq!(l.step([-0.0625, 0.0, 4.0]), [-0.0625, 3.9375, 2.875]);
+    }
+
+    #[test]
+    fn a_zero_magnitude_limit_holds_exactly_zero() {
+        let mut l = Limiter::new(&Config {
+            magnitude_limit_mt: Some(0.0),
+            ..config()
+        });
+        for target in [[0.0; 3], [5.0, -3.0, 1.0], [0.0, 0.0, -15.0]] {
+            for _ in 0..10 {
+                assert_eq!(l.step(target), [0.0; 3], "{target:?}");
+            }
+        }
+    }
 }
