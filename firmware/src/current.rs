@@ -392,4 +392,23 @@ mod tests {
         assert!((i - 10.0).abs() < 0.05, "{i}");
         assert_eq!(lp.open_loop(f32::NAN), 0.0);
     }
+
+    #[test]
+    fn an_output_exactly_at_the_rail_is_not_saturated() {
+        // A driver whose rail is exactly kp x 1 A: a 1 A error from rest,
+        // without feed-forward, asks for exactly the rail. That is not past
+        // it, so the error is integrated.
+        let tr = 0.005;
+        let kp = Gains::for_coil(&CoilParams::REFERENCE, tr).kp;
+        let coil = CoilParams {
+            v_max: kp,
+            ..CoilParams::REFERENCE
+        };
+        let mut lp = CurrentLoop::new(&coil, tr, DT).with_feed_forward(false);
+        assert_eq!(lp.step(1.0, 0.0), kp);
+        assert!(!lp.saturated());
+        // No error now: the output is the integral of the first one.
+        let ki_dt = lp.gains().ki * DT;
+        assert_eq!(lp.step(0.0, 0.0), ki_dt);
+    }
 }
