@@ -410,5 +410,10 @@ mod tests {
         // No error now: the output is the integral of the first one.
         let ki_dt = lp.gains().ki * DT;
         assert_eq!(lp.step(0.0, 0.0), ki_dt);
+        // The same at the negative rail.
+        let mut lp = CurrentLoop::new(&coil, tr, DT).with_feed_forward(false);
+        assert_eq!(lp.step(-1.0, 0.0), -kp);
+        assert!(!lp.saturated());
+        assert_eq!(lp.step(0.0, 0.0), -ki_dt);
     }
 }
