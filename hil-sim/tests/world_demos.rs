@@ -124,27 +124,31 @@ fn demo1_switching_ys_by_ramps_and_holding_at_zero() {
     assert_eq!(snaps.len(), 2, "{snaps:?}");
     // The forward snap happens during the ramp, below the ramp's 30 mT.
     assert!(snaps[0].0 < 0.75, "{snaps:?}");
-    // A centred robot under By alone does not move or turn.
+    // The XS unit beside it is not switched by By.
+    assert_eq!(w.modules[1].snaps.len(), 0, "{:?}", w.modules[1].snaps);
+    // A robot under By alone does not move or turn.
     let m = &w.sample().modules[0];
     assert!(
-        m.x_m.hypot(m.y_m) < 1e-12 && m.psi_rad.abs() < 1e-9,
+        (m.x_m - 0.015).hypot(m.y_m) < 1e-12 && m.psi_rad.abs() < 1e-9,
         "{m:?}"
     );
 }
 
 #[test]
 fn demo1_xs_switches_under_bx_and_not_under_by() {
-    let mut s = scene("switching");
-    s.robot[0].preset = helmsman_sim::scene::Preset::Xs;
-    let mut w = World::from_scene(&s).unwrap();
+    // Module 1 of the scene is the XS unit; module 0 (YS) ignores Bx.
+    let mut w = world("switching");
     run(&mut w, 1.0, |t| [0.0, ramp(t, 30.0, 0.75), 0.0]);
-    assert_eq!(state(&w, 0), 0, "By is along the XS magnetisation");
+    assert_eq!(state(&w, 1), 0, "By is along the XS magnetisation");
+    // Close the YS unit again (the Bx ramps below would turn it open).
+    run(&mut w, 1.0, |t| [0.0, ramp(t, -30.0, 0.75), 0.0]);
+    assert_eq!((state(&w, 0), state(&w, 1)), (0, 0));
     run(&mut w, 1.0, |t| [ramp(t, 30.0, 0.75), 0.0, 0.0]);
-    assert_eq!(state(&w, 0), 1);
+    assert_eq!((state(&w, 0), state(&w, 1)), (0, 1));
     run(&mut w, 0.5, |_| [0.0; 3]);
-    assert_eq!(state(&w, 0), 1);
+    assert_eq!(state(&w, 1), 1);
     run(&mut w, 1.0, |t| [ramp(t, -30.0, 0.75), 0.0, 0.0]);
-    assert_eq!(state(&w, 0), 0);
+    assert_eq!((state(&w, 0), state(&w, 1)), (0, 0));
 }
 
 #[test]
@@ -161,9 +165,13 @@ fn demo1_rotation_fields_do_not_switch() {
 fn demo2_crawl_direction_flips_with_phase() {
     let forward = crawl_by_bz(CRAWL_MT, CRAWL_MT, 0.0, 4.0);
     let backward = crawl_by_bz(CRAWL_MT, CRAWL_MT, 180.0, 4.0);
-    // Phase 0 toward +Y, phase pi toward -Y, by a useful distance.
-    assert!(forward > 5e-3, "phase 0: {forward}");
-    assert!(backward < -5e-3, "phase pi: {backward}");
+    // Phase 0 toward +Y, phase pi toward -Y. Under ideal steps the unit
+    // opens and closes in milliseconds, faster than friction can move the
+    // body (at most mu g), so the rows fly apart about a centre that keeps
+    // its momentum and most of each stroke is lost: a few tenths of a mm
+    // per period (docs/robot-model.md §6).
+    assert!(forward > 0.5e-3, "phase 0: {forward}");
+    assert!(backward < -0.5e-3, "phase pi: {backward}");
     // The model's mirror symmetry makes the two equal and opposite.
     assert!(
         (forward + backward).abs() < 1e-3 * forward,
@@ -183,7 +191,13 @@ fn demo2_single_axis_drive_goes_nowhere() {
 #[test]
 fn demo3_full_turn_in_state_1() {
     let mut w = world("rotate");
+    // The robot starts closed; a +By ramp opens it first (its net moment
+    // then points along body +Y, global +y).
+    assert_eq!(state(&w, 0), 0);
+    run(&mut w, 1.0, |t| [0.0, ramp(t, SWITCH_MT, 0.6), 0.0]);
+    run(&mut w, 0.5, |_| [0.0; 3]);
     assert_eq!(state(&w, 0), 1);
+    assert!(w.sample().modules[0].psi_rad.abs() < 1e-9);
     let mut psi = Vec::new();
     // The study's sequence, and +By to close the turn (10 mT each).
     for b in [
@@ -214,19 +228,52 @@ fn demo3_no_rotation_in_state_0() {
     assert!(w.sample().modules[0].psi_rad.abs() < 1e-9);
 }
 
-/// The L path under a field map (see [`run_mapped`]).
+/// The device's default slew limit (mT/s): the edges the robot sees
+/// through the rig, without the coils' lag.
+const SLEW_MT_PER_S: f64 = 500.0;
+
+/// As [`run_mapped`], with each axis of the field moving from `last` (mT,
+/// updated) toward `f(t)` by at most [`SLEW_MT_PER_S`]: the field as the
+/// device's limiter shapes it.
+fn run_slewed(
+    world: &mut World,
+    duration: f64,
+    f: &dyn Fn(f64) -> [f64; 3],
+    last: &mut [f64; 3],
+    map: &dyn Fn([f64; 3], [f64; 3]) -> [f64; 3],
+) {
+    let n = (duration / DT).round() as usize;
+    let max = SLEW_MT_PER_S * DT;
+    for k in 0..n {
+        let target = f(k as f64 * DT);
+        for (b, t) in last.iter_mut().zip(target) {
+            *b += (t - *b).clamp(-max, max);
+        }
+        let b = last.map(|v| v * 1e-3);
+        world.step(DT, &|p| map(b, p)).unwrap();
+    }
+}
+
+/// The L path under a field map (see [`run_mapped`]), with the edges of
+/// the device's slew limit. The legs use the quarter-period gait (Bz a
+/// quarter period late: toward body -Y), the gait that crawls through a
+/// slew-limited rig (docs/robot-model.md §8), and the coils rest at zero
+/// before each switch so that no Bz tips the unit while it snaps.
 fn l_path(map: &dyn Fn([f64; 3], [f64; 3]) -> [f64; 3]) {
     let mut w = world("l-path");
-    let run = |w: &mut World, d: f64, f: &dyn Fn(f64) -> [f64; 3]| run_mapped(w, d, f, map, |_| {});
+    let mut last = [0.0; 3];
+    let mut run =
+        |w: &mut World, d: f64, f: &dyn Fn(f64) -> [f64; 3]| run_slewed(w, d, f, &mut last, map);
     let start = w.sample().modules[0].clone();
-    // Crawl down: By + Bz, phase pi.
-    run(&mut w, 2.0, &|t| {
+    // Crawl down: By + Bz, Bz a quarter period late.
+    run(&mut w, 2.5, &|t| {
         [
             0.0,
             square(t, CRAWL_MT, CRAWL_HZ, 0.0),
-            square(t, CRAWL_MT, CRAWL_HZ, 180.0),
+            square(t, CRAWL_MT, CRAWL_HZ, -90.0),
         ]
     });
+    run(&mut w, 0.25, &|_| [0.0; 3]);
     let corner = w.sample().modules[0].clone();
     assert!(corner.y_m < start.y_m - 10e-3, "down: {corner:?}");
     assert!((corner.x_m - start.x_m).abs() < 1e-6);
@@ -245,13 +292,18 @@ fn l_path(map: &dyn Fn([f64; 3], [f64; 3]) -> [f64; 3]) {
     assert!((body_y[0] - 1.0).abs() < 1e-3, "{body_y:?}");
     run(&mut w, 0.5, &|_| [-SWITCH_MT, 0.0, 0.0]);
     assert_eq!(state(&w, 0), 0);
-    // Crawl left with Bx + Bz (phase pi): the same gait in the body frame.
+    run(&mut w, 0.25, &|_| [0.0; 3]);
+    // The snaps moved the centre by much less than a leg: the body keeps
+    // its momentum while the rows fly apart.
     let before = w.sample().modules[0].clone();
-    run(&mut w, 2.0, &|t| {
+    let shift = (before.x_m - corner.x_m).hypot(before.y_m - corner.y_m);
+    assert!(shift < 0.5e-3, "the corner moved the robot {shift} m");
+    // Crawl left with Bx + Bz: the same gait in the body frame.
+    run(&mut w, 2.5, &|t| {
         [
             square(t, CRAWL_MT, CRAWL_HZ, 0.0),
             0.0,
-            square(t, CRAWL_MT, CRAWL_HZ, 180.0),
+            square(t, CRAWL_MT, CRAWL_HZ, -90.0),
         ]
     });
     let end = w.sample().modules[0].clone();
@@ -262,6 +314,37 @@ fn l_path(map: &dyn Fn([f64; 3], [f64; 3]) -> [f64; 3]) {
     let leg2 = before.x_m - end.x_m;
     assert!((leg1 - leg2).abs() < 0.05 * leg1, "{leg1} {leg2}");
     assert!((end.y_m - before.y_m).abs() < 0.05 * leg2);
+}
+
+#[test]
+fn a_snap_on_the_ground_leaves_the_centre_where_it_was() {
+    // A snap under +By with a Bz of -0.1 µT (what the z coil still carries a
+    // quarter second after a crawl), which makes the front row a hair
+    // heavier than the rear. The massless sheet balances friction at every
+    // instant, so the heavier row holds and the other takes the whole
+    // extension: the centre jumps by half of it. With the body's inertia
+    // the rows fly apart about a centre that keeps its momentum.
+    let shift = |inertia: bool| {
+        let mut s = scene("l-path");
+        s.friction.inertia = inertia;
+        let mut w = World::from_scene(&s).unwrap();
+        let y0 = w.sample().modules[0].y_m;
+        run(&mut w, 0.5, |t| [0.0, ramp(t, SWITCH_MT, 0.05), -1e-4]);
+        assert_eq!(state(&w, 0), 1);
+        let m = &w.sample().modules[0];
+        (m.y_m - y0, m.extension_m)
+    };
+    let (massless, extension) = shift(false);
+    let (inertial, _) = shift(true);
+    assert!(
+        (massless.abs() - 0.5 * extension).abs() < 0.05 * extension,
+        "massless: {massless} m, half the extension {}",
+        0.5 * extension
+    );
+    assert!(
+        inertial.abs() < 1e-3 * extension,
+        "with inertia: {inertial} m against an extension of {extension} m"
+    );
 }
 
 #[test]
@@ -284,16 +367,20 @@ fn demo4_l_path_under_the_exact_map_of_the_default_rig() {
 
 #[test]
 fn demo5_swimming_direction_by_phase_and_speed() {
-    // Crawl from land into the water with Bx + Bz (body Y along global x).
+    // Crawl from land into the water with Bx + Bz (body Y along global x),
+    // Bz a quarter period early, through the device's slew limit.
     let mut w = world("swim");
     assert!(!w.sample().modules[0].in_water);
-    run(&mut w, 6.0, |t| {
+    let mut last = [0.0; 3];
+    let crawl = |t| {
         [
             square(t, CRAWL_MT, CRAWL_HZ, 0.0),
             0.0,
-            square(t, CRAWL_MT, CRAWL_HZ, 0.0),
+            square(t, CRAWL_MT, CRAWL_HZ, 90.0),
         ]
-    });
+    };
+    run_slewed(&mut w, 7.0, &crawl, &mut last, &|b, _| b);
+    run_slewed(&mut w, 0.25, &|_| [0.0; 3], &mut last, &|b, _| b);
     // The closed unit rests on the bottom and keeps crawling in the water.
     let entered = w.sample().modules[0].clone();
     assert!(entered.in_water && entered.x_m > 10e-3, "{entered:?}");
@@ -377,14 +464,18 @@ fn demo6_snap_pushes_the_cylinder() {
 fn demo7_stent_widens_the_wall_while_snapping_and_lets_the_robot_leave() {
     let mut w = world("stent");
     let y_in = scene("stent").wall.y_mm[0] * 1e-3;
-    // Crawl (phase 0) into the channel.
-    run(&mut w, 3.0, |t| {
+    // Crawl into the channel, Bz a quarter period early, through the
+    // device's slew limit.
+    let mut last = [0.0; 3];
+    let crawl = |t| {
         [
             0.0,
             square(t, CRAWL_MT, CRAWL_HZ, 0.0),
-            square(t, CRAWL_MT, CRAWL_HZ, 0.0),
+            square(t, CRAWL_MT, CRAWL_HZ, 90.0),
         ]
-    });
+    };
+    run_slewed(&mut w, 3.0, &crawl, &mut last, &|b, _| b);
+    run_slewed(&mut w, 0.25, &|_| [0.0; 3], &mut last, &|b, _| b);
     let inside = w.sample();
     assert!(inside.modules[0].y_m > y_in + 5e-3, "{inside:?}");
     assert_eq!(inside.wall_width_m, Some(31e-3));
@@ -407,17 +498,21 @@ fn demo7_stent_widens_the_wall_while_snapping_and_lets_the_robot_leave() {
     run(&mut w, 0.5, |_| [0.0; 3]);
     assert_eq!(state(&w, 0), 1);
     assert_eq!(w.sample().wall_width_m, Some(31e-3));
-    // By = -24 mT switches back and the robot crawls out (phase pi).
+    // By = -24 mT switches back and the robot crawls out, Bz a quarter
+    // period late.
     run(&mut w, 0.5, |_| [0.0, -SWITCH_MT, 0.0]);
     assert_eq!(state(&w, 0), 0);
     let y_back = w.sample().modules[0].y_m;
-    run(&mut w, 3.0, |t| {
+    let mut last = [0.0, -SWITCH_MT, 0.0];
+    run_slewed(&mut w, 0.25, &|_| [0.0; 3], &mut last, &|b, _| b);
+    let crawl = |t| {
         [
             0.0,
             square(t, CRAWL_MT, CRAWL_HZ, 0.0),
-            square(t, CRAWL_MT, CRAWL_HZ, 180.0),
+            square(t, CRAWL_MT, CRAWL_HZ, -90.0),
         ]
-    });
+    };
+    run_slewed(&mut w, 3.0, &crawl, &mut last, &|b, _| b);
     let out = w.sample().modules[0].y_m;
     assert!(
         out < y_back - 15e-3 && out < y_in,

@@ -591,12 +591,13 @@ mod tests {
         // one call takes other step ends, so it agrees only to the
         // tolerance's order.
         use crate::robot::world::{adaptive::Stepper, World};
+        // The L path's robot crawling with Bz a quarter period late.
         let scene = crate::scenes::load("l-path").unwrap();
         assert!(scene.adaptive.is_some());
         let axes = [
             Waveform::ZERO,
             Waveform::square(10.0, 2.0, 0.0),
-            Waveform::square(10.0, 2.0, 180.0),
+            Waveform::square(10.0, 2.0, -90.0),
         ];
         let segments = [Segment {
             duration_us: 2_000_000,
