@@ -502,3 +502,23 @@ fn an_idle_device_does_not_track_an_offset_reading() {
     }
     assert_eq!(rig.dev.fault(), None);
 }
+
+#[test]
+fn a_program_stopped_any_way_reports_no_segment() {
+    for stop in [
+        H::Stop,
+        H::EmergencyStop,
+        H::SetWaveforms {
+            axes: [Waveform::ZERO; 3],
+        },
+    ] {
+        let mut rig = Rig::new(Config::default());
+        start(&mut rig, &program());
+        run_checked(&mut rig, 100);
+        assert_eq!(rig.dev.status().segment, Some(0));
+        rig.ask(&stop);
+        rig.tick();
+        assert_eq!(rig.dev.status().segment, None, "after {stop:?}");
+        assert_ne!(rig.dev.status().state, State::Running, "after {stop:?}");
+    }
+}
