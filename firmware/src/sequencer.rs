@@ -255,6 +255,26 @@ mod tests {
     }
 
     #[test]
+    fn armed_until_the_start_tick_then_playing_until_cancelled() {
+        let program = [seg(1_000, 1, Waveform::constant(1.0))];
+        let mut s = Sequencer::new(10_000);
+        assert!(!s.is_armed() && !s.is_playing());
+        s.arm(Some(10));
+        assert!(s.is_armed() && !s.is_playing());
+        assert_eq!(s.step(9, &program), Step::Waiting);
+        assert!(s.is_armed());
+        assert!(matches!(
+            s.step(10, &program),
+            Step::Playing { index: 0, .. }
+        ));
+        assert!(!s.is_armed() && s.is_playing());
+        assert_eq!(s.segment(), Some(0));
+        s.cancel();
+        assert!(!s.is_armed() && !s.is_playing());
+        assert_eq!((s.segment(), s.step(11, &program)), (None, Step::Waiting));
+    }
+
+    #[test]
     fn empty_program_finishes_and_skipped_ticks_are_bounded() {
         let mut s = Sequencer::new(10_000);
         s.arm(None);
