@@ -98,7 +98,7 @@ fn set_over_a_pty_refuses_just_over_each_limit_and_accepts_just_under() {
     let o = helmsman(&["info", "--port", port, "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(v["protocol_version"], 1);
+    assert_eq!(v["protocol_version"], helmsman_protocol::PROTOCOL_VERSION);
     assert_eq!(v["firmware"], "helmsman-test");
     assert_eq!(v["limits_mt"]["y"], 25.0);
 }
