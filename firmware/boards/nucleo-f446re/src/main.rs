@@ -206,6 +206,12 @@ fn make_device() -> &'static mut Device<PROGRAM_CAPACITY> {
         // Past it a reading saturates and could not show an overcurrent:
         // the core keeps each trip below 0.9 of it (14.85 A).
         sense_range_a: [sense::RANGE_A; 3],
+        // The longest legitimate pause of the ticks is a 128-segment
+        // `ProgramCommit`, estimated at 0.6 ms (6 ticks) on this chip; the
+        // core's default of 2 would latch `TickOverrun` on it. 10 ticks
+        // (1 ms late) are harmless to coils whose time constants are tens
+        // of ms, and a stalled timer still ends in the 20 ms watchdog.
+        max_tick_backlog: 10,
         ..Config::default()
     };
     let identity = Identity {
