@@ -6,7 +6,7 @@ use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, ExitStatus, Stdio};
 use std::sync::mpsc;
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, Weak};
 use std::thread;
 use std::time::{Duration, Instant};
 
@@ -40,6 +40,12 @@ pub fn with_connected<B: Backend>(check: impl FnOnce(Client, Info) -> Result<()>
 /// How long a backend may take to name its pty.
 const START_TIMEOUT: Duration = Duration::from_secs(20);
 
+/// How long a backend process may live. No test needs it for more than a
+/// minute or two; past this one is stuck, and killing the backend makes
+/// every read of its pty (or its GDB socket) fail, so the stuck test ends
+/// with an error and the backend's output instead of hanging the suite.
+pub const LIFETIME: Duration = Duration::from_secs(300);
+
 /// Something that serves the helmsman protocol on a serial port.
 pub trait Backend: Sized {
     /// A short name for messages.
@@ -57,7 +63,7 @@ pub trait Backend: Sized {
 
 /// A child process whose output is scanned for the pty it serves and kept.
 struct Served {
-    child: Child,
+    child: Arc<Mutex<Child>>,
     port: String,
     log: Arc<Mutex<String>>,
 }
@@ -103,7 +109,11 @@ impl Served {
         }
         drop(found);
         match port_rx.recv_timeout(START_TIMEOUT) {
-            Ok(port) => Ok(Served { child, port, log }),
+            Ok(port) => {
+                let child = Arc::new(Mutex::new(child));
+                kill_after(LIFETIME, Arc::downgrade(&child), Arc::clone(&log));
+                Ok(Served { child, port, log })
+            }
             Err(_) => {
                 let _ = child.kill();
                 let status = child.wait().ok();
@@ -116,12 +126,44 @@ impl Served {
     fn log(&self) -> String {
         self.log.lock().map(|l| l.clone()).unwrap_or_default()
     }
+
+    /// The child's exit status if it has ended.
+    fn try_wait(&self) -> Result<Option<ExitStatus>> {
+        let mut child = self.child.lock().unwrap_or_else(|e| e.into_inner());
+        Ok(child.try_wait()?)
+    }
+}
+
+/// Kills the child after `limit` unless it was dropped before, and says so
+/// in its log.
+fn kill_after(limit: Duration, child: Weak<Mutex<Child>>, log: Arc<Mutex<String>>) {
+    thread::spawn(move || {
+        let deadline = Instant::now() + limit;
+        while Instant::now() < deadline {
+            if child.strong_count() == 0 {
+                return;
+            }
+            thread::sleep(Duration::from_millis(200));
+        }
+        if let Some(child) = child.upgrade() {
+            let mut child = child.lock().unwrap_or_else(|e| e.into_inner());
+            if matches!(child.try_wait(), Ok(None)) {
+                let _ = child.kill();
+                if let Ok(mut log) = log.lock() {
+                    log.push_str(&format!(
+                        "[killed by the test suite: still running after {limit:?}]\n"
+                    ));
+                }
+            }
+        }
+    });
 }
 
 impl Drop for Served {
     fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
+        let mut child = self.child.lock().unwrap_or_else(|e| e.into_inner());
+        let _ = child.kill();
+        let _ = child.wait();
     }
 }
 
@@ -166,7 +208,7 @@ impl Qemu {
     pub fn wait_exit(&mut self, timeout: Duration) -> Result<Option<ExitStatus>> {
         let deadline = Instant::now() + timeout;
         loop {
-            if let Some(status) = self.served.child.try_wait()? {
+            if let Some(status) = self.served.try_wait()? {
                 return Ok(Some(status));
             }
             if Instant::now() >= deadline {
@@ -257,8 +299,13 @@ impl HilSim {
             .arg("serve")
             .arg("--stdin-stop")
             .stdin(Stdio::piped());
-        let mut served = Served::spawn(command, "hil-sim serve", sim_pty)?;
-        let stdin = served.child.stdin.take();
+        let served = Served::spawn(command, "hil-sim serve", sim_pty)?;
+        let stdin = served
+            .child
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .stdin
+            .take();
         Ok(HilSim { stdin, served })
     }
 }
@@ -290,7 +337,7 @@ impl Drop for HilSim {
         // Ask politely first; `Served::drop` kills whatever is left.
         drop(self.stdin.take());
         for _ in 0..20 {
-            if matches!(self.served.child.try_wait(), Ok(Some(_))) {
+            if matches!(self.served.try_wait(), Ok(Some(_))) {
                 return;
             }
             thread::sleep(Duration::from_millis(25));

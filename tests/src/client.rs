@@ -197,7 +197,9 @@ impl Client {
 
     /// The next event (telemetry or fault), waiting up to `timeout`.
     /// Replies that arrive meanwhile answer nothing pending and are counted
-    /// as stale.
+    /// as stale. A zero timeout reads nothing more from the port: it hands
+    /// out the events already received (while waiting for replies), so a
+    /// loop that drains them ends even under a steady stream.
     pub fn next_event(&mut self, timeout: Duration) -> Result<Option<DeviceMessage>> {
         if let Some(event) = self.events.pop_front() {
             return Ok(Some(event));
@@ -277,7 +279,8 @@ impl Client {
     }
 
     /// Reads one frame from the line, waiting up to `timeout`. `None` when
-    /// nothing complete arrived in time.
+    /// nothing complete arrived in time; a zero timeout only decodes bytes
+    /// already read.
     fn receive(&mut self, timeout: Duration) -> Result<Option<Received>> {
         let deadline = Instant::now() + timeout;
         loop {
@@ -286,19 +289,20 @@ impl Client {
                     return Ok(Some(result));
                 }
             }
+            // The deadline is checked before every read, not only after a
+            // quiet one: under a steady stream (telemetry) a read always
+            // finds bytes, and a caller draining with a zero timeout would
+            // otherwise never be told that nothing more has arrived.
+            if Instant::now() >= deadline {
+                return Ok(None);
+            }
             let mut buf = [0u8; 256];
             match self.port()?.read(&mut buf) {
                 Ok(0) => bail!("serial port closed"),
-                Ok(n) => {
-                    self.pending.extend(&buf[..n]);
-                    continue;
-                }
+                Ok(n) => self.pending.extend(&buf[..n]),
                 Err(e) if e.kind() == ErrorKind::TimedOut => {}
                 // A pty whose other side went away; QEMU exiting looks so.
                 Err(e) => return Err(e).context("reading the serial port"),
-            }
-            if Instant::now() >= deadline {
-                return Ok(None);
             }
         }
     }
