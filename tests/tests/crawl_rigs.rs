@@ -6,7 +6,9 @@
 //! and its advance stay a large part of the unit's extension. How much of
 //! the extension it gets depends on how fast the unit opens, since friction
 //! can accelerate the body by at most mu g (docs/robot-model.md §8 gives the
-//! spread, against a target of 25 %).
+//! spread, against a target of 25 %). A robot whose disks fit its mass
+//! crawls by the study's own in-phase gait through the same rigs
+//! (docs/robot-parameters.md).
 
 use helmsman_firmware::Config;
 use helmsman_host::gait::Program;
@@ -213,4 +215,114 @@ fn ideal_steps_crawl_less_than_the_rig() {
         ideal_forward < 0.25 * forward,
         "ideal steps {ideal_forward} against the rig's {forward} mm/period"
     );
+}
+
+/// Advance per period (mm along global y) of the blocks of the crawl
+/// script whose labels start with `labels`, over periods 2 to 4 of each,
+/// through the simulator on `rig` driven by `config`.
+fn blocks_through(
+    scene: &helmsman_sim::scene::Scene,
+    labels: &[&str],
+    rig: Rig,
+    config: Config,
+) -> Vec<f64> {
+    let program = crawl_script();
+    let mut sim = Simulator::with_rig(scene, rig, config).unwrap();
+    sim.start_program(&program.segments).unwrap();
+    let t0 = sim.tick() as f64 / TICK_HZ;
+    assert!(sim.run_until_idle(((program.duration_s() + 5.0) * TICK_HZ) as u64));
+    assert!(sim.world_error().is_none(), "{:?}", sim.world_error());
+    assert!(sim.device().fault().is_none(), "{:?}", sim.device().fault());
+    let samples: Vec<_> = sim
+        .records()
+        .iter()
+        .filter_map(|r| r.world.clone())
+        .collect();
+    let y_at = |t: f64| {
+        let want = t0 + t;
+        samples
+            .iter()
+            .min_by(|a, b| (a.t_s - want).abs().total_cmp(&(b.t_s - want).abs()))
+            .unwrap()
+            .modules[0]
+            .y_m
+            * 1e3
+    };
+    labels
+        .iter()
+        .map(|label| {
+            let i = program
+                .sources
+                .iter()
+                .position(|s| s.label.as_deref().is_some_and(|l| l.starts_with(label)))
+                .unwrap_or_else(|| panic!("no segment labelled {label:?}"));
+            let at: f64 = program.segments[..i]
+                .iter()
+                .map(|s| f64::from(s.duration_us) * 1e-6 * f64::from(s.repeat))
+                .sum();
+            (y_at(at + 2.0) - y_at(at + 0.5)) / 3.0
+        })
+        .collect()
+}
+
+/// docs/robot-parameters.md: a robot whose disks fit its 0.5 g (moment
+/// 1/119 of the printed one, the modulus scaled alike so that every
+/// switching field stays) crawls by the study's own gait, By and Bz in
+/// phase toward +Y and in antiphase toward -Y, through the default rig and
+/// the rigs a user may have; By alone and Bz alone go nowhere.
+#[test]
+fn a_robot_whose_disks_fit_its_mass_crawls_by_the_studys_gait_through_every_rig() {
+    let mut scene = scenes::load("crawl").unwrap();
+    let unit = &mut scene.robot[0].unit;
+    unit.v_cm3 = Some(0.79 / 119.0);
+    unit.e_mpa = Some(0.53 / 119.0);
+    let labels = [
+        "crawl +Y (phase 0)",
+        "crawl -Y (phase pi)",
+        "By alone",
+        "Bz alone",
+    ];
+    let nominal = device_config(&Rig::default()).slew_mt_per_s[1];
+    let (rig, mut slow) = inductance_times(2.0);
+    slow.slew_mt_per_s = [0.7 * nominal; 3];
+    let variants = [
+        (
+            "default rig",
+            (Rig::default(), device_config(&Rig::default())),
+        ),
+        ("coils at half the inductance", inductance_times(0.5)),
+        ("coils at twice the inductance, slew 70 %", (rig, slow)),
+        (
+            "z slewing 20 % slower than y",
+            slews(nominal, 0.8 * nominal),
+        ),
+        (
+            "y slewing 20 % slower than z",
+            slews(0.8 * nominal, nominal),
+        ),
+    ];
+    for (what, (rig, config)) in variants {
+        let [forward, back, by_alone, bz_alone] = blocks_through(&scene, &labels, rig, config)[..]
+        else {
+            unreachable!()
+        };
+        eprintln!(
+            "{what}: in phase {forward:.3}, antiphase {back:.3}, By alone {by_alone:.4}, \
+             Bz alone {bz_alone:.4} mm per period"
+        );
+        // A tenth of a millimetre per period is a third of what the
+        // printed robot's in-phase gait does under ideal steps, and ten
+        // times what any one axis alone does here.
+        assert!(forward > 0.1, "{what}: in phase {forward} mm/period");
+        assert!(
+            (forward + back).abs() < 0.1 * forward,
+            "{what}: antiphase {back} against in phase {forward}"
+        );
+        for (axis, alone) in [("By", by_alone), ("Bz", bz_alone)] {
+            assert!(
+                alone.abs() < 0.05 * forward,
+                "{what}: {axis} alone {alone} mm/period against {forward}"
+            );
+        }
+    }
 }
