@@ -21,4 +21,5 @@ pub mod robot;
 pub mod scene;
 pub mod scenes;
 pub mod sim;
+pub mod sweep;
 pub mod transport;

@@ -31,6 +31,8 @@ enum Command {
     Scenes(cli::scenes::Args),
     /// Measure speed against accuracy of every scene at several fidelities.
     Bench(cli::bench::Args),
+    /// Run a scene and gait at every point of a parameter grid, on every core.
+    Sweep(cli::sweep::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -44,6 +46,7 @@ fn main() -> std::process::ExitCode {
         Command::Serve(a) => cli::serve::run(a),
         Command::Scenes(a) => cli::scenes::run(a),
         Command::Bench(a) => cli::bench::run(a),
+        Command::Sweep(a) => cli::sweep::run(a),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -8,4 +8,5 @@ pub mod field;
 pub mod run;
 pub mod scenes;
 pub mod serve;
+pub mod sweep;
 pub mod threshold;
