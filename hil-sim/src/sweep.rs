@@ -166,6 +166,16 @@ impl Grid {
     }
 }
 
+/// `v` as the templates and the CSV write it: the shortest decimal that
+/// reads back as `v`, in exponent form when it is very large or small.
+pub fn format_value(v: f64) -> String {
+    if v != 0.0 && !(1e-6..1e15).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Replaces every `{name}` of `text` by its value at `values`; fails on a
 /// placeholder left unreplaced (a brace pair around an identifier), naming
 /// `file`. TOML's own braces (inline tables) never enclose a bare name.
@@ -177,7 +187,7 @@ pub fn substitute(
 ) -> Result<String, SweepError> {
     let mut out = text.to_string();
     for (p, v) in params.iter().zip(values) {
-        out = out.replace(&format!("{{{}}}", p.name), &format!("{v}"));
+        out = out.replace(&format!("{{{}}}", p.name), &format_value(*v));
     }
     if let Some(name) = placeholders(&out).into_iter().next() {
         return Err(SweepError::Unbound {
@@ -438,6 +448,9 @@ mod tests {
         assert_eq!(placeholders(text), vec!["a".to_string(), "f".to_string()]);
         let out = substitute(text, &params, &[2.0, 10.0], "gait").unwrap();
         assert_eq!(out, "y = { square = \"10 mT\", frequency = \"2 Hz\" }");
+        assert_eq!(format_value(1e308), "1e308");
+        assert_eq!(format_value(0.3), "0.3");
+        assert_eq!(format_value(-2.5e-9), "-2.5e-9");
         assert_eq!(
             substitute("x = \"{g} mT\"", &params, &[2.0, 10.0], "gait.toml"),
             Err(SweepError::Unbound {

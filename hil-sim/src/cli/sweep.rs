@@ -12,6 +12,9 @@ use rayon::prelude::*;
 
 use crate::sweep::{self, Grid, Metrics, Param, Point};
 
+/// The most worker threads `--jobs` asks for.
+const MAX_JOBS: usize = 1024;
+
 /// Arguments of `hil-sim sweep`.
 #[derive(clap::Args)]
 pub struct Args {
@@ -75,16 +78,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.settle_s
         );
     }
-    if args.jobs == Some(0) {
-        anyhow::bail!("--jobs must be at least 1");
+    if let Some(jobs) = args.jobs {
+        if !(1..=MAX_JOBS).contains(&jobs) {
+            anyhow::bail!("--jobs must be between 1 and {MAX_JOBS}, got {jobs}");
+        }
     }
 
     // The templates: a scene file's text (a built-in scene has none), the
     // gait's text.
-    let scene_text = match std::fs::read_to_string(&args.scene) {
-        Ok(text) => Some(text),
-        Err(_) if crate::scenes::load(&args.scene).is_ok() => None,
-        Err(e) => return Err(e).with_context(|| format!("reading scene {}", args.scene)),
+    let scene_text = if Path::new(&args.scene).is_file() {
+        Some(
+            std::fs::read_to_string(&args.scene)
+                .with_context(|| format!("reading scene {}", args.scene))?,
+        )
+    } else {
+        // A built-in scene, or the loader's message naming the choices.
+        crate::scenes::load(&args.scene)?;
+        None
     };
     let gait_text = match &args.gait {
         Some(path) => Some(
@@ -139,6 +149,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .first()
         .map_or("empty".to_string(), |(_, p)| p.scene.name.clone());
 
+    // The output is opened before the grid runs, so that a path that
+    // cannot be written is found before the machine spends an hour.
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("out/sweep-{name}")));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let csv = out.join("sweep.csv");
+    let mut file = std::io::BufWriter::new(
+        std::fs::File::create(&csv).with_context(|| format!("creating {}", csv.display()))?,
+    );
+
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.jobs.unwrap_or(0))
         .build()?;
@@ -164,15 +186,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let wall = started.elapsed().as_secs_f64();
 
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("out/sweep-{name}")));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    let csv = out.join("sweep.csv");
-    let mut file = std::io::BufWriter::new(
-        std::fs::File::create(&csv).with_context(|| format!("creating {}", csv.display()))?,
-    );
     let header: Vec<&str> = grid
         .params
         .iter()
@@ -195,7 +208,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if metrics.failure.is_some() {
             failed += 1;
         }
-        let fields: Vec<String> = values.iter().map(|v| format!("{v}")).collect();
+        let fields: Vec<String> = values.iter().map(|v| sweep::format_value(*v)).collect();
         writeln!(file, "{},{}", fields.join(","), metrics.csv())?;
         if let Some(v) = metrics.value(&metric) {
             drawn.push((values, v));
@@ -241,7 +254,7 @@ fn label(grid: &Grid, values: &[f64]) -> String {
     grid.params
         .iter()
         .zip(values)
-        .map(|(p, v)| format!("{}={v}", p.name))
+        .map(|(p, v)| format!("{}={}", p.name, sweep::format_value(*v)))
         .collect::<Vec<_>>()
         .join(", ")
 }
@@ -321,7 +334,7 @@ fn picture(
                 if (c - i).abs() < 1e-6 && i >= 0.0 {
                     values
                         .get(i as usize)
-                        .map_or(String::new(), |v| format!("{v}"))
+                        .map_or(String::new(), |v| sweep::format_value(*v))
                 } else {
                     String::new()
                 }
