@@ -107,6 +107,32 @@ fn slews(y: f32, z: f32) -> (Rig, Config) {
     (rig, config)
 }
 
+/// The rigs a user may have, by name: the default one, coils of half the
+/// inductance, coils of twice the inductance with the slew limit lowered
+/// to what they follow (70 %), and the y and z slew limits 20 % apart
+/// either way.
+fn user_rigs() -> Vec<(&'static str, (Rig, Config))> {
+    let nominal = device_config(&Rig::default()).slew_mt_per_s[1];
+    let (rig, mut slow) = inductance_times(2.0);
+    slow.slew_mt_per_s = [0.7 * nominal; 3];
+    vec![
+        (
+            "default rig",
+            (Rig::default(), device_config(&Rig::default())),
+        ),
+        ("coils at half the inductance", inductance_times(0.5)),
+        ("coils at twice the inductance, slew 70 %", (rig, slow)),
+        (
+            "z slewing 20 % slower than y",
+            slews(nominal, 0.8 * nominal),
+        ),
+        (
+            "y slewing 20 % slower than z",
+            slews(0.8 * nominal, nominal),
+        ),
+    ]
+}
+
 /// The unit's extension (mm) at its opening under the crawl's 10 mT.
 fn extension_mm() -> f64 {
     let scene = scenes::load("crawl").unwrap();
@@ -138,7 +164,6 @@ fn extension_mm() -> f64 {
 fn the_crawl_holds_on_other_coils_and_slew_limits() {
     let rig = Rig::default();
     let config = device_config(&rig);
-    let nominal = config.slew_mt_per_s[1];
     let (forward, back) = quarter_crawl(rig, config).unwrap();
     let extension = extension_mm();
     // Coils of twice the inductance cannot follow the default slew on z
@@ -151,24 +176,7 @@ fn the_crawl_holds_on_other_coils_and_slew_limits() {
         refused.as_ref().is_err_and(|e| e.contains("TrackingError")),
         "twice the inductance at the default slew: {refused:?}"
     );
-    let (rig, mut slow) = inductance_times(2.0);
-    slow.slew_mt_per_s = [0.7 * nominal; 3];
-    let variants = [
-        (
-            "default rig",
-            (Rig::default(), device_config(&Rig::default())),
-        ),
-        ("coils at half the inductance", inductance_times(0.5)),
-        ("coils at twice the inductance, slew 70 %", (rig, slow)),
-        (
-            "z slewing 20 % slower than y",
-            slews(nominal, 0.8 * nominal),
-        ),
-        (
-            "y slewing 20 % slower than z",
-            slews(0.8 * nominal, nominal),
-        ),
-    ];
+    let variants = user_rigs();
     for (what, (rig, config)) in variants {
         let (f, b) = quarter_crawl(rig, config).unwrap_or_else(|e| panic!("{what}: {e}"));
         eprintln!(
@@ -282,25 +290,7 @@ fn a_robot_whose_disks_fit_its_mass_crawls_by_the_studys_gait_through_every_rig(
         "By alone",
         "Bz alone",
     ];
-    let nominal = device_config(&Rig::default()).slew_mt_per_s[1];
-    let (rig, mut slow) = inductance_times(2.0);
-    slow.slew_mt_per_s = [0.7 * nominal; 3];
-    let variants = [
-        (
-            "default rig",
-            (Rig::default(), device_config(&Rig::default())),
-        ),
-        ("coils at half the inductance", inductance_times(0.5)),
-        ("coils at twice the inductance, slew 70 %", (rig, slow)),
-        (
-            "z slewing 20 % slower than y",
-            slews(nominal, 0.8 * nominal),
-        ),
-        (
-            "y slewing 20 % slower than z",
-            slews(0.8 * nominal, nominal),
-        ),
-    ];
+    let variants = user_rigs();
     for (what, (rig, config)) in variants {
         let [forward, back, by_alone, bz_alone] = blocks_through(&scene, &labels, rig, config)[..]
         else {
