@@ -1153,6 +1153,8 @@ fn draw_stent<DB: DrawingBackend>(
         .filter_map(|s| s.wall_width_m.map(|w| (s.t_s, w * 1e3)))
         .collect();
     let widest = wall.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+    // The width at the end shows whether the wall kept its widening.
+    let last = wall.last().map_or(f64::NAN, |p| p.1);
     let mut wall_lines = vec![Line::solid("channel width", SERIES[2], wall)];
     if let Some(rest) = scenery.wall_rest_mm {
         wall_lines.push(Line::level(format!("unloaded, {rest:.0} mm"), rest, &t));
@@ -1179,7 +1181,7 @@ fn draw_stent<DB: DrawingBackend>(
         .collect();
     series_panel(
         &a,
-        &format!("Channel width (widest {widest:.1} mm)"),
+        &format!("Channel width (widest {widest:.1} mm, at the end {last:.1} mm)"),
         "width (mm)",
         &t,
         &wall_lines,

@@ -254,6 +254,9 @@ pub struct WallSpec {
     pub robot_width_mm: f64,
     /// Stiffness of the wall against widening, N/m (both sides in series).
     pub stiffness_n_per_m: f64,
+    /// Force on each wall beyond which it widens permanently, mN
+    /// (`inf`: a purely elastic wall). docs/robot-model.md "Stent".
+    pub yield_force_mn: f64,
     /// Friction coefficient between the beams and the wall.
     pub mu: f64,
     /// Global y range of the channel, mm (the channel runs along global y).
@@ -266,6 +269,7 @@ impl Default for WallSpec {
             rest_width_mm: 31.0,
             robot_width_mm: 31.0,
             stiffness_n_per_m: 5.0,
+            yield_force_mn: 1.0,
             mu: 0.4,
             y_mm: [10.0, 60.0],
         }
@@ -550,6 +554,12 @@ impl Scene {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(format!("{name} must be zero or positive, got {v}"));
             }
+        }
+        let f = self.wall.yield_force_mn;
+        if f.is_nan() || f <= 0.0 {
+            return bad(format!(
+                "wall.yield_force_mn must be positive (inf for an elastic wall), got {f}"
+            ));
         }
         let ordered = [
             ("water.x_mm", self.water.x_mm),

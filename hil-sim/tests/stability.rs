@@ -436,3 +436,61 @@ fn adaptive_stepping_over_an_hour_of_crawling_stays_bounded() {
     let bound = 3600.0 * 2.0 * 2.0 * 2.0 * m.unit.params.lx_m;
     assert!(travelled > 0.0 && travelled < bound, "{travelled} m");
 }
+
+/// The stent's scene with the robot already in the channel.
+fn stent_scene(dt_s: f64, method: &str) -> Scene {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/stent.toml");
+    let mut scene = Scene::from_file(std::path::Path::new(path)).unwrap();
+    scene.robot[0].position_mm = [0.0, 30.0];
+    scene.dt_s = dt_s;
+    if method == "rk4" {
+        scene.integrator = Integrator::Rk4;
+    }
+    scene
+}
+
+#[test]
+fn the_plastic_wall_keeps_the_same_width_from_tiny_to_the_largest_steps() {
+    // +24 mT on the robot in the channel, then the field off: the wall's
+    // plastic set follows the widest span the steps pass, so it does not
+    // depend on whether a step lands on 45 degrees.
+    let mut kept = Vec::new();
+    for (method, dt) in [
+        ("rk4", 1e-6),
+        ("rk4", 1e-5),
+        ("sdirk2", 1e-5),
+        ("sdirk2", 5e-4),
+        ("sdirk2", 5e-3),
+        ("sdirk2", 0.99 * integrate::SDIRK2_DEFAULT_MAX_DT),
+    ] {
+        let what = format!("{method} at {dt:e} s");
+        let mut world = World::from_scene(&stent_scene(dt, method)).unwrap();
+        for b in [[0.0, 0.024, 0.0], [0.0; 3], [0.0, -0.024, 0.0], [0.0; 3]] {
+            world
+                .step(0.1, &|_| b)
+                .unwrap_or_else(|e| panic!("{what}: {e}"));
+            assert_sane(&world, &what);
+        }
+        assert_eq!(world.modules[0].phase().digit(), 0, "{what}");
+        let width = world.sample().wall_width_m.unwrap();
+        assert!(
+            width.is_finite() && (width - 37e-3).abs() < 1e-3,
+            "{what}: {width}"
+        );
+        kept.push(width);
+    }
+    let spread =
+        kept.iter().fold(f64::MIN, |a, &b| a.max(b)) - kept.iter().fold(f64::MAX, |a, &b| a.min(b));
+    assert!(spread < 1e-9, "{kept:?}");
+    // The yield force's extremes: a wall that yields at once keeps the
+    // widest span, a wall that never yields keeps nothing.
+    for (yield_mn, want) in [(1e-9, 37.095e-3), (f64::INFINITY, 31e-3)] {
+        let mut scene = stent_scene(5e-4, "sdirk2");
+        scene.wall.yield_force_mn = yield_mn;
+        let mut world = World::from_scene(&scene).unwrap();
+        world.step(0.1, &|_| [0.0, 0.024, 0.0]).unwrap();
+        world.step(0.1, &|_| [0.0; 3]).unwrap();
+        let width = world.sample().wall_width_m.unwrap();
+        assert!((width - want).abs() < 1e-5, "yield {yield_mn} mN: {width}");
+    }
+}

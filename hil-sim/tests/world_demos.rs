@@ -493,11 +493,31 @@ fn demo7_stent_widens_the_wall_while_snapping_and_lets_the_robot_leave() {
     assert!(peak > 36e-3, "peak width {peak}");
     eprintln!("stent: peak wall width {peak} m during the snap");
     // At the model's State [1] (about 82 degrees) the bulge is only about
-    // 1.9 mm a side, so the open 25 mm unit no longer reaches the 31 mm wall:
-    // the model does not hold the vessel open (docs/robot-model.md "Stent").
+    // 1.9 mm a side, so the open 25 mm unit no longer reaches the wall; the
+    // wall keeps its widening less its elastic spring-back F_y / k
+    // (docs/robot-model.md "Stent").
+    // The widest span is at 45 degrees, whether or not a step lands there.
+    let wall = w.wall.unwrap();
+    let lx = w.modules[0].unit.params.lx_m;
+    let widest = wall.robot_span(lx * (2f64.sqrt() - 1.0));
+    let kept = widest - wall.yield_force / wall.stiffness;
     run(&mut w, 0.5, |_| [0.0; 3]);
     assert_eq!(state(&w, 0), 1);
-    assert_eq!(w.sample().wall_width_m, Some(31e-3));
+    let held = w.sample().wall_width_m.unwrap();
+    assert!((held - kept).abs() < 1e-9, "held {held} m, kept {kept} m");
+    assert!((held - 37e-3).abs() < 1e-3, "held {held} m");
+    // An elastic wall (no yield) does not keep it: the same run relaxes
+    // to the rest width.
+    let mut s = scene("stent");
+    s.wall.yield_force_mn = f64::INFINITY;
+    let mut elastic = World::from_scene(&s).unwrap();
+    let mut last = [0.0; 3];
+    run_slewed(&mut elastic, 3.0, &crawl, &mut last, &|b, _| b);
+    run_slewed(&mut elastic, 0.25, &|_| [0.0; 3], &mut last, &|b, _| b);
+    run(&mut elastic, 0.5, |_| [0.0, SWITCH_MT, 0.0]);
+    run(&mut elastic, 0.5, |_| [0.0; 3]);
+    assert_eq!(state(&elastic, 0), 1);
+    assert_eq!(elastic.sample().wall_width_m, Some(31e-3));
     // By = -24 mT switches back and the robot crawls out, Bz a quarter
     // period late.
     run(&mut w, 0.5, |_| [0.0, -SWITCH_MT, 0.0]);
@@ -528,6 +548,8 @@ fn demo7_a_wall_that_the_open_unit_reaches_holds_it_in_place() {
     // robot's width as the one changed parameter.
     let mut s = scene("stent");
     s.wall.robot_width_mm = s.wall.rest_width_mm;
+    // An elastic wall, so that it keeps pressing.
+    s.wall.yield_force_mn = f64::INFINITY;
     s.robot[0].state = helmsman_sim::scene::StableState::Open;
     s.robot[0].position_mm = [0.0, 30.0];
     let mut w = World::from_scene(&s).unwrap();

@@ -204,15 +204,16 @@ fn the_stent_crawls_into_the_channel_deploys_and_crawls_out() {
         (end - start).abs() < 5.0,
         "the retracted robot crawls out to within 5 mm of its start: {end} mm from {start}"
     );
-    // Documented miss (docs/robot-model.md, stent): the wall is widest while
-    // the beams bulge most, at 45 degrees on the way to State [1]; at the
-    // open state the robot spans 28.8 mm and the elastic wall relaxes to
-    // 31 mm. If this starts failing, the model has changed: update the test
-    // and the docs.
+    // The wall deforms plastically (docs/robot-model.md, stent): it keeps
+    // the width with the field off, after switching back, and after the
+    // robot has left.
+    for t in [7.2, 8.7, 13.0] {
+        let held = r.value("wall_mm", t);
+        assert!(
+            (held - 37.0).abs() < 1.0 && held <= widest,
+            "the wall stays at 37 +- 1 mm: {held} mm at {t} s"
+        );
+    }
     let held = r.value("wall_mm", 7.2);
-    assert!(
-        held < 31.01,
-        "documented miss: the wall is not held open ({held} mm)"
-    );
     eprintln!("stent: {inside:.1} mm in, wall {widest:.2} mm at the snap, held {held:.1} mm, out to {end:.2} mm");
 }

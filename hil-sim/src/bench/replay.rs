@@ -207,10 +207,12 @@ struct Balance {
     scale: Vec<f64>,
 }
 
-/// A module's tilt state and pose before a step.
+/// A module's tilt state and pose before a step, and the wall as the step
+/// found it (its plastic set is held over the step).
 struct Before {
     tilt: UnitState,
     pose: Pose,
+    wall: Option<crate::robot::world::wall::Wall>,
 }
 
 impl Balance {
@@ -236,6 +238,7 @@ impl Balance {
             .map(|m| Before {
                 tilt: m.tilt,
                 pose: m.pose,
+                wall: world.wall,
             })
             .collect()
     }
@@ -244,14 +247,11 @@ impl Balance {
         for (i, (m, b0)) in world.modules.iter().zip(before).enumerate() {
             let bb = b0.pose.to_body(m.field);
             let b = [bb[0], bb[1]];
-            let wall = world.wall.filter(|w| w.contains(b0.pose.y));
+            let wall = b0.wall.filter(|w| w.contains(b0.pose.y));
             let lx = m.unit.params.lx_m;
             let wall_energy = |theta: f64| {
                 wall.map_or(0.0, |w| {
-                    let over = (w.robot_span(crate::robot::world::wall::bulge(lx, theta))
-                        - w.rest_width)
-                        .max(0.0);
-                    0.5 * w.stiffness * over * over
+                    w.energy(crate::robot::world::wall::bulge(lx, theta))
                 })
             };
             let q_ext = |theta: f64| wall.map_or(0.0, |w| w.tilt_force(lx, theta));

@@ -312,6 +312,8 @@ impl World {
                 rest_width: w.rest_width_mm * 1e-3,
                 robot_width: w.robot_width_mm * 1e-3,
                 stiffness: w.stiffness_n_per_m,
+                yield_force: w.yield_force_mn * 1e-3,
+                set: 0.0,
                 mu: w.mu,
                 y_range: w.y_mm.map(|v| v * 1e-3),
             }
@@ -519,6 +521,11 @@ impl World {
                 Fidelity::QuasiStatic => tilt::relax(&ode, &mut m.tracker, &mut m.tilt, t + h),
             };
             m.snaps.extend(snaps);
+            // The wall keeps what the step pressed beyond its yield.
+            if let (Some(w), true) = (self.wall.as_mut(), in_channel.is_some()) {
+                let lx = m.unit.params.lx_m;
+                w.yield_to(wall::widest_bulge(lx, theta_old, m.tilt.theta_a));
+            }
         }
 
         let m = &mut self.modules[i];
@@ -620,7 +627,7 @@ impl World {
                 .iter()
                 .filter(|m| w.contains(m.pose.y))
                 .map(|m| w.width(m.unit.beam_deflection(m.tilt.theta_a)))
-                .fold(w.rest_width, f64::max)
+                .fold(w.free_width(), f64::max)
         });
         let cylinder_m = self.cylinder.map(|(_, s)| {
             let p = self.push_frame.point([0.0, s[2]]);
