@@ -288,8 +288,13 @@ pub struct CylinderSpec {
     pub diameter_mm: f64,
     /// Gap between the robot's front row and the cylinder, mm (0: touching).
     pub gap_mm: f64,
-    /// Sliding (or effective rolling) friction coefficient on the ground.
+    /// Sliding friction coefficient on the ground.
     pub mu: f64,
+    /// Moment of inertia about the axis over `m r²` (0.5: solid).
+    pub inertia_factor: f64,
+    /// Rolling resistance coefficient (rolling resistance torque over
+    /// `m g r`); docs/robot-model.md "Push".
+    pub rolling_resistance: f64,
     /// Whether a fixed stop sits behind the robot's rear row (the robot
     /// braced against a wall), so the snap cannot push the robot back.
     pub backstop: bool,
@@ -300,9 +305,11 @@ impl Default for CylinderSpec {
         CylinderSpec {
             mass_g: 3.5,
             length_mm: 25.0,
-            diameter_mm: 10.0,
+            diameter_mm: 25.0,
             gap_mm: 0.0,
             mu: 0.4,
+            inertia_factor: 0.5,
+            rolling_resistance: 0.02,
             backstop: false,
         }
     }
@@ -526,6 +533,7 @@ impl Scene {
             ("cylinder.mass_g", self.cylinder.mass_g),
             ("cylinder.length_mm", self.cylinder.length_mm),
             ("cylinder.diameter_mm", self.cylinder.diameter_mm),
+            ("cylinder.inertia_factor", self.cylinder.inertia_factor),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -549,6 +557,10 @@ impl Scene {
             ("wall.mu", self.wall.mu),
             ("cylinder.gap_mm", self.cylinder.gap_mm),
             ("cylinder.mu", self.cylinder.mu),
+            (
+                "cylinder.rolling_resistance",
+                self.cylinder.rolling_resistance,
+            ),
         ];
         for (name, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {

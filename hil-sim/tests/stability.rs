@@ -494,3 +494,41 @@ fn the_plastic_wall_keeps_the_same_width_from_tiny_to_the_largest_steps() {
         assert!((width - want).abs() < 1e-5, "yield {yield_mn} mN: {width}");
     }
 }
+
+#[test]
+fn the_rolling_cylinder_goes_as_far_from_tiny_to_large_steps() {
+    // The snap and the roll to a stop: the cylinder's stick-slip on the
+    // ground and its rolling resistance at each integrator's extremes.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/push.toml");
+    let mut rolled = Vec::new();
+    for (method, dt) in [
+        ("rk4", 5e-6),
+        ("rk4", 2.5e-5),
+        ("sdirk2", 2.5e-5),
+        ("sdirk2", 1e-4),
+    ] {
+        let what = format!("{method} at {dt:e} s");
+        let mut scene = Scene::from_file(std::path::Path::new(path)).unwrap();
+        scene.dt_s = dt;
+        if method == "sdirk2" {
+            scene.integrator = METHODS[1];
+        }
+        let mut world = World::from_scene(&scene).unwrap();
+        let c0 = world.sample().cylinder_m.unwrap()[1];
+        for (b, t) in [([0.0, 0.024, 0.0], 0.6), ([0.0; 3], 3.0)] {
+            for _ in 0..(t / 0.01) as usize {
+                world
+                    .step(0.01, &|_| b)
+                    .unwrap_or_else(|e| panic!("{what}: {e}"));
+            }
+            assert_sane(&world, &what);
+        }
+        let d = world.sample().cylinder_m.unwrap()[1] - c0;
+        assert!(d.is_finite() && d > 0.0, "{what}: {d}");
+        rolled.push(d);
+    }
+    let (lo, hi) = rolled
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &d| (a.min(d), b.max(d)));
+    assert!(hi - lo < 0.05 * hi, "{rolled:?}");
+}

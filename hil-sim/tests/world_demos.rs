@@ -441,23 +441,38 @@ fn demo6_snap_pushes_the_cylinder() {
         let snaps = &w.modules[0].snaps;
         assert_eq!(snaps.len(), 1, "{snaps:?}");
         assert!(snaps[0].0 > 0.0 && snaps[0].0 < 0.6);
+        // The field off while the cylinder rolls to a stop.
+        run(&mut w, 4.0, |_| [0.0; 3]);
         let s = w.sample();
         (s.cylinder_m.unwrap()[1] - c0, s.modules[0].y_m - r0)
     };
-    // A free robot: the snap pushes the cylinder forward and the light robot
-    // recoils much further (momentum: 0.5 g against 3.5 g).
+    // A free robot: the snap rolls the cylinder forward; the light robot
+    // recoils, mostly by half its extension (its rear row slides back while
+    // the front row pushes), and stays in the workspace.
     let (cyl, robot) = push(false, 1.0);
     assert!(cyl > 1e-3, "cylinder pushed: {cyl}");
-    assert!(robot < -cyl, "robot recoils: {robot}");
+    assert!(robot < 0.0 && robot > -40e-3, "robot recoils: {robot}");
     // Braced against a stop, the robot gives the cylinder more of the energy.
     let (braced, _) = push(true, 1.0);
     assert!(braced > cyl, "{braced} vs {cyl}");
     // The friction law's regularisation is not what sets the result.
     let (finer, _) = push(false, 0.5);
     assert!((finer - cyl).abs() < 0.2 * cyl, "{finer} vs {cyl}");
-    // The study saw 18 mm; the model's values are reported in
-    // docs/robot-model.md "Push" (no parameter is fitted to it).
-    eprintln!("push: free {cyl} m (robot {robot} m), braced {braced} m; observed 0.018 m");
+    // A cylinder that only slides (no rolling: a huge rolling resistance)
+    // goes a fraction of the distance: rolling is what carries it.
+    let mut s = scene("push");
+    s.cylinder.rolling_resistance = s.cylinder.mu;
+    let mut w = World::from_scene(&s).unwrap();
+    let c0 = w.sample().cylinder_m.unwrap()[1];
+    run(&mut w, 0.6, |_| [0.0, SWITCH_MT, 0.0]);
+    run(&mut w, 4.0, |_| [0.0; 3]);
+    let sliding = w.sample().cylinder_m.unwrap()[1] - c0;
+    assert!(sliding < 0.3 * cyl, "sliding {sliding} vs rolling {cyl}");
+    // The study saw 18 mm; the rolling resistance is fitted to it on the
+    // full path (docs/robot-model.md "Push").
+    eprintln!(
+        "push: free {cyl} m (robot {robot} m), braced {braced} m, sliding only {sliding} m; observed 0.018 m"
+    );
 }
 
 #[test]

@@ -162,13 +162,29 @@ fn the_snap_pushes_the_cylinder() {
     let end = *r.trajectory.f64s("t_s").last().unwrap() - r.start_s;
     assert_eq!(r.value("m0_state", 1.9), 1.0, "+By snaps the unit open");
     let pushed = r.delta("cyl_y_mm", 0.0, end);
+    // The study's cylinder ends 18 mm out (docs/robot-model.md, energy
+    // release: the rolling resistance is fitted to it; the robot's recoil
+    // is predicted).
     assert!(
-        pushed > 0.1,
-        "the snap pushes the cylinder forward: {pushed} mm"
+        (pushed - 18.0).abs() < 0.3 * 18.0,
+        "the snap rolls the cylinder 18 mm +- 30 %: {pushed} mm"
     );
-    // The study saw 18 mm; the free robot of the model recoils and gives the
-    // cylinder far less (docs/robot-model.md, energy release).
-    eprintln!("push: cylinder moved {pushed:.2} mm (study: 18 mm)");
+    assert!(
+        r.delta("cyl_y_mm", end - 1.0, end).abs() < 0.01,
+        "the cylinder has come to rest"
+    );
+    // The robot recoils by about half its extension and stays in the
+    // 120 x 80 mm workspace.
+    let (x, y) = (r.trajectory.f64s("m0_x_mm"), r.trajectory.f64s("m0_y_mm"));
+    for (xi, yi) in x.iter().zip(&y) {
+        assert!(
+            xi.abs() <= 60.0 && yi.abs() <= 40.0,
+            "robot at ({xi}, {yi}) mm"
+        );
+    }
+    let recoil = r.delta("m0_y_mm", 0.0, end);
+    assert!(recoil < 0.0, "the robot recoils: {recoil} mm");
+    eprintln!("push: cylinder moved {pushed:.2} mm (study: 18 mm), robot {recoil:.2} mm");
 }
 
 #[test]

@@ -257,9 +257,9 @@ pub struct World {
     pub water: Option<Water>,
     /// The channel wall, if modelled.
     pub wall: Option<Wall>,
-    /// The cylinder and its state `[y_rear, v_rear, y_cyl, v_cyl]` along
-    /// module 0's initial body Y, if modelled.
-    pub cylinder: Option<(Cylinder, [f64; 4])>,
+    /// The cylinder and its state `[y_rear, v_rear, y_cyl, v_cyl, Ω_cyl]`
+    /// along module 0's initial body Y, if modelled.
+    pub cylinder: Option<(Cylinder, [f64; 5])>,
     /// Global field at the centre of the workspace during the last step (T),
     /// recorded for scenes without a robot.
     pub field_centre: [f64; 3],
@@ -331,11 +331,14 @@ impl World {
                 Cylinder {
                     mass: c.mass_g * 1e-3,
                     mu: c.mu,
+                    radius: 0.5 * c.diameter_mm * 1e-3,
+                    inertia_factor: c.inertia_factor,
+                    rolling_resistance: c.rolling_resistance,
                     contact_stiffness: CYLINDER_CONTACT_STIFFNESS,
                     gap: c.gap_mm * 1e-3,
                     backstop: c.backstop.then_some(-half),
                 },
-                [-half, 0.0, front + c.gap_mm * 1e-3, 0.0],
+                [-half, 0.0, front + c.gap_mm * 1e-3, 0.0, 0.0],
             ))
         } else {
             None
@@ -481,16 +484,17 @@ impl World {
                 state[1],
                 state[2],
                 state[3],
+                state[4],
             ];
             let (spacing, unit) = (m.row_spacing(), m.unit);
-            let centre = |x: &[f64; 6]| x[2] + 0.5 * (spacing + unit.extension(x[0]));
+            let centre = |x: &[f64; 7]| x[2] + 0.5 * (spacing + unit.extension(x[0]));
             let c0 = centre(&x0);
             // As for a lone unit: a snap ends a sub-step early, located as
             // an event, and the rest of the step follows.
             let (end, mut now, mut x1) = (t + h, t, x0);
             while end - now > 1e-12 * h {
                 let level = m.tracker.level();
-                let g = move |_t: f64, x: &[f64; 6]| x[0] - level;
+                let g = move |_t: f64, x: &[f64; 7]| x[0] - level;
                 let a =
                     crate::integrate::advance(&self.integrator, &ode, now, &x1, end - now, &[&g])
                         .map_err(integ)?;
@@ -504,7 +508,7 @@ impl World {
                 theta_a: x1[0],
                 omega: x1[1],
             };
-            *state = [x1[2], x1[3], x1[4], x1[5]];
+            *state = [x1[2], x1[3], x1[4], x1[5], x1[6]];
             push_shift = Some(centre(&x1) - c0);
         } else {
             let m = &mut self.modules[i];

@@ -4,8 +4,18 @@
 //! module's body Y the robot is two rows of facets of half its mass each,
 //! `Lx + Δ(θa)` apart (Δ = 2 Lx sin θa, the unit's extension), both on the
 //! ground with regularised Coulomb friction. The cylinder lies in front of
-//! the front row and is touched through a stiff elastic contact; it slides
-//! with its own friction. The generalised coordinates are θa and the rear
+//! the front row and is touched through a stiff elastic contact.
+//!
+//! The cylinder rolls: it has its spin Ω as a state and its moment of
+//! inertia `I_c = k m r²` (`k` = ½, a solid cylinder). The contact force is
+//! normal to its surface, so its line passes through the axis and it exerts
+//! no torque: a push alone makes the cylinder slide without spinning. The
+//! ground's friction acts on the slip `v_c − Ω r` of its lowest line
+//! (regularised Coulomb, `μ_c m g`), decelerating the slide and spinning the
+//! cylinder up until it rolls (at 2/3 of a struck solid cylinder's speed, a
+//! third of its energy spent sliding); rolling, it is slowed by the rolling
+//! resistance, a torque `C_rr m g r` against Ω, so that
+//! `(m + I_c/r²) v' = −C_rr m g`. The generalised coordinates are θa and the rear
 //! row's position; the Lagrangian couples them through the front row's
 //! velocity `v_r + Δ' θa'`, so the load of the rows and the cylinder slows
 //! the snap exactly as their inertia demands:
@@ -13,7 +23,8 @@
 //! ```text
 //! (I + m_f Δ'²) θa'' + m_f Δ' v_r' = Q_unit + Δ' (F_front − F_c) − m_f Δ' Δ'' θa'²
 //! m_f Δ' θa'' + (m_r + m_f) v_r'  = F_rear + F_front − F_c − m_f Δ'' θa'²
-//! m_c v_c' = F_c − μ_c m_c g tanh(v_c / v_slip)
+//! m_c v_c' = F_c + f,   f = −μ_c m_c g tanh((v_c − Ω r) / v_slip)
+//! I_c Ω'   = −f r − C_rr m_c g r tanh(Ω r / v_slip)
 //! ```
 //!
 //! with `Q_unit` everything the unit's own dynamics puts on θa (elastic,
@@ -35,8 +46,15 @@ pub const G: f64 = 9.81;
 pub struct Cylinder {
     /// Mass (kg).
     pub mass: f64,
-    /// Friction coefficient on the ground.
+    /// Sliding friction coefficient on the ground.
     pub mu: f64,
+    /// Radius (m).
+    pub radius: f64,
+    /// Moment of inertia about its axis over `m r²` (½: solid).
+    pub inertia_factor: f64,
+    /// Rolling resistance coefficient `C_rr`: the rolling resistance
+    /// torque over `m g r`.
+    pub rolling_resistance: f64,
     /// Stiffness of the elastic contact with the front row (N/m).
     pub contact_stiffness: f64,
     /// Initial gap to the front row (m).
@@ -47,8 +65,9 @@ pub struct Cylinder {
 }
 
 /// The coupled robot–cylinder system along body Y. State
-/// `[θa, θa', y_rear, v_rear, y_cyl, v_cyl]`, positions (m) along body Y
-/// from the module's initial centre; `y_cyl` is the cylinder's rear face.
+/// `[θa, θa', y_rear, v_rear, y_cyl, v_cyl, Ω_cyl]`, positions (m) along
+/// body Y from the module's initial centre; `y_cyl` is the cylinder's rear
+/// face, `Ω_cyl` its spin (rad/s, positive rolling toward +Y).
 pub struct PushOde<'a> {
     /// The unit.
     pub unit: &'a Unit,
@@ -71,15 +90,15 @@ impl PushOde<'_> {
     }
 
     /// Contact force between front row and cylinder (N).
-    pub fn contact_force(&self, x: &[f64; 6]) -> f64 {
+    pub fn contact_force(&self, x: &[f64; 7]) -> f64 {
         let overlap = self.front(x[0], x[2]) - x[4];
         self.cylinder.contact_stiffness * overlap.max(0.0)
     }
 }
 
-impl System<6> for PushOde<'_> {
-    fn derivative(&self, _t: f64, x: &[f64; 6]) -> [f64; 6] {
-        let [theta, omega, _y_r, v_r, _y_c, v_c] = *x;
+impl System<7> for PushOde<'_> {
+    fn derivative(&self, _t: f64, x: &[f64; 7]) -> [f64; 7] {
+        let [theta, omega, _y_r, v_r, _y_c, v_c, spin] = *x;
         let unit = self.unit;
         let p = &unit.params;
         let m_half = 0.5 * self.robot_mass;
@@ -106,22 +125,31 @@ impl System<6> for PushOde<'_> {
         let det = a11 * a22 - a12 * a12;
         let alpha = (r1 * a22 - a12 * r2) / det;
         let acc_r = (a11 * r2 - a12 * r1) / det;
-        let f_cyl = -cyl.mu * cyl.mass * G * (v_c / fr.v_slip).tanh();
+        // The ground under the cylinder: friction on the slip of its lowest
+        // line, and the rolling resistance against its spin.
+        let (r, weight) = (cyl.radius, cyl.mass * G);
+        let f_cyl = -cyl.mu * weight * ((v_c - spin * r) / fr.v_slip).tanh();
+        let rolling = cyl.rolling_resistance * weight * r * (spin * r / fr.v_slip).tanh();
+        let i_c = cyl.inertia_factor * cyl.mass * r * r;
         let acc_c = (f_c + f_cyl) / cyl.mass;
-        [omega, alpha, v_r, acc_r, v_c, acc_c]
+        let acc_spin = (-f_cyl * r - rolling) / i_c;
+        [omega, alpha, v_r, acc_r, v_c, acc_c, acc_spin]
     }
 
-    fn jacobian(&self, t: f64, x: &[f64; 6]) -> [[f64; 6]; 6] {
+    fn jacobian(&self, t: f64, x: &[f64; 7]) -> [[f64; 7]; 7] {
         // Central differences with a step scaled to each variable's size
-        // (lengths of millimetres, angles of radians).
-        let mut jac = [[0.0; 6]; 6];
-        for j in 0..6 {
-            let h = f64::EPSILON.cbrt() * x[j].abs().max(if j % 2 == 0 { 1e-3 } else { 1e-2 });
+        // (lengths of millimetres, angles of radians, rates of 1e-2).
+        let mut jac = [[0.0; 7]; 7];
+        for j in 0..7 {
+            let h = f64::EPSILON.cbrt()
+                * x[j]
+                    .abs()
+                    .max(if j % 2 == 0 && j < 6 { 1e-3 } else { 1e-2 });
             let (mut xp, mut xm) = (*x, *x);
             xp[j] += h;
             xm[j] -= h;
             let (fp, fm) = (self.derivative(t, &xp), self.derivative(t, &xm));
-            for i in 0..6 {
+            for i in 0..7 {
                 jac[i][j] = (fp[i] - fm[i]) / (2.0 * h);
             }
         }
