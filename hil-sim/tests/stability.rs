@@ -532,3 +532,40 @@ fn the_rolling_cylinder_goes_as_far_from_tiny_to_large_steps() {
         .fold((f64::MAX, f64::MIN), |(a, b), &d| (a.min(d), b.max(d)));
     assert!(hi - lo < 0.05 * hi, "{rolled:?}");
 }
+
+#[test]
+fn the_swimming_yaw_stays_finite_from_tiny_to_large_steps_under_every_limit() {
+    // The open unit floating, its yaw inertial with the water's quadratic
+    // drag: every field at its limits switched on at once, at the smallest
+    // and the largest steps RK4 takes here.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/swim.toml");
+    for dt in [1e-6, 1e-4, 1.5e-4] {
+        for mt in limit_combinations() {
+            let mut scene = Scene::from_file(std::path::Path::new(path)).unwrap();
+            scene.dt_s = dt;
+            scene.robot[0].state = helmsman_sim::scene::StableState::Open;
+            scene.robot[0].position_mm = [30.0, 0.0];
+            let mut world = World::from_scene(&scene).unwrap();
+            let what = format!("dt {dt:e}, {mt:?}");
+            let b = mt.map(|v| v * 1e-3);
+            world
+                .step(0.02, &|_| b)
+                .unwrap_or_else(|e| panic!("{what}: {e}"));
+            assert_sane(&world, &what);
+            let m = &world.modules[0];
+            // From rest under a torque the quadratic drag bounds the rate by
+            // its terminal value sqrt(tau / k): with the open unit's moment
+            // (4 m, 0.35 A m2) in the largest field (40 mT) and the edges'
+            // k = 2 rho C A (L/2)^3, about 140 rad/s. An unstable step would
+            // overshoot it.
+            let w = world.water.unwrap();
+            let k = w.yaw_drag_coefficient(m.unit.params.lx_m);
+            let tau = 4.0 * m.unit.params.m_a_per_m * m.unit.params.v_m3 * 0.04;
+            assert!(
+                m.yaw_rate.abs() <= 1.01 * (tau / k).sqrt(),
+                "{what}: yaw rate {}",
+                m.yaw_rate
+            );
+        }
+    }
+}

@@ -410,9 +410,9 @@ fn demo5_swimming_direction_by_phase_and_speed() {
     let backward = swim(180.0);
     assert!(forward > 2e-3, "phase 0 toward +y: {forward}");
     assert!(backward < -2e-3, "phase pi toward -y: {backward}");
-    // Measured: 25 mm in 135 ms (185 mm/s). The reduced paddle model swims
-    // an order of magnitude slower; the test records the miss rather than
-    // tuning drag to meet it (docs/robot-model.md "Swimming").
+    // Measured: 25 mm in 135 ms (185 mm/s). The paddle model with the
+    // water's yaw drag swims a few times slower; the test records the miss
+    // rather than tuning drag to meet it (docs/robot-model.md "Swimming").
     let measured = 25e-3 / 0.135;
     let speed = forward / 1.0;
     eprintln!("swim: {speed} m/s (phase pi {backward} m/s); measured {measured} m/s");

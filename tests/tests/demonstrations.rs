@@ -129,8 +129,8 @@ fn l_path_goes_down_turns_clockwise_and_goes_left() {
 fn swimming_starts_with_a_crawl_into_the_water() {
     let r = Outcome::served("swim");
     // Crawl into the water (0-6 s, body Y along global +x; the water starts
-    // 30 mm ahead, at x = 0), +Bz (6-7 s), swim phase 0 (7-10 s), phase pi
-    // (10-13 s).
+    // 30 mm ahead, at x = 0), +Bz (6-7 s), +Bx 24 mT (7-7.5 s), swim phase 0
+    // (7.5-7.9 s), phase pi (7.9-8.3 s).
     assert_eq!(r.value("m0_water", 0.0), 0.0, "starts on land");
     let toward = r.delta("m0_x_mm", 0.0, 6.0);
     assert!(
@@ -143,17 +143,35 @@ fn swimming_starts_with_a_crawl_into_the_water() {
         "in the water after the crawl"
     );
     // Documented miss (docs/robot-model.md, swimming): Bz puts no torque on
-    // the tilt angle in this model, so +Bz does not switch the unit, and
-    // the closed unit does not swim. The swimming itself (direction by
-    // phase, speed) is checked at the model level in hil-sim/tests. If
-    // these start failing, the model has changed: update the test and the
-    // docs.
+    // the tilt angle in this model, so +Bz (6-7 s) does not switch the
+    // unit. If this starts failing, the model has changed: update the test
+    // and the docs.
     assert_eq!(
         r.value("m0_state", 6.9),
         0.0,
         "documented miss: +Bz does not switch"
     );
-    eprintln!("swim: crawled {toward:.2} mm into the water in 6 s");
+    // The script then switches it as the model can (+Bx 24 mT along body
+    // Y, 7-7.5 s) and swims: phase 0 (7.5-7.9 s) toward +y, phase pi
+    // (7.9-8.3 s) toward -y, in the water throughout.
+    assert_eq!(r.value("m0_state", 7.45), 1.0, "+Bx 24 mT switches");
+    let (up, down) = (r.delta("m0_y_mm", 7.5, 7.9), r.delta("m0_y_mm", 7.9, 8.3));
+    assert!(up > 10.0, "phase 0 swims toward +y: {up} mm");
+    assert!(down < -10.0, "phase pi swims toward -y: {down} mm");
+    for t in [7.5, 7.9, 8.3] {
+        assert_eq!(r.value("m0_water", t), 1.0, "in the water at {t} s");
+    }
+    // The study: 25 mm in 135 ms (185 mm/s). Documented miss: the model
+    // swims about 2.7 times slower at the script's 5 Hz; the test bounds it
+    // by the physics (faster than a tenth of the study, slower than it).
+    let speed = up / 0.4;
+    assert!(
+        speed > 18.5 && speed < 185.0,
+        "swims at {speed} mm/s (study 185 mm/s)"
+    );
+    eprintln!(
+        "swim: crawled {toward:.2} mm into the water in 6 s; swims {up:.1} mm then {down:.1} mm in 0.4 s each ({speed:.0} mm/s)"
+    );
 }
 
 #[test]

@@ -124,6 +124,10 @@ pub struct Module {
     pub field: [f64; 3],
     /// Whether the module was in the water during the last step.
     pub in_water: bool,
+    /// Yaw rate (rad/s) of a module swimming: in the water the yaw has
+    /// inertia and hydrodynamic damping ([`swim`]); on the ground it is
+    /// overdamped and this stays zero.
+    pub yaw_rate: f64,
 }
 
 impl Module {
@@ -165,12 +169,20 @@ impl Module {
             snaps: Vec::new(),
             field: [0.0; 3],
             in_water: false,
+            yaw_rate: 0.0,
         })
     }
 
     /// Weight (N).
     pub fn weight(&self) -> f64 {
         self.mass * push::G
+    }
+
+    /// In-plane moment of inertia about the centre (kg m²): a uniform
+    /// square sheet of side `2 Lx`, `m (2 Lx)² / 6`.
+    pub fn yaw_inertia(&self) -> f64 {
+        let side = 2.0 * self.unit.params.lx_m;
+        self.mass * side * side / 6.0
     }
 
     /// Spacing of the two rows of facets along body Y (m): one facet side.
@@ -539,7 +551,6 @@ impl World {
 
         // Translation.
         let tau = m.torque(b);
-        let mut yaw_extra = 0.0;
         let mut yaw_hold = 0.0;
         if let Some(d) = push_shift {
             m.pose.translate_body([0.0, d]);
@@ -551,7 +562,7 @@ impl World {
             let load = feet::support(m.weight(), tau[0], m.row_spacing());
             let immersion = swim::immersion(m.weight(), load);
             let v_body = m.pose.to_body([m.velocity[0], m.velocity[1], 0.0]);
-            let omega = yaw_rate(m, b, self.rotation_drag, 0.0, 0.0);
+            let omega = m.yaw_rate;
             let (thrust, torque) = w.paddle_force([v_body[0], v_body[1]], omega, immersion);
             let drag = w.body_drag([v_body[0], v_body[1]]);
             let f = m.pose.to_global([drag[0] + thrust, drag[1], 0.0]);
@@ -559,8 +570,21 @@ impl World {
             m.velocity[1] += h * f[1] / m.mass;
             m.pose.x += h * m.velocity[0];
             m.pose.y += h * m.velocity[1];
-            yaw_extra = torque;
+            // Floating, the body turns with its own inertia against the
+            // water's drag (paddles and the sheet's edges), not the ground's
+            // Coulomb hold and viscous drag. The drag is quadratic in the
+            // rate; it is taken implicitly in its linearisation, so the
+            // step stays stable however fast the field swings the body.
+            let inertia = m.yaw_inertia();
+            let tau = m.torque(b)[2] + torque;
+            let k = w.yaw_drag_coefficient(m.unit.params.lx_m);
+            let r1 = (omega + h * (tau + k * omega * omega.abs()) / inertia)
+                / (1.0 + 2.0 * h * k * omega.abs() / inertia);
+            m.yaw_rate = r1;
+            m.pose.psi += h * r1;
+            return Ok(());
         } else if let Some(fr) = self.friction {
+            m.yaw_rate = 0.0;
             let load: Support = feet::support(m.weight(), tau[0], m.row_spacing());
             let ext_rate = (m.unit.extension(m.tilt.theta_a) - m.unit.extension(theta_old)) / h;
             let mut extra = Vec::new();
@@ -600,10 +624,10 @@ impl World {
         // Rotation: overdamped, midpoint rule.
         let drag = self.rotation_drag;
         let psi0 = m.pose.psi;
-        let r1 = yaw_rate(m, b, drag, yaw_extra, yaw_hold);
+        let r1 = yaw_rate(m, b, drag, 0.0, yaw_hold);
         m.pose.psi = psi0 + 0.5 * h * r1;
         let b_mid = m.pose.to_body(b_global);
-        let r2 = yaw_rate(m, b_mid, drag, yaw_extra, yaw_hold);
+        let r2 = yaw_rate(m, b_mid, drag, 0.0, yaw_hold);
         m.pose.psi = psi0 + h * r2;
         Ok(())
     }

@@ -15,6 +15,12 @@
 //!   side's share of the weight over half the weight, at most one.
 //! * The body has its mass in its plane and quadratic drag; it floats, so
 //!   ground friction does not act in the water.
+//! * Its yaw has its inertia (a square sheet of side `2 Lx`) and the water's
+//!   drag: the paddles' (above) and the sheet's edges'. A square turning
+//!   about its centre moves each edge face normal to itself at `ω L/2` all
+//!   along it, so the four edges (frontal area `A` each) resist with
+//!   `k ω|ω|`, `k = 2 ρ C A (L/2)³`. On the ground the yaw is overdamped
+//!   against the ground instead (docs/robot-model.md "Rigid rotation").
 
 /// Water and paddle parameters (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,6 +55,14 @@ impl Water {
         let speed = v[0].hypot(v[1]);
         let k = -0.5 * self.density * self.body_cd * self.body_area * speed;
         [k * v[0], k * v[1]]
+    }
+
+    /// Coefficient `k` (N m s²) of the sheet's quadratic yaw drag
+    /// `−k ω|ω|` for a sheet of half side `half_side` (m): four edge faces
+    /// of the body's frontal area, each moving normal to itself at
+    /// `ω · half_side`, at the lever `half_side`.
+    pub fn yaw_drag_coefficient(&self, half_side: f64) -> f64 {
+        2.0 * self.density * self.body_cd * self.body_area * half_side.powi(3)
     }
 
     /// Body-frame positions of the paddles under disks 1 and 2 (m).
