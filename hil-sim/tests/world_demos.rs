@@ -393,10 +393,13 @@ fn demo5_swimming_direction_by_phase_and_speed() {
     run(&mut w, 0.5, |_| [SWITCH_MT, 0.0, 0.0]);
     assert_eq!(state(&w, 0), 1);
     let base = w.clone();
+    // Long enough for a few strokes, short enough to stay in the pool
+    // (the water's edge at y = 40 mm would stop the swim on land).
+    const SWIM_S: f64 = 0.4;
     let swim = |phase: f64| {
         let mut w = base.clone();
         let y0 = w.sample().modules[0].y_m;
-        run(&mut w, 1.0, |t| {
+        run(&mut w, SWIM_S, |t| {
             [
                 3.0,
                 square(t, 3.0, SWIM_HZ, 0.0),
@@ -404,6 +407,7 @@ fn demo5_swimming_direction_by_phase_and_speed() {
             ]
         });
         assert_eq!(state(&w, 0), 1);
+        assert!(w.sample().modules[0].in_water, "still in the water");
         w.sample().modules[0].y_m - y0
     };
     let forward = swim(0.0);
@@ -411,14 +415,15 @@ fn demo5_swimming_direction_by_phase_and_speed() {
     assert!(forward > 2e-3, "phase 0 toward +y: {forward}");
     assert!(backward < -2e-3, "phase pi toward -y: {backward}");
     // Measured: 25 mm in 135 ms (185 mm/s). The paddle model with the
-    // water's yaw drag swims a few times slower; the test records the miss
-    // rather than tuning drag to meet it (docs/robot-model.md "Swimming").
+    // water's yaw drag swims about half as fast at 5 Hz; the test records
+    // the miss (outside a factor 1.5) rather than tuning drag to meet it
+    // (docs/robot-model.md "Swimming").
     let measured = 25e-3 / 0.135;
-    let speed = forward / 1.0;
+    let speed = forward / SWIM_S;
     eprintln!("swim: {speed} m/s (phase pi {backward} m/s); measured {measured} m/s");
     assert!(
-        speed < 0.5 * measured,
-        "model {speed} m/s vs {measured} m/s"
+        speed > 0.1 * measured && speed < measured / 1.5,
+        "documented miss: model {speed} m/s vs {measured} m/s"
     );
 }
 

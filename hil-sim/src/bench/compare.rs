@@ -9,7 +9,8 @@ use super::replay::{Fidelity, Outcome};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Errors {
     /// Largest distance between a module's (or the cylinder's) final
-    /// position and the reference's, mm.
+    /// position and the reference's, or between the channel's final widths
+    /// (the wall's plastic set), mm.
     pub pos_err_mm: f64,
     /// Largest difference of a module's final heading, degrees.
     pub heading_err_deg: f64,
@@ -31,6 +32,9 @@ pub fn errors(run: &Outcome, reference: &Outcome) -> Errors {
     }
     if let (Some(c), Some(cr)) = (a.cylinder_m, r.cylinder_m) {
         pos = pos.max((c[0] - cr[0]).hypot(c[1] - cr[1]) * 1e3);
+    }
+    if let (Some(w), Some(wr)) = (a.wall_width_m, r.wall_width_m) {
+        pos = pos.max((w - wr).abs() * 1e3);
     }
     let snaps_match = run.snaps.len() == reference.snaps.len()
         && run
