@@ -254,6 +254,9 @@ pub struct WallSpec {
     pub robot_width_mm: f64,
     /// Stiffness of the wall against widening, N/m (both sides in series).
     pub stiffness_n_per_m: f64,
+    /// Force on each wall beyond which it widens permanently, mN
+    /// (`inf`: a purely elastic wall). docs/robot-model.md "Stent".
+    pub yield_force_mn: f64,
     /// Friction coefficient between the beams and the wall.
     pub mu: f64,
     /// Global y range of the channel, mm (the channel runs along global y).
@@ -266,6 +269,7 @@ impl Default for WallSpec {
             rest_width_mm: 31.0,
             robot_width_mm: 31.0,
             stiffness_n_per_m: 5.0,
+            yield_force_mn: 1.0,
             mu: 0.4,
             y_mm: [10.0, 60.0],
         }
@@ -284,8 +288,13 @@ pub struct CylinderSpec {
     pub diameter_mm: f64,
     /// Gap between the robot's front row and the cylinder, mm (0: touching).
     pub gap_mm: f64,
-    /// Sliding (or effective rolling) friction coefficient on the ground.
+    /// Sliding friction coefficient on the ground.
     pub mu: f64,
+    /// Moment of inertia about the axis over `m r²` (0.5: solid).
+    pub inertia_factor: f64,
+    /// Rolling resistance coefficient (rolling resistance torque over
+    /// `m g r`); docs/robot-model.md "Push".
+    pub rolling_resistance: f64,
     /// Whether a fixed stop sits behind the robot's rear row (the robot
     /// braced against a wall), so the snap cannot push the robot back.
     pub backstop: bool,
@@ -296,9 +305,11 @@ impl Default for CylinderSpec {
         CylinderSpec {
             mass_g: 3.5,
             length_mm: 25.0,
-            diameter_mm: 10.0,
+            diameter_mm: 25.0,
             gap_mm: 0.0,
             mu: 0.4,
+            inertia_factor: 0.5,
+            rolling_resistance: 0.02,
             backstop: false,
         }
     }
@@ -522,6 +533,7 @@ impl Scene {
             ("cylinder.mass_g", self.cylinder.mass_g),
             ("cylinder.length_mm", self.cylinder.length_mm),
             ("cylinder.diameter_mm", self.cylinder.diameter_mm),
+            ("cylinder.inertia_factor", self.cylinder.inertia_factor),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -545,11 +557,21 @@ impl Scene {
             ("wall.mu", self.wall.mu),
             ("cylinder.gap_mm", self.cylinder.gap_mm),
             ("cylinder.mu", self.cylinder.mu),
+            (
+                "cylinder.rolling_resistance",
+                self.cylinder.rolling_resistance,
+            ),
         ];
         for (name, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(format!("{name} must be zero or positive, got {v}"));
             }
+        }
+        let f = self.wall.yield_force_mn;
+        if f.is_nan() || f <= 0.0 {
+            return bad(format!(
+                "wall.yield_force_mn must be positive (inf for an elastic wall), got {f}"
+            ));
         }
         let ordered = [
             ("water.x_mm", self.water.x_mm),

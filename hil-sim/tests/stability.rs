@@ -436,3 +436,136 @@ fn adaptive_stepping_over_an_hour_of_crawling_stays_bounded() {
     let bound = 3600.0 * 2.0 * 2.0 * 2.0 * m.unit.params.lx_m;
     assert!(travelled > 0.0 && travelled < bound, "{travelled} m");
 }
+
+/// The stent's scene with the robot already in the channel.
+fn stent_scene(dt_s: f64, method: &str) -> Scene {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/stent.toml");
+    let mut scene = Scene::from_file(std::path::Path::new(path)).unwrap();
+    scene.robot[0].position_mm = [0.0, 30.0];
+    scene.dt_s = dt_s;
+    if method == "rk4" {
+        scene.integrator = Integrator::Rk4;
+    }
+    scene
+}
+
+#[test]
+fn the_plastic_wall_keeps_the_same_width_from_tiny_to_the_largest_steps() {
+    // +24 mT on the robot in the channel, then the field off: the wall's
+    // plastic set follows the widest span the steps pass, so it does not
+    // depend on whether a step lands on 45 degrees.
+    let mut kept = Vec::new();
+    for (method, dt) in [
+        ("rk4", 1e-6),
+        ("rk4", 1e-5),
+        ("sdirk2", 1e-5),
+        ("sdirk2", 5e-4),
+        ("sdirk2", 5e-3),
+        ("sdirk2", 0.99 * integrate::SDIRK2_DEFAULT_MAX_DT),
+    ] {
+        let what = format!("{method} at {dt:e} s");
+        let mut world = World::from_scene(&stent_scene(dt, method)).unwrap();
+        for b in [[0.0, 0.024, 0.0], [0.0; 3], [0.0, -0.024, 0.0], [0.0; 3]] {
+            world
+                .step(0.1, &|_| b)
+                .unwrap_or_else(|e| panic!("{what}: {e}"));
+            assert_sane(&world, &what);
+        }
+        assert_eq!(world.modules[0].phase().digit(), 0, "{what}");
+        let width = world.sample().wall_width_m.unwrap();
+        assert!(
+            width.is_finite() && (width - 37e-3).abs() < 1e-3,
+            "{what}: {width}"
+        );
+        kept.push(width);
+    }
+    let spread =
+        kept.iter().fold(f64::MIN, |a, &b| a.max(b)) - kept.iter().fold(f64::MAX, |a, &b| a.min(b));
+    assert!(spread < 1e-9, "{kept:?}");
+    // The yield force's extremes: a wall that yields at once keeps the
+    // widest span, a wall that never yields keeps nothing.
+    for (yield_mn, want) in [(1e-9, 37.095e-3), (f64::INFINITY, 31e-3)] {
+        let mut scene = stent_scene(5e-4, "sdirk2");
+        scene.wall.yield_force_mn = yield_mn;
+        let mut world = World::from_scene(&scene).unwrap();
+        world.step(0.1, &|_| [0.0, 0.024, 0.0]).unwrap();
+        world.step(0.1, &|_| [0.0; 3]).unwrap();
+        let width = world.sample().wall_width_m.unwrap();
+        assert!((width - want).abs() < 1e-5, "yield {yield_mn} mN: {width}");
+    }
+}
+
+#[test]
+fn the_rolling_cylinder_goes_as_far_from_tiny_to_large_steps() {
+    // The snap and the roll to a stop: the cylinder's stick-slip on the
+    // ground and its rolling resistance at each integrator's extremes.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/push.toml");
+    let mut rolled = Vec::new();
+    for (method, dt) in [
+        ("rk4", 5e-6),
+        ("rk4", 2.5e-5),
+        ("sdirk2", 2.5e-5),
+        ("sdirk2", 1e-4),
+    ] {
+        let what = format!("{method} at {dt:e} s");
+        let mut scene = Scene::from_file(std::path::Path::new(path)).unwrap();
+        scene.dt_s = dt;
+        if method == "sdirk2" {
+            scene.integrator = METHODS[1];
+        }
+        let mut world = World::from_scene(&scene).unwrap();
+        let c0 = world.sample().cylinder_m.unwrap()[1];
+        for (b, t) in [([0.0, 0.024, 0.0], 0.6), ([0.0; 3], 3.0)] {
+            for _ in 0..(t / 0.01) as usize {
+                world
+                    .step(0.01, &|_| b)
+                    .unwrap_or_else(|e| panic!("{what}: {e}"));
+            }
+            assert_sane(&world, &what);
+        }
+        let d = world.sample().cylinder_m.unwrap()[1] - c0;
+        assert!(d.is_finite() && d > 0.0, "{what}: {d}");
+        rolled.push(d);
+    }
+    let (lo, hi) = rolled
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &d| (a.min(d), b.max(d)));
+    assert!(hi - lo < 0.05 * hi, "{rolled:?}");
+}
+
+#[test]
+fn the_swimming_yaw_stays_finite_from_tiny_to_large_steps_under_every_limit() {
+    // The open unit floating, its yaw inertial with the water's quadratic
+    // drag: every field at its limits switched on at once, at the smallest
+    // and the largest steps RK4 takes here.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/swim.toml");
+    for dt in [1e-6, 1e-4, 1.5e-4] {
+        for mt in limit_combinations() {
+            let mut scene = Scene::from_file(std::path::Path::new(path)).unwrap();
+            scene.dt_s = dt;
+            scene.robot[0].state = helmsman_sim::scene::StableState::Open;
+            scene.robot[0].position_mm = [30.0, 0.0];
+            let mut world = World::from_scene(&scene).unwrap();
+            let what = format!("dt {dt:e}, {mt:?}");
+            let b = mt.map(|v| v * 1e-3);
+            world
+                .step(0.02, &|_| b)
+                .unwrap_or_else(|e| panic!("{what}: {e}"));
+            assert_sane(&world, &what);
+            let m = &world.modules[0];
+            // From rest under a torque the quadratic drag bounds the rate by
+            // its terminal value sqrt(tau / k): with the open unit's moment
+            // (4 m, 0.35 A m2) in the largest field (40 mT) and the edges'
+            // k = 2 rho C A (L/2)^3, about 140 rad/s. An unstable step would
+            // overshoot it.
+            let w = world.water.unwrap();
+            let k = w.yaw_drag_coefficient(m.unit.params.lx_m);
+            let tau = 4.0 * m.unit.params.m_a_per_m * m.unit.params.v_m3 * 0.04;
+            assert!(
+                m.yaw_rate.abs() <= 1.01 * (tau / k).sqrt(),
+                "{what}: yaw rate {}",
+                m.yaw_rate
+            );
+        }
+    }
+}

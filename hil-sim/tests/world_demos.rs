@@ -393,10 +393,13 @@ fn demo5_swimming_direction_by_phase_and_speed() {
     run(&mut w, 0.5, |_| [SWITCH_MT, 0.0, 0.0]);
     assert_eq!(state(&w, 0), 1);
     let base = w.clone();
+    // Long enough for a few strokes, short enough to stay in the pool
+    // (the water's edge at y = 40 mm would stop the swim on land).
+    const SWIM_S: f64 = 0.4;
     let swim = |phase: f64| {
         let mut w = base.clone();
         let y0 = w.sample().modules[0].y_m;
-        run(&mut w, 1.0, |t| {
+        run(&mut w, SWIM_S, |t| {
             [
                 3.0,
                 square(t, 3.0, SWIM_HZ, 0.0),
@@ -404,21 +407,23 @@ fn demo5_swimming_direction_by_phase_and_speed() {
             ]
         });
         assert_eq!(state(&w, 0), 1);
+        assert!(w.sample().modules[0].in_water, "still in the water");
         w.sample().modules[0].y_m - y0
     };
     let forward = swim(0.0);
     let backward = swim(180.0);
     assert!(forward > 2e-3, "phase 0 toward +y: {forward}");
     assert!(backward < -2e-3, "phase pi toward -y: {backward}");
-    // Measured: 25 mm in 135 ms (185 mm/s). The reduced paddle model swims
-    // an order of magnitude slower; the test records the miss rather than
-    // tuning drag to meet it (docs/robot-model.md "Swimming").
+    // Measured: 25 mm in 135 ms (185 mm/s). The paddle model with the
+    // water's yaw drag swims about half as fast at 5 Hz; the test records
+    // the miss (outside a factor 1.5) rather than tuning drag to meet it
+    // (docs/robot-model.md "Swimming").
     let measured = 25e-3 / 0.135;
-    let speed = forward / 1.0;
+    let speed = forward / SWIM_S;
     eprintln!("swim: {speed} m/s (phase pi {backward} m/s); measured {measured} m/s");
     assert!(
-        speed < 0.5 * measured,
-        "model {speed} m/s vs {measured} m/s"
+        speed > 0.1 * measured && speed < measured / 1.5,
+        "documented miss: model {speed} m/s vs {measured} m/s"
     );
 }
 
@@ -441,23 +446,38 @@ fn demo6_snap_pushes_the_cylinder() {
         let snaps = &w.modules[0].snaps;
         assert_eq!(snaps.len(), 1, "{snaps:?}");
         assert!(snaps[0].0 > 0.0 && snaps[0].0 < 0.6);
+        // The field off while the cylinder rolls to a stop.
+        run(&mut w, 4.0, |_| [0.0; 3]);
         let s = w.sample();
         (s.cylinder_m.unwrap()[1] - c0, s.modules[0].y_m - r0)
     };
-    // A free robot: the snap pushes the cylinder forward and the light robot
-    // recoils much further (momentum: 0.5 g against 3.5 g).
+    // A free robot: the snap rolls the cylinder forward; the light robot
+    // recoils, mostly by half its extension (its rear row slides back while
+    // the front row pushes), and stays in the workspace.
     let (cyl, robot) = push(false, 1.0);
     assert!(cyl > 1e-3, "cylinder pushed: {cyl}");
-    assert!(robot < -cyl, "robot recoils: {robot}");
+    assert!(robot < 0.0 && robot > -40e-3, "robot recoils: {robot}");
     // Braced against a stop, the robot gives the cylinder more of the energy.
     let (braced, _) = push(true, 1.0);
     assert!(braced > cyl, "{braced} vs {cyl}");
     // The friction law's regularisation is not what sets the result.
     let (finer, _) = push(false, 0.5);
     assert!((finer - cyl).abs() < 0.2 * cyl, "{finer} vs {cyl}");
-    // The study saw 18 mm; the model's values are reported in
-    // docs/robot-model.md "Push" (no parameter is fitted to it).
-    eprintln!("push: free {cyl} m (robot {robot} m), braced {braced} m; observed 0.018 m");
+    // A cylinder that only slides (no rolling: a huge rolling resistance)
+    // goes a fraction of the distance: rolling is what carries it.
+    let mut s = scene("push");
+    s.cylinder.rolling_resistance = s.cylinder.mu;
+    let mut w = World::from_scene(&s).unwrap();
+    let c0 = w.sample().cylinder_m.unwrap()[1];
+    run(&mut w, 0.6, |_| [0.0, SWITCH_MT, 0.0]);
+    run(&mut w, 4.0, |_| [0.0; 3]);
+    let sliding = w.sample().cylinder_m.unwrap()[1] - c0;
+    assert!(sliding < 0.3 * cyl, "sliding {sliding} vs rolling {cyl}");
+    // The study saw 18 mm; the rolling resistance is fitted to it on the
+    // full path (docs/robot-model.md "Push").
+    eprintln!(
+        "push: free {cyl} m (robot {robot} m), braced {braced} m, sliding only {sliding} m; observed 0.018 m"
+    );
 }
 
 #[test]
@@ -493,11 +513,31 @@ fn demo7_stent_widens_the_wall_while_snapping_and_lets_the_robot_leave() {
     assert!(peak > 36e-3, "peak width {peak}");
     eprintln!("stent: peak wall width {peak} m during the snap");
     // At the model's State [1] (about 82 degrees) the bulge is only about
-    // 1.9 mm a side, so the open 25 mm unit no longer reaches the 31 mm wall:
-    // the model does not hold the vessel open (docs/robot-model.md "Stent").
+    // 1.9 mm a side, so the open 25 mm unit no longer reaches the wall; the
+    // wall keeps its widening less its elastic spring-back F_y / k
+    // (docs/robot-model.md "Stent").
+    // The widest span is at 45 degrees, whether or not a step lands there.
+    let wall = w.wall.unwrap();
+    let lx = w.modules[0].unit.params.lx_m;
+    let widest = wall.robot_span(lx * (2f64.sqrt() - 1.0));
+    let kept = widest - wall.yield_force / wall.stiffness;
     run(&mut w, 0.5, |_| [0.0; 3]);
     assert_eq!(state(&w, 0), 1);
-    assert_eq!(w.sample().wall_width_m, Some(31e-3));
+    let held = w.sample().wall_width_m.unwrap();
+    assert!((held - kept).abs() < 1e-9, "held {held} m, kept {kept} m");
+    assert!((held - 37e-3).abs() < 1e-3, "held {held} m");
+    // An elastic wall (no yield) does not keep it: the same run relaxes
+    // to the rest width.
+    let mut s = scene("stent");
+    s.wall.yield_force_mn = f64::INFINITY;
+    let mut elastic = World::from_scene(&s).unwrap();
+    let mut last = [0.0; 3];
+    run_slewed(&mut elastic, 3.0, &crawl, &mut last, &|b, _| b);
+    run_slewed(&mut elastic, 0.25, &|_| [0.0; 3], &mut last, &|b, _| b);
+    run(&mut elastic, 0.5, |_| [0.0, SWITCH_MT, 0.0]);
+    run(&mut elastic, 0.5, |_| [0.0; 3]);
+    assert_eq!(state(&elastic, 0), 1);
+    assert_eq!(elastic.sample().wall_width_m, Some(31e-3));
     // By = -24 mT switches back and the robot crawls out, Bz a quarter
     // period late.
     run(&mut w, 0.5, |_| [0.0, -SWITCH_MT, 0.0]);
@@ -528,6 +568,8 @@ fn demo7_a_wall_that_the_open_unit_reaches_holds_it_in_place() {
     // robot's width as the one changed parameter.
     let mut s = scene("stent");
     s.wall.robot_width_mm = s.wall.rest_width_mm;
+    // An elastic wall, so that it keeps pressing.
+    s.wall.yield_force_mn = f64::INFINITY;
     s.robot[0].state = helmsman_sim::scene::StableState::Open;
     s.robot[0].position_mm = [0.0, 30.0];
     let mut w = World::from_scene(&s).unwrap();

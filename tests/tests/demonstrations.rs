@@ -129,8 +129,8 @@ fn l_path_goes_down_turns_clockwise_and_goes_left() {
 fn swimming_starts_with_a_crawl_into_the_water() {
     let r = Outcome::served("swim");
     // Crawl into the water (0-6 s, body Y along global +x; the water starts
-    // 30 mm ahead, at x = 0), +Bz (6-7 s), swim phase 0 (7-10 s), phase pi
-    // (10-13 s).
+    // 30 mm ahead, at x = 0), +Bz (6-7 s), +Bx 24 mT (7-7.5 s), swim phase 0
+    // (7.5-7.9 s), phase pi (7.9-8.3 s).
     assert_eq!(r.value("m0_water", 0.0), 0.0, "starts on land");
     let toward = r.delta("m0_x_mm", 0.0, 6.0);
     assert!(
@@ -143,17 +143,35 @@ fn swimming_starts_with_a_crawl_into_the_water() {
         "in the water after the crawl"
     );
     // Documented miss (docs/robot-model.md, swimming): Bz puts no torque on
-    // the tilt angle in this model, so +Bz does not switch the unit, and
-    // the closed unit does not swim. The swimming itself (direction by
-    // phase, speed) is checked at the model level in hil-sim/tests. If
-    // these start failing, the model has changed: update the test and the
-    // docs.
+    // the tilt angle in this model, so +Bz (6-7 s) does not switch the
+    // unit. If this starts failing, the model has changed: update the test
+    // and the docs.
     assert_eq!(
         r.value("m0_state", 6.9),
         0.0,
         "documented miss: +Bz does not switch"
     );
-    eprintln!("swim: crawled {toward:.2} mm into the water in 6 s");
+    // The script then switches it as the model can (+Bx 24 mT along body
+    // Y, 7-7.5 s) and swims: phase 0 (7.5-7.9 s) toward +y, phase pi
+    // (7.9-8.3 s) toward -y, in the water throughout.
+    assert_eq!(r.value("m0_state", 7.45), 1.0, "+Bx 24 mT switches");
+    let (up, down) = (r.delta("m0_y_mm", 7.5, 7.9), r.delta("m0_y_mm", 7.9, 8.3));
+    assert!(up > 10.0, "phase 0 swims toward +y: {up} mm");
+    assert!(down < -10.0, "phase pi swims toward -y: {down} mm");
+    for t in [7.5, 7.9, 8.3] {
+        assert_eq!(r.value("m0_water", t), 1.0, "in the water at {t} s");
+    }
+    // The study: 25 mm in 135 ms (185 mm/s). Documented miss: the model
+    // swims about 2.7 times slower at the script's 5 Hz; the test bounds it
+    // by the physics (faster than a tenth of the study, slower than it).
+    let speed = up / 0.4;
+    assert!(
+        speed > 18.5 && speed < 185.0,
+        "swims at {speed} mm/s (study 185 mm/s)"
+    );
+    eprintln!(
+        "swim: crawled {toward:.2} mm into the water in 6 s; swims {up:.1} mm then {down:.1} mm in 0.4 s each ({speed:.0} mm/s)"
+    );
 }
 
 #[test]
@@ -162,13 +180,29 @@ fn the_snap_pushes_the_cylinder() {
     let end = *r.trajectory.f64s("t_s").last().unwrap() - r.start_s;
     assert_eq!(r.value("m0_state", 1.9), 1.0, "+By snaps the unit open");
     let pushed = r.delta("cyl_y_mm", 0.0, end);
+    // The study's cylinder ends 18 mm out (docs/robot-model.md, energy
+    // release: the rolling resistance is fitted to it; the robot's recoil
+    // is predicted).
     assert!(
-        pushed > 0.1,
-        "the snap pushes the cylinder forward: {pushed} mm"
+        (pushed - 18.0).abs() < 0.3 * 18.0,
+        "the snap rolls the cylinder 18 mm +- 30 %: {pushed} mm"
     );
-    // The study saw 18 mm; the free robot of the model recoils and gives the
-    // cylinder far less (docs/robot-model.md, energy release).
-    eprintln!("push: cylinder moved {pushed:.2} mm (study: 18 mm)");
+    assert!(
+        r.delta("cyl_y_mm", end - 1.0, end).abs() < 0.01,
+        "the cylinder has come to rest"
+    );
+    // The robot recoils by about half its extension and stays in the
+    // 120 x 80 mm workspace.
+    let (x, y) = (r.trajectory.f64s("m0_x_mm"), r.trajectory.f64s("m0_y_mm"));
+    for (xi, yi) in x.iter().zip(&y) {
+        assert!(
+            xi.abs() <= 60.0 && yi.abs() <= 40.0,
+            "robot at ({xi}, {yi}) mm"
+        );
+    }
+    let recoil = r.delta("m0_y_mm", 0.0, end);
+    assert!(recoil < 0.0, "the robot recoils: {recoil} mm");
+    eprintln!("push: cylinder moved {pushed:.2} mm (study: 18 mm), robot {recoil:.2} mm");
 }
 
 #[test]
@@ -204,15 +238,16 @@ fn the_stent_crawls_into_the_channel_deploys_and_crawls_out() {
         (end - start).abs() < 5.0,
         "the retracted robot crawls out to within 5 mm of its start: {end} mm from {start}"
     );
-    // Documented miss (docs/robot-model.md, stent): the wall is widest while
-    // the beams bulge most, at 45 degrees on the way to State [1]; at the
-    // open state the robot spans 28.8 mm and the elastic wall relaxes to
-    // 31 mm. If this starts failing, the model has changed: update the test
-    // and the docs.
+    // The wall deforms plastically (docs/robot-model.md, stent): it keeps
+    // the width with the field off, after switching back, and after the
+    // robot has left.
+    for t in [7.2, 8.7, 13.0] {
+        let held = r.value("wall_mm", t);
+        assert!(
+            (held - 37.0).abs() < 1.0 && held <= widest,
+            "the wall stays at 37 +- 1 mm: {held} mm at {t} s"
+        );
+    }
     let held = r.value("wall_mm", 7.2);
-    assert!(
-        held < 31.01,
-        "documented miss: the wall is not held open ({held} mm)"
-    );
     eprintln!("stent: {inside:.1} mm in, wall {widest:.2} mm at the snap, held {held:.1} mm, out to {end:.2} mm");
 }

@@ -124,6 +124,10 @@ pub struct Module {
     pub field: [f64; 3],
     /// Whether the module was in the water during the last step.
     pub in_water: bool,
+    /// Yaw rate (rad/s) of a module swimming: in the water the yaw has
+    /// inertia and hydrodynamic damping ([`swim`]); on the ground it is
+    /// overdamped and this stays zero.
+    pub yaw_rate: f64,
 }
 
 impl Module {
@@ -165,12 +169,20 @@ impl Module {
             snaps: Vec::new(),
             field: [0.0; 3],
             in_water: false,
+            yaw_rate: 0.0,
         })
     }
 
     /// Weight (N).
     pub fn weight(&self) -> f64 {
         self.mass * push::G
+    }
+
+    /// In-plane moment of inertia about the centre (kg m²): a uniform
+    /// square sheet of side `2 Lx`, `m (2 Lx)² / 6`.
+    pub fn yaw_inertia(&self) -> f64 {
+        let side = 2.0 * self.unit.params.lx_m;
+        self.mass * side * side / 6.0
     }
 
     /// Spacing of the two rows of facets along body Y (m): one facet side.
@@ -257,9 +269,9 @@ pub struct World {
     pub water: Option<Water>,
     /// The channel wall, if modelled.
     pub wall: Option<Wall>,
-    /// The cylinder and its state `[y_rear, v_rear, y_cyl, v_cyl]` along
-    /// module 0's initial body Y, if modelled.
-    pub cylinder: Option<(Cylinder, [f64; 4])>,
+    /// The cylinder and its state `[y_rear, v_rear, y_cyl, v_cyl, Ω_cyl]`
+    /// along module 0's initial body Y, if modelled.
+    pub cylinder: Option<(Cylinder, [f64; 5])>,
     /// Global field at the centre of the workspace during the last step (T),
     /// recorded for scenes without a robot.
     pub field_centre: [f64; 3],
@@ -312,6 +324,8 @@ impl World {
                 rest_width: w.rest_width_mm * 1e-3,
                 robot_width: w.robot_width_mm * 1e-3,
                 stiffness: w.stiffness_n_per_m,
+                yield_force: w.yield_force_mn * 1e-3,
+                set: 0.0,
                 mu: w.mu,
                 y_range: w.y_mm.map(|v| v * 1e-3),
             }
@@ -329,11 +343,14 @@ impl World {
                 Cylinder {
                     mass: c.mass_g * 1e-3,
                     mu: c.mu,
+                    radius: 0.5 * c.diameter_mm * 1e-3,
+                    inertia_factor: c.inertia_factor,
+                    rolling_resistance: c.rolling_resistance,
                     contact_stiffness: CYLINDER_CONTACT_STIFFNESS,
                     gap: c.gap_mm * 1e-3,
                     backstop: c.backstop.then_some(-half),
                 },
-                [-half, 0.0, front + c.gap_mm * 1e-3, 0.0],
+                [-half, 0.0, front + c.gap_mm * 1e-3, 0.0, 0.0],
             ))
         } else {
             None
@@ -479,16 +496,17 @@ impl World {
                 state[1],
                 state[2],
                 state[3],
+                state[4],
             ];
             let (spacing, unit) = (m.row_spacing(), m.unit);
-            let centre = |x: &[f64; 6]| x[2] + 0.5 * (spacing + unit.extension(x[0]));
+            let centre = |x: &[f64; 7]| x[2] + 0.5 * (spacing + unit.extension(x[0]));
             let c0 = centre(&x0);
             // As for a lone unit: a snap ends a sub-step early, located as
             // an event, and the rest of the step follows.
             let (end, mut now, mut x1) = (t + h, t, x0);
             while end - now > 1e-12 * h {
                 let level = m.tracker.level();
-                let g = move |_t: f64, x: &[f64; 6]| x[0] - level;
+                let g = move |_t: f64, x: &[f64; 7]| x[0] - level;
                 let a =
                     crate::integrate::advance(&self.integrator, &ode, now, &x1, end - now, &[&g])
                         .map_err(integ)?;
@@ -502,7 +520,7 @@ impl World {
                 theta_a: x1[0],
                 omega: x1[1],
             };
-            *state = [x1[2], x1[3], x1[4], x1[5]];
+            *state = [x1[2], x1[3], x1[4], x1[5], x1[6]];
             push_shift = Some(centre(&x1) - c0);
         } else {
             let m = &mut self.modules[i];
@@ -519,6 +537,11 @@ impl World {
                 Fidelity::QuasiStatic => tilt::relax(&ode, &mut m.tracker, &mut m.tilt, t + h),
             };
             m.snaps.extend(snaps);
+            // The wall keeps what the step pressed beyond its yield.
+            if let (Some(w), true) = (self.wall.as_mut(), in_channel.is_some()) {
+                let lx = m.unit.params.lx_m;
+                w.yield_to(wall::widest_bulge(lx, theta_old, m.tilt.theta_a));
+            }
         }
 
         let m = &mut self.modules[i];
@@ -528,7 +551,6 @@ impl World {
 
         // Translation.
         let tau = m.torque(b);
-        let mut yaw_extra = 0.0;
         let mut yaw_hold = 0.0;
         if let Some(d) = push_shift {
             m.pose.translate_body([0.0, d]);
@@ -540,7 +562,7 @@ impl World {
             let load = feet::support(m.weight(), tau[0], m.row_spacing());
             let immersion = swim::immersion(m.weight(), load);
             let v_body = m.pose.to_body([m.velocity[0], m.velocity[1], 0.0]);
-            let omega = yaw_rate(m, b, self.rotation_drag, 0.0, 0.0);
+            let omega = m.yaw_rate;
             let (thrust, torque) = w.paddle_force([v_body[0], v_body[1]], omega, immersion);
             let drag = w.body_drag([v_body[0], v_body[1]]);
             let f = m.pose.to_global([drag[0] + thrust, drag[1], 0.0]);
@@ -548,8 +570,21 @@ impl World {
             m.velocity[1] += h * f[1] / m.mass;
             m.pose.x += h * m.velocity[0];
             m.pose.y += h * m.velocity[1];
-            yaw_extra = torque;
+            // Floating, the body turns with its own inertia against the
+            // water's drag (paddles and the sheet's edges), not the ground's
+            // Coulomb hold and viscous drag. The drag is quadratic in the
+            // rate; it is taken implicitly in its linearisation, so the
+            // step stays stable however fast the field swings the body.
+            let inertia = m.yaw_inertia();
+            let tau = m.torque(b)[2] + torque;
+            let k = w.yaw_drag_coefficient(m.unit.params.lx_m);
+            let r1 = (omega + h * (tau + k * omega * omega.abs()) / inertia)
+                / (1.0 + 2.0 * h * k * omega.abs() / inertia);
+            m.yaw_rate = r1;
+            m.pose.psi += h * r1;
+            return Ok(());
         } else if let Some(fr) = self.friction {
+            m.yaw_rate = 0.0;
             let load: Support = feet::support(m.weight(), tau[0], m.row_spacing());
             let ext_rate = (m.unit.extension(m.tilt.theta_a) - m.unit.extension(theta_old)) / h;
             let mut extra = Vec::new();
@@ -589,10 +624,10 @@ impl World {
         // Rotation: overdamped, midpoint rule.
         let drag = self.rotation_drag;
         let psi0 = m.pose.psi;
-        let r1 = yaw_rate(m, b, drag, yaw_extra, yaw_hold);
+        let r1 = yaw_rate(m, b, drag, 0.0, yaw_hold);
         m.pose.psi = psi0 + 0.5 * h * r1;
         let b_mid = m.pose.to_body(b_global);
-        let r2 = yaw_rate(m, b_mid, drag, yaw_extra, yaw_hold);
+        let r2 = yaw_rate(m, b_mid, drag, 0.0, yaw_hold);
         m.pose.psi = psi0 + h * r2;
         Ok(())
     }
@@ -620,7 +655,7 @@ impl World {
                 .iter()
                 .filter(|m| w.contains(m.pose.y))
                 .map(|m| w.width(m.unit.beam_deflection(m.tilt.theta_a)))
-                .fold(w.rest_width, f64::max)
+                .fold(w.free_width(), f64::max)
         });
         let cylinder_m = self.cylinder.map(|(_, s)| {
             let p = self.push_frame.point([0.0, s[2]]);
