@@ -15,7 +15,7 @@
 //! ```
 
 use helmsman_firmware::Config;
-use helmsman_host::gait::Program;
+use helmsman_gait::Program;
 use helmsman_sim::coil::Rig;
 use helmsman_sim::robot::world::Sample;
 use helmsman_sim::scene::Scene;
@@ -93,7 +93,7 @@ fn full_path(
 fn main() -> anyhow::Result<()> {
     let scene = scenes::load(&std::env::args().nth(1).unwrap_or("crawl".into()))?;
     let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/crawl.toml");
-    let program = helmsman_host::gait::parse_file(&script)?;
+    let program = helmsman_gait::parse_file(&script)?;
     let nominal = device_config(&Rig::default()).slew_mt_per_s[1];
     let scaled = |k: f64, slew: f32| {
         let mut axes = *Rig::default().axes();

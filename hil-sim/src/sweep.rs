@@ -305,7 +305,7 @@ pub struct Point {
     /// The scene at this point.
     pub scene: Scene,
     /// The compiled gait at this point, if a gait was given.
-    pub program: Option<helmsman_host::gait::Program>,
+    pub program: Option<helmsman_gait::Program>,
 }
 
 impl fmt::Debug for Point {
@@ -467,7 +467,7 @@ mod tests {
             "name = \"t\"\nheading = \"0 deg\"\n[[step]]\nduration = \"2 s\"\nframe = \"body\"\n\
                     y = { square = \"10 mT\", frequency = \"2 Hz\" }\n\
                     z = { square = \"10 mT\", frequency = \"2 Hz\", phase = \"90 deg\" }\n";
-        let program = helmsman_host::gait::parse_str(gait, "t").unwrap();
+        let program = helmsman_gait::parse_str(gait, "t").unwrap();
         let m = run(
             &Point {
                 scene: scene.clone(),

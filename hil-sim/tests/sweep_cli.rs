@@ -9,7 +9,7 @@ fn hil_sim() -> Command {
 }
 
 fn template() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/sweep-crawl.toml")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/templates/crawl.toml")
 }
 
 fn out_dir(name: &str) -> PathBuf {

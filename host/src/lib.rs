@@ -2,12 +2,17 @@
 
 pub mod client;
 pub mod demo;
-pub mod explain;
 pub mod fault;
 pub mod flags;
-pub mod gait;
 pub mod plot;
 pub mod preview;
 pub mod run;
 pub mod serial;
-pub mod text;
+
+/// The gait script language ([`helmsman_gait`]), where the host has always
+/// had it.
+pub use helmsman_gait as gait;
+/// Messages for the device's refusals and limits ([`helmsman_gait::explain`]).
+pub use helmsman_gait::explain;
+/// Text for a terminal ([`helmsman_gait::text`]).
+pub use helmsman_gait::text;

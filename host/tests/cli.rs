@@ -24,8 +24,14 @@ fn examples() -> std::path::PathBuf {
 
 #[test]
 fn check_accepts_every_example_and_refuses_a_bad_script_with_its_position() {
+    // The gait scripts of the demonstrations; `examples/templates/` holds
+    // sweep templates, which are scripts only once their placeholders are
+    // filled in.
     for entry in std::fs::read_dir(examples()).unwrap() {
         let path = entry.unwrap().path();
+        if !path.is_file() {
+            continue;
+        }
         let o = helmsman(&["check", path.to_str().unwrap(), "--json"]);
         assert!(o.status.success(), "{}: {}", path.display(), stderr(&o));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

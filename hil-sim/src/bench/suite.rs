@@ -215,7 +215,7 @@ fn scene_and_program(name: &str) -> anyhow::Result<(Scene, Vec<helmsman_protocol
         .find(|(n, _)| *n == name)
         .map(|(_, t)| *t)
         .ok_or_else(|| anyhow::anyhow!("no example script for scene {name}"))?;
-    let program = helmsman_host::gait::parse_str(text, name).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let program = helmsman_gait::parse_str(text, name).map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok((scene, program.segments))
 }
 

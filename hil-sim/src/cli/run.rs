@@ -31,8 +31,7 @@ pub struct Args {
 /// Runs `hil-sim run`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let scene = crate::scenes::load(&args.scene)?;
-    let program =
-        helmsman_host::gait::parse_file(&args.gait).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let program = helmsman_gait::parse_file(&args.gait).map_err(|e| anyhow::anyhow!("{e}"))?;
     if !(args.settle_s.is_finite() && (0.0..=3600.0).contains(&args.settle_s)) {
         anyhow::bail!(
             "--settle-s must be between 0 and 3600 s, got {}",

@@ -130,7 +130,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Some(text) => {
                 let text = sweep::substitute(text, &grid.params, &values, &gait_name)?;
                 Some(
-                    helmsman_host::gait::parse_str(&text, &gait_name)
+                    helmsman_gait::parse_str(&text, &gait_name)
                         .map_err(|e| anyhow::anyhow!("at {}: {e}", label(&grid, &values)))?,
                 )
             }

@@ -6,8 +6,9 @@
 //! [`parse_str`] turns a script into a [`Program`]: the
 //! [`helmsman_protocol::Segment`]s to upload, each checked with
 //! [`Segment::check`] (the same check the device makes), plus where each
-//! segment came from. This module does no I/O beyond [`parse_file`] and uses
-//! no async runtime, so the simulator can link it cheaply.
+//! segment came from. This crate does no I/O beyond [`parse_file`], and has
+//! no serial port and no async runtime, so the simulator links it without
+//! the host's CLI. The host re-exports it as `helmsman_host::gait`.
 //!
 //! ```
 //! let text = r#"
@@ -16,19 +17,21 @@
 //! duration = "0.5 s"
 //! y = "24 mT"
 //! "#;
-//! let program = helmsman_host::gait::parse_str(text, "hold.toml").unwrap();
+//! let program = helmsman_gait::parse_str(text, "hold.toml").unwrap();
 //! assert_eq!(program.segments.len(), 1);
 //! assert_eq!(program.peak_mt(), [0.0, 24.0, 0.0]);
 //!
-//! let err = helmsman_host::gait::parse_str(&text.replace("24 mT", "25.1 mT"), "hold.toml")
+//! let err = helmsman_gait::parse_str(&text.replace("24 mT", "25.1 mT"), "hold.toml")
 //!     .unwrap_err();
 //! assert!(err.to_string().starts_with("hold.toml:5:5: field limit exceeded on y"));
 //! ```
 
 mod compile;
 mod error;
+pub mod explain;
 mod frame;
 mod schema;
+pub mod text;
 pub mod units;
 
 use std::path::Path;
