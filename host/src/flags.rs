@@ -139,6 +139,21 @@ pub fn rate_hz(text: &str) -> Result<f64, String> {
     Ok(hz)
 }
 
+/// A tolerance for `check --tolerance` and `preview --tolerance`: a
+/// percentage above 0 and at most 100 (`10`, `"2.5 %"`), returned as a
+/// share (0.1, 0.025).
+pub fn tolerance(text: &str) -> Result<f64, String> {
+    let t = text.trim();
+    let number = t.strip_suffix('%').unwrap_or(t).trim_end();
+    match number.parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 100.0 => Ok(v / 100.0),
+        _ => Err(format!(
+            "\"{}\" is not a tolerance: give a percentage above 0 and at most 100 (10, \"2.5 %\")",
+            crate::text::printable(t)
+        )),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -180,5 +195,15 @@ mod tests {
         assert!(telemetry_hz("1001").is_err());
         assert!(timeout_ms("0").is_err());
         assert!(baud("0").is_err());
+    }
+
+    #[test]
+    fn tolerances_are_percentages() {
+        assert_eq!(tolerance("10"), Ok(0.1));
+        assert_eq!(tolerance("2.5 %"), Ok(0.025));
+        assert_eq!(tolerance("100%"), Ok(1.0));
+        for bad in ["0", "-5", "101", "NaN", "inf", "", "%", "ten"] {
+            assert!(tolerance(bad).unwrap_err().contains("percentage"), "{bad}");
+        }
     }
 }

@@ -4,6 +4,7 @@ pub mod client;
 pub mod demo;
 pub mod explain;
 pub mod fault;
+pub mod fidelity;
 pub mod flags;
 pub mod gait;
 pub mod plot;

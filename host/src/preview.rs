@@ -5,7 +5,7 @@
 
 use std::io::Write;
 
-use helmsman_firmware::preview::Preview;
+use helmsman_firmware::preview::{Preview, Sample};
 use helmsman_firmware::Config;
 use helmsman_protocol::{Info, NackReason};
 
@@ -74,6 +74,18 @@ pub fn rows(
     config: Config,
     rate_hz: Option<f64>,
 ) -> Result<impl Iterator<Item = Row> + '_, PreviewError> {
+    rows_with(program, config, rate_hz, |_| {})
+}
+
+/// [`rows`], showing every tick's [`Sample`] (kept or not) to `inspect` as
+/// it is computed: e.g. a [`crate::fidelity::Judge`] judging the program
+/// from the same pass.
+pub fn rows_with<'a>(
+    program: &'a Program,
+    config: Config,
+    rate_hz: Option<f64>,
+    mut inspect: impl FnMut(&Sample) + 'a,
+) -> Result<impl Iterator<Item = Row> + 'a, PreviewError> {
     let tick_hz = config.tick_hz as f64;
     let mut samples = Preview::new(config, &program.segments).map_err(|(index, reason)| {
         let location = program
@@ -105,6 +117,7 @@ pub fn rows(
                 done = true;
                 break;
             };
+            inspect(&s);
             let row = Row {
                 tick: s.tick,
                 t_s: s.tick as f64 / tick_hz,

@@ -63,6 +63,41 @@ pub struct PortArgs {
     timeout_ms: u64,
 }
 
+/// The device a script is checked against, if any.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ProbeArgs {
+    /// Check against the device on this port (its limits, slew limits, tick
+    /// and program capacity, from its `Info`) instead of the firmware's
+    /// defaults. Only this flag connects: the default port is not used.
+    #[arg(long, short)]
+    port: Option<String>,
+    /// Baud rate (ignored by pseudo-terminals).
+    #[arg(long, default_value_t = helmsman_host::serial::DEFAULT_BAUD, value_parser = flags::baud, allow_negative_numbers = true)]
+    baud: u32,
+    /// Reply timeout per attempt, in milliseconds (1 to 60000).
+    #[arg(long, default_value_t = 300, value_parser = flags::timeout_ms, allow_negative_numbers = true)]
+    timeout_ms: u64,
+    /// The telemetry rate a `run` would record at, Hz (1 to 1000): a waveform
+    /// at half this frequency or more is reported as aliased.
+    #[arg(long, default_value_t = 100, value_parser = flags::telemetry_hz, allow_negative_numbers = true)]
+    telemetry_hz: u16,
+    /// Report a waveform the slew limit reshapes, or a duration the tick
+    /// rounds, by more than this percentage.
+    #[arg(long, default_value = "10", value_parser = flags::tolerance, allow_negative_numbers = true)]
+    tolerance: f64,
+}
+
+impl ProbeArgs {
+    /// The port arguments, when `--port` was given.
+    fn port(&self) -> Option<PortArgs> {
+        self.port.as_ref().map(|p| PortArgs {
+            port: p.clone(),
+            baud: self.baud,
+            timeout_ms: self.timeout_ms,
+        })
+    }
+}
+
 #[derive(Debug, Subcommand)]
 enum Command {
     /// List serial ports with what is known about them.
@@ -87,18 +122,25 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Validate a gait script; summarise its duration and peak field per axis.
+    /// Validate a gait script against a device (the firmware's defaults
+    /// without --port); summarise its duration and peak field per axis, and
+    /// warn of waveforms the slew limit reshapes or the telemetry aliases.
     Check {
         /// The gait script (TOML).
         script: PathBuf,
+        #[command(flatten)]
+        probe: ProbeArgs,
         /// Print JSON.
         #[arg(long)]
         json: bool,
     },
-    /// Print the exact per-tick setpoints of a script as the firmware computes them.
+    /// Print the exact per-tick setpoints of a script as the firmware computes
+    /// them; the warnings of `check` go to standard error.
     Preview {
         /// The gait script (TOML).
         script: PathBuf,
+        #[command(flatten)]
+        probe: ProbeArgs,
         /// Print CSV `t_s,bx_mt,by_mt,bz_mt` (the only format).
         #[arg(long, required = true)]
         csv: bool,
@@ -109,7 +151,7 @@ enum Command {
         #[arg(long, short)]
         output: Option<PathBuf>,
         /// Control tick rate of the device to preview, 1 to 1000000 Hz
-        /// (default: the firmware's).
+        /// (default: the device's with --port, else the firmware's).
         #[arg(long, value_parser = flags::tick_hz, allow_negative_numbers = true)]
         tick_hz: Option<u32>,
     },
@@ -240,14 +282,19 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
         Command::Ports { json } => device::ports(json),
         Command::Info { port, json } => device::info(&port, json).await,
         Command::Status { port, json } => device::status(&port, json).await,
-        Command::Check { script, json } => script::check(&script, json),
+        Command::Check {
+            script,
+            probe,
+            json,
+        } => script::check(&script, &probe, json).await,
         Command::Preview {
             script,
+            probe,
             csv: _,
             rate,
             output,
             tick_hz,
-        } => script::preview(&script, rate, output.as_deref(), tick_hz),
+        } => script::preview(&script, &probe, rate, output.as_deref(), tick_hz).await,
         Command::Plot { script, output } => script::plot(&script, &output, None),
         Command::Run {
             script,

@@ -3,11 +3,72 @@
 use std::io::Write;
 use std::path::Path;
 
+use helmsman_firmware::Config;
+use helmsman_host::fidelity::{self, Refusal, Report};
 use helmsman_host::gait::{self, Program};
 use helmsman_host::{plot, preview};
 use helmsman_protocol::limits::FIELD_LIMIT_MT;
 
-use super::{Code, Failure};
+use super::{Code, Failure, ProbeArgs};
+
+/// The device a script is judged against: the one on `--port`, or the
+/// firmware's defaults.
+struct Target {
+    config: Config,
+    /// The device's program capacity (unknown without a device: boards
+    /// differ).
+    capacity: Option<u16>,
+    /// What the configuration is, for the summary.
+    source: String,
+}
+
+async fn target(probe: &ProbeArgs, tick_hz: Option<u32>) -> Result<Target, Failure> {
+    let mut t = match probe.port() {
+        Some(args) => {
+            let client = super::device::connect(&args).await?;
+            let info = client.info().clone();
+            Target {
+                config: preview::config(Some(&info)),
+                capacity: Some(info.program_capacity),
+                source: format!("the device on {}", shown(Path::new(&args.port))),
+            }
+        }
+        None => Target {
+            config: preview::config(None),
+            capacity: None,
+            source: "the firmware's defaults".to_owned(),
+        },
+    };
+    if let Some(tick) = tick_hz {
+        t.config.tick_hz = tick;
+        t.config = t.config.sanitized();
+    }
+    Ok(t)
+}
+
+/// The program checked against `target`; a refusal names the segment.
+fn judge(
+    path: &Path,
+    program: &Program,
+    target: &Target,
+    probe: &ProbeArgs,
+) -> Result<Report, Failure> {
+    fidelity::check(
+        program,
+        &target.config,
+        target.capacity,
+        Some(probe.telemetry_hz),
+        probe.tolerance,
+    )
+    .map_err(|e| refusal(path, target, e))
+}
+
+fn refusal(path: &Path, target: &Target, e: Refusal) -> Failure {
+    Failure::new(
+        Code::Refused,
+        format!("{}: refused by {}: {e}", shown(path), target.source),
+    )
+}
 
 /// Parses and checks a script; a failure lists every problem.
 pub fn load(path: &Path) -> Result<Program, Failure> {
@@ -19,12 +80,37 @@ fn shown(path: &Path) -> String {
     helmsman_host::text::printable(&path.display().to_string()).into_owned()
 }
 
-/// `check`: a summary of a valid script, or every problem in it.
-pub fn check(path: &Path, json: bool) -> Result<Code, Failure> {
+/// The warnings as JSON: each with its `message` line and `repeats`.
+fn warnings_json(report: &Report, origin: &str) -> serde_json::Value {
+    let lines = fidelity::render(report, origin);
+    report
+        .warnings
+        .iter()
+        .zip(&report.repeats)
+        .zip(lines)
+        .map(|((w, &n), line)| {
+            let mut v = serde_json::to_value(w).unwrap_or_default();
+            if let Some(o) = v.as_object_mut() {
+                o.insert("repeats".into(), n.into());
+                o.insert("message".into(), line.into());
+            }
+            v
+        })
+        .collect()
+}
+
+/// `check`: a summary of a valid script and its warnings, or every problem
+/// in it.
+pub async fn check(path: &Path, probe: &ProbeArgs, json: bool) -> Result<Code, Failure> {
     match gait::parse_file(path) {
         Ok(p) => {
+            let target = target(probe, None).await?;
+            let report = judge(path, &p, &target, probe)?;
             let peak = p.peak_mt();
+            let limit = target.config.limits_mt;
+            let origin = shown(path);
             if json {
+                let c = &target.config;
                 let v = serde_json::json!({
                     "valid": true,
                     "name": p.name,
@@ -32,21 +118,33 @@ pub fn check(path: &Path, json: bool) -> Result<Code, Failure> {
                     "segments": p.segments.len(),
                     "duration_s": p.duration_s(),
                     "peak_mt": { "x": peak[0], "y": peak[1], "z": peak[2] },
-                    "limit_mt": { "x": FIELD_LIMIT_MT[0], "y": FIELD_LIMIT_MT[1], "z": FIELD_LIMIT_MT[2] },
+                    "limit_mt": { "x": limit[0], "y": limit[1], "z": limit[2] },
+                    "device": {
+                        "source": target.source,
+                        "tick_hz": c.tick_hz,
+                        "slew_mt_per_s": { "x": c.slew_mt_per_s[0], "y": c.slew_mt_per_s[1], "z": c.slew_mt_per_s[2] },
+                        "program_capacity": target.capacity,
+                    },
+                    "telemetry_hz": probe.telemetry_hz,
+                    "tolerance": probe.tolerance,
+                    "warnings": warnings_json(&report, &origin),
                 });
                 say!("{v:#}");
             } else {
-                say!("{}: valid", shown(path));
+                for line in fidelity::render(&report, &origin) {
+                    note!("{line}");
+                }
+                say!("{origin}: valid for {}", target.source);
                 say!("  name      {}", p.name);
-                say!("  segments  {}", p.segments.len());
+                match target.capacity {
+                    Some(c) => say!("  segments  {} (the device stores {c})", p.segments.len()),
+                    None => say!("  segments  {}", p.segments.len()),
+                }
                 say!("  duration  {:.3} s", p.duration_s());
                 for (i, axis) in ["x", "y", "z"].iter().enumerate() {
-                    say!(
-                        "  peak {axis}    {:.3} mT (limit {} mT)",
-                        peak[i],
-                        FIELD_LIMIT_MT[i]
-                    );
+                    say!("  peak {axis}    {:.3} mT (limit {} mT)", peak[i], limit[i]);
                 }
+                say!("  warnings  {}", report.warnings.len());
             }
             Ok(Code::Ok)
         }
@@ -78,9 +176,11 @@ fn refused(e: preview::PreviewError) -> Failure {
     Failure::new(Code::Refused, e.to_string())
 }
 
-/// `preview`: the per-tick setpoints as CSV, to a file or standard output.
-pub fn preview(
+/// `preview`: the per-tick setpoints as CSV, to a file or standard output;
+/// the warnings of `check` to standard error.
+pub async fn preview(
     path: &Path,
+    probe: &ProbeArgs,
     rate: Option<f64>,
     output: Option<&Path>,
     tick_hz: Option<u32>,
@@ -89,25 +189,43 @@ pub fn preview(
         super::output::check_writable(o, "--output", super::output::Existing::Replace)?;
     }
     let program = load(path)?;
+    let target = target(probe, tick_hz).await?;
+    let mut judge = fidelity::Judge::new(
+        &program,
+        &target.config,
+        target.capacity,
+        Some(probe.telemetry_hz),
+        probe.tolerance,
+    )
+    .map_err(|e| refusal(path, &target, e))?;
+    // Judged from the same pass that writes the rows: the warnings follow
+    // the CSV, on standard error, once every tick has been seen.
     // Written as computed: constant memory, and `| head` ends it early.
-    let rows = preview::rows(&program, config(tick_hz), rate).map_err(refused)?;
+    let rows = preview::rows_with(&program, target.config, rate, |s| judge.observe_sample(s))
+        .map_err(refused)?;
     let io =
         |e: std::io::Error| Failure::new(Code::Usage, format!("cannot write the preview: {e}"));
-    let quiet_pipe = |r: std::io::Result<()>| match r {
-        // A reader that stops early (`| head`) is not a failure.
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        other => other,
-    };
-    match output {
+    let complete = match output {
         Some(file) => {
             let mut f = std::io::BufWriter::new(std::fs::File::create(file).map_err(io)?);
             preview::write_csv_rows(&mut f, rows).map_err(io)?;
+            true
         }
         None => {
             let stdout = std::io::stdout();
             let mut lock = std::io::BufWriter::new(stdout.lock());
-            quiet_pipe(preview::write_csv_rows(&mut lock, rows).and_then(|()| lock.flush()))
-                .map_err(io)?;
+            match preview::write_csv_rows(&mut lock, rows).and_then(|()| lock.flush()) {
+                Ok(()) => true,
+                // A reader that stops early (`| head`) is not a failure;
+                // what it did not take is not judged.
+                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => false,
+                Err(e) => return Err(io(e)),
+            }
+        }
+    };
+    if complete {
+        for line in fidelity::render(&judge.finish(), &shown(path)) {
+            note!("{line}");
         }
     }
     Ok(Code::Ok)
