@@ -11,4 +11,5 @@ pub mod plot;
 pub mod preview;
 pub mod run;
 pub mod serial;
+pub mod settings;
 pub mod text;

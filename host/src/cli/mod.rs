@@ -49,12 +49,22 @@ pub struct Cli {
     command: Command,
 }
 
-/// Where the device is and how patient to be with it.
-#[derive(Debug, Clone, clap::Args)]
+/// Where the device is and how patient to be with it, resolved.
+#[derive(Debug, Clone)]
 pub struct PortArgs {
-    /// Serial port of the device (e.g. /dev/ttyACM0, or a pty like /dev/pts/3).
-    #[arg(long, short)]
     port: String,
+    baud: u32,
+    timeout_ms: u64,
+}
+
+/// Where the device is and how patient to be with it, as given.
+#[derive(Debug, Clone, clap::Args)]
+pub struct PortFlags {
+    /// Serial port of the device (e.g. /dev/ttyACM0, or a pty like
+    /// /dev/pts/3). Default: $HELMSMAN_PORT, else `port = "..."` in
+    /// $XDG_CONFIG_HOME/helmsman/config.toml (~/.config/helmsman/config.toml).
+    #[arg(long, short)]
+    port: Option<String>,
     /// Baud rate (ignored by pseudo-terminals).
     #[arg(long, default_value_t = helmsman_host::serial::DEFAULT_BAUD, value_parser = flags::baud, allow_negative_numbers = true)]
     baud: u32,
@@ -87,6 +97,21 @@ pub struct ProbeArgs {
     tolerance: f64,
 }
 
+impl PortFlags {
+    /// The port from the flag, the environment or the configuration file.
+    fn resolve(self) -> Result<PortArgs, Failure> {
+        let env = std::env::var(helmsman_host::settings::PORT_VAR).ok();
+        let config = helmsman_host::settings::config_path();
+        let (port, _) = helmsman_host::settings::port(self.port, env, config.as_deref())
+            .map_err(|e| Failure::new(Code::Usage, e.to_string()))?;
+        Ok(PortArgs {
+            port,
+            baud: self.baud,
+            timeout_ms: self.timeout_ms,
+        })
+    }
+}
+
 impl ProbeArgs {
     /// The port arguments, when `--port` was given.
     fn port(&self) -> Option<PortArgs> {
@@ -109,7 +134,7 @@ enum Command {
     /// Show the device's description of itself (firmware, limits, rates).
     Info {
         #[command(flatten)]
-        port: PortArgs,
+        port: PortFlags,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -117,7 +142,7 @@ enum Command {
     /// Show what the device is doing.
     Status {
         #[command(flatten)]
-        port: PortArgs,
+        port: PortFlags,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -169,7 +194,7 @@ enum Command {
         /// The gait script (TOML).
         script: PathBuf,
         #[command(flatten)]
-        port: PortArgs,
+        port: PortFlags,
         /// Record the telemetry to this CSV file, written as it arrives
         /// (an existing file is kept unless --force).
         #[arg(long)]
@@ -190,7 +215,7 @@ enum Command {
     /// Hold constant fields (mT) until Ctrl-C or --for elapses, then ramp down.
     Set {
         #[command(flatten)]
-        port: PortArgs,
+        port: PortFlags,
         /// Field on x: mT as a number (10, -2.5) or with a unit ("10 mT").
         #[arg(long, allow_hyphen_values = true, value_parser = flags::field_mt)]
         x: Option<f32>,
@@ -207,17 +232,17 @@ enum Command {
     /// Controlled stop: ramp every axis to zero.
     Stop {
         #[command(flatten)]
-        port: PortArgs,
+        port: PortFlags,
     },
     /// Emergency stop: zero output now and latch a fault until `clear`.
     Estop {
         #[command(flatten)]
-        port: PortArgs,
+        port: PortFlags,
     },
     /// Clear a latched fault.
     Clear {
         #[command(flatten)]
-        port: PortArgs,
+        port: PortFlags,
     },
     /// Run a demonstration of the study on a simulated rig and write its pictures.
     Demo {
@@ -280,8 +305,8 @@ pub fn main() -> ExitCode {
 async fn dispatch(command: Command) -> Result<Code, Failure> {
     match command {
         Command::Ports { json } => device::ports(json),
-        Command::Info { port, json } => device::info(&port, json).await,
-        Command::Status { port, json } => device::status(&port, json).await,
+        Command::Info { port, json } => device::info(&port.resolve()?, json).await,
+        Command::Status { port, json } => device::status(&port.resolve()?, json).await,
         Command::Check {
             script,
             probe,
@@ -307,7 +332,7 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
         } => {
             let program = script::load(&script)?;
             device::run(
-                &port,
+                &port.resolve()?,
                 &program,
                 device::RunOutputs {
                     record: record.as_deref(),
@@ -325,10 +350,14 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
             y,
             z,
             hold,
-        } => device::set(&port, [x, y, z], hold).await,
-        Command::Stop { port } => device::simple(&port, device::Simple::Stop).await,
-        Command::Estop { port } => device::simple(&port, device::Simple::EmergencyStop).await,
-        Command::Clear { port } => device::simple(&port, device::Simple::ClearFault).await,
+        } => device::set(&port.resolve()?, [x, y, z], hold).await,
+        Command::Stop { port } => device::simple(&port.resolve()?, device::Simple::Stop).await,
+        Command::Estop { port } => {
+            device::simple(&port.resolve()?, device::Simple::EmergencyStop).await
+        }
+        Command::Clear { port } => {
+            device::simple(&port.resolve()?, device::Simple::ClearFault).await
+        }
         Command::Demo { name, list, out } => {
             if list {
                 sim::list();
