@@ -12,4 +12,5 @@ pub mod preview;
 pub mod run;
 pub mod serial;
 pub mod settings;
+pub mod tcp;
 pub mod text;

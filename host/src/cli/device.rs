@@ -11,20 +11,27 @@ use super::{Code, Failure, PortArgs};
 use helmsman_host::client::{Client, LinkError, Options};
 use helmsman_host::gait::Program;
 use helmsman_host::run::{self, Outcome, Progress, RunOptions, Sample};
-use helmsman_host::{explain, plot, serial, text};
+use helmsman_host::{explain, plot, serial, tcp, text};
 use helmsman_protocol::{Info, State};
 use indicatif::{ProgressBar, ProgressStyle};
 
-/// Opens the port and the session.
+/// Opens the port (a serial port, or `tcp://HOST:PORT`) and the session.
 pub async fn connect(args: &PortArgs) -> Result<Client, Failure> {
-    let stream = serial::open(&args.port, args.baud).map_err(Failure::open)?;
     let options = Options {
         timeout: Duration::from_millis(args.timeout_ms.max(1)),
         ..Options::default()
     };
-    Client::connect(stream, options)
-        .await
-        .map_err(|e| Failure::client(&args.port, e))
+    let client = match tcp::address(&args.port) {
+        Some(addr) => {
+            let stream = tcp::open(&args.port, addr).await.map_err(Failure::open)?;
+            Client::connect(stream, options).await
+        }
+        None => {
+            let stream = serial::open(&args.port, args.baud).map_err(Failure::open)?;
+            Client::connect(stream, options).await
+        }
+    };
+    client.map_err(|e| Failure::client(&args.port, e))
 }
 
 pub fn ports(json: bool) -> Result<Code, Failure> {

@@ -61,7 +61,7 @@ pub struct PortArgs {
 #[derive(Debug, Clone, clap::Args)]
 pub struct PortFlags {
     /// Serial port of the device (e.g. /dev/ttyACM0, or a pty like
-    /// /dev/pts/3). Default: $HELMSMAN_PORT, else `port = "..."` in
+    /// /dev/pts/3), or tcp://HOST:PORT (e.g. `hil-sim serve --tcp`). Default: $HELMSMAN_PORT, else `port = "..."` in
     /// $XDG_CONFIG_HOME/helmsman/config.toml (~/.config/helmsman/config.toml).
     #[arg(long, short)]
     port: Option<String>,
@@ -76,7 +76,8 @@ pub struct PortFlags {
 /// The device a script is checked against, if any.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ProbeArgs {
-    /// Check against the device on this port (its limits, slew limits, tick
+    /// Check against the device on this port (a serial port or
+    /// tcp://HOST:PORT; its limits, slew limits, tick
     /// and program capacity, from its `Info`) instead of the firmware's
     /// defaults. Only this flag connects: the default port is not used.
     #[arg(long, short)]

@@ -52,7 +52,7 @@ pub fn out_dir(name: &str) -> PathBuf {
 pub struct Sim {
     child: Child,
     stdin: Option<ChildStdin>,
-    /// The pseudo-terminal it serves on.
+    /// The pseudo-terminal it serves on (`tcp://ADDR` with `--tcp`).
     pub port: String,
 }
 
@@ -78,6 +78,10 @@ impl Sim {
                 .expect("read hil-sim output");
             if let Some(p) = line.strip_prefix("serial: ") {
                 break p.trim().to_string();
+            }
+            // With `--tcp ADDR`: the address, as `helmsman --port` takes it.
+            if let Some(a) = line.strip_prefix("tcp: ") {
+                break format!("tcp://{}", a.trim());
             }
         };
         // Keep draining its output so it never blocks on a full pipe.
