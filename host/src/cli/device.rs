@@ -224,6 +224,7 @@ pub async fn set(
     args: &PortArgs,
     mt: [Option<f32>; 3],
     hold: Option<Duration>,
+    json: bool,
 ) -> Result<Code, Failure> {
     if mt.iter().all(Option::is_none) {
         return Err(Failure::new(
@@ -247,6 +248,7 @@ pub async fn set(
         .set_fields(fields)
         .await
         .map_err(|e| Failure::client(&args.port, e))?;
+    let held_since = std::time::Instant::now();
     note!(
         "holding x {} mT, y {} mT, z {} mT; {}",
         fields[0],
@@ -272,8 +274,20 @@ pub async fn set(
     } else {
         signals.count() + 2
     };
-    ramp_down(&client, &args.port, &signals, estop_at).await?;
+    let held = held_since.elapsed();
+    let state = ramp_down(&client, &args.port, &signals, estop_at).await?;
     note!("ramped down");
+    if json {
+        let v = serde_json::json!({
+            "port": args.port,
+            "fields_mt": { "x": fields[0], "y": fields[1], "z": fields[2] },
+            "held_s": held.as_secs_f64(),
+            "stopped_by": signal.map(|s| s.name()),
+            "ramped_down": true,
+            "state": format!("{state:?}"),
+        });
+        say!("{v:#}");
+    }
     match signal {
         None => Ok(Code::Ok),
         // Ctrl-C is how an open-ended hold is meant to end.
@@ -292,23 +306,39 @@ pub enum Simple {
     ClearFault,
 }
 
-pub async fn simple(args: &PortArgs, what: Simple) -> Result<Code, Failure> {
+pub async fn simple(args: &PortArgs, what: Simple, json: bool) -> Result<Code, Failure> {
     let client = connect(args).await?;
     let err = |e| Failure::client(&args.port, e);
-    match what {
+    let (command, text) = match what {
         Simple::Stop => {
             client.stop().await.map_err(err)?;
             let state = wait_idle(&client, &args.port, Duration::from_secs(5)).await?;
-            say!("stopped: {state:?}");
+            ("stop", format!("stopped: {state:?}"))
         }
         Simple::EmergencyStop => {
             client.emergency_stop().await.map_err(err)?;
-            say!("emergency stop: output zero, fault latched (`helmsman clear` to resume)");
+            (
+                "estop",
+                "emergency stop: output zero, fault latched (`helmsman clear` to resume)".into(),
+            )
         }
         Simple::ClearFault => {
             client.clear_fault().await.map_err(err)?;
-            say!("fault cleared: idle");
+            ("clear", "fault cleared: idle".into())
         }
+    };
+    if json {
+        // The device's own word on where it is now.
+        let s = client.status().await.map_err(err)?;
+        let v = serde_json::json!({
+            "port": args.port,
+            "command": command,
+            "state": format!("{:?}", s.state),
+            "fault": s.fault.map(|f| explain::fault(&f.fault)),
+        });
+        say!("{v:#}");
+    } else {
+        say!("{text}");
     }
     Ok(Code::Ok)
 }
@@ -325,6 +355,9 @@ pub struct RunOutputs<'a> {
     pub telemetry_hz: u16,
     /// Whether the summary is JSON.
     pub json: bool,
+    /// Where the JSON summary goes instead of standard output (a command
+    /// that prints it inside its own).
+    pub summary: Option<&'a mut serde_json::Value>,
 }
 
 struct Bar<'a> {
@@ -528,7 +561,10 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
             "start_tick": result.as_ref().ok().map(|r| r.start_tick),
             "duration_s": program.duration_s(),
         });
-        say!("{v:#}");
+        match out.summary {
+            Some(into) => *into = v,
+            None => say!("{v:#}"),
+        }
     } else {
         let lost = lost.map_or_else(|| "lost unknown".to_owned(), |l| format!("{l} lost"));
         say!("{}: {ending} ({samples} samples, {lost})", program.name);

@@ -188,6 +188,9 @@ enum Command {
         /// Output file, .svg or .png.
         #[arg(long, short)]
         output: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
     },
     /// Upload and run a script, with progress; Ctrl-C, SIGTERM or SIGHUP stops with a
     /// controlled ramp-down, and the recording and plot keep what arrived.
@@ -229,21 +232,33 @@ enum Command {
         /// Hold for this long (e.g. "2 s", at most 24 h) instead of until Ctrl-C.
         #[arg(long = "for", allow_hyphen_values = true, value_parser = flags::hold)]
         hold: Option<Duration>,
+        /// Print a JSON summary at the end.
+        #[arg(long)]
+        json: bool,
     },
     /// Controlled stop: ramp every axis to zero.
     Stop {
         #[command(flatten)]
         port: PortFlags,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
     },
     /// Emergency stop: zero output now and latch a fault until `clear`.
     Estop {
         #[command(flatten)]
         port: PortFlags,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
     },
     /// Clear a latched fault.
     Clear {
         #[command(flatten)]
         port: PortFlags,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
     },
     /// Run a demonstration of the study on a simulated rig and write its pictures.
     Demo {
@@ -256,6 +271,9 @@ enum Command {
         /// Output directory (default out/demo-NAME).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Print JSON (the list, or the files written and the run's summary).
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -321,7 +339,11 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
             output,
             tick_hz,
         } => script::preview(&script, &probe, rate, output.as_deref(), tick_hz).await,
-        Command::Plot { script, output } => script::plot(&script, &output, None),
+        Command::Plot {
+            script,
+            output,
+            json,
+        } => script::plot(&script, &output, None, json),
         Command::Run {
             script,
             port,
@@ -341,6 +363,7 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
                     plot: plot.as_deref(),
                     telemetry_hz,
                     json,
+                    summary: None,
                 },
             )
             .await
@@ -351,20 +374,28 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
             y,
             z,
             hold,
-        } => device::set(&port.resolve()?, [x, y, z], hold).await,
-        Command::Stop { port } => device::simple(&port.resolve()?, device::Simple::Stop).await,
-        Command::Estop { port } => {
-            device::simple(&port.resolve()?, device::Simple::EmergencyStop).await
+            json,
+        } => device::set(&port.resolve()?, [x, y, z], hold, json).await,
+        Command::Stop { port, json } => {
+            device::simple(&port.resolve()?, device::Simple::Stop, json).await
         }
-        Command::Clear { port } => {
-            device::simple(&port.resolve()?, device::Simple::ClearFault).await
+        Command::Estop { port, json } => {
+            device::simple(&port.resolve()?, device::Simple::EmergencyStop, json).await
         }
-        Command::Demo { name, list, out } => {
+        Command::Clear { port, json } => {
+            device::simple(&port.resolve()?, device::Simple::ClearFault, json).await
+        }
+        Command::Demo {
+            name,
+            list,
+            out,
+            json,
+        } => {
             if list {
-                sim::list();
+                sim::list(json);
                 Ok(Code::Ok)
             } else {
-                sim::demo(name.as_deref().unwrap_or_default(), out).await
+                sim::demo(name.as_deref().unwrap_or_default(), out, json).await
             }
         }
     }
@@ -411,7 +442,7 @@ mod tests {
         fn any_flag_value_parses_or_is_refused_without_a_panic(args in command_lines()) {
             let parsed = Cli::try_parse_from(std::iter::once("helmsman".to_owned()).chain(args));
             match parsed {
-                Ok(Cli { command: Command::Set { x, y, z, hold, port } }) => {
+                Ok(Cli { command: Command::Set { x, y, z, hold, port, .. } }) => {
                     for v in [x, y, z].into_iter().flatten() {
                         prop_assert!(v.is_finite());
                     }

@@ -232,7 +232,7 @@ pub async fn preview(
 }
 
 /// `plot`: the setpoints drawn to an SVG or PNG file.
-pub fn plot(path: &Path, output: &Path, tick_hz: Option<u32>) -> Result<Code, Failure> {
+pub fn plot(path: &Path, output: &Path, tick_hz: Option<u32>, json: bool) -> Result<Code, Failure> {
     super::output::check_plot(output, "--output")?;
     let program = load(path)?;
     // Reduced as computed: a long program's plot takes bounded memory.
@@ -252,9 +252,16 @@ pub fn plot(path: &Path, output: &Path, tick_hz: Option<u32>) -> Result<Code, Fa
             helmsman_host::text::printable(&e.to_string()).into_owned(),
         )
     })?;
-    say!(
-        "{}",
-        helmsman_host::text::printable(&output.display().to_string())
-    );
+    let shown_output = helmsman_host::text::printable(&output.display().to_string()).into_owned();
+    if json {
+        let v = serde_json::json!({
+            "script": shown(path),
+            "output": shown_output,
+            "duration_s": program.duration_s(),
+        });
+        say!("{v:#}");
+    } else {
+        say!("{shown_output}");
+    }
     Ok(Code::Ok)
 }

@@ -10,13 +10,21 @@ use helmsman_host::gait;
 use super::device::{self, RunOutputs};
 use super::{Code, Failure, PortArgs};
 
-pub fn list() {
+pub fn list(json: bool) {
+    if json {
+        let v: Vec<_> = DEMOS
+            .iter()
+            .map(|d| serde_json::json!({ "name": d.name, "title": d.title }))
+            .collect();
+        say!("{:#}", serde_json::Value::from(v));
+        return;
+    }
     for d in DEMOS {
         say!("{:<10} {}", d.name, d.title);
     }
 }
 
-pub async fn demo(name: &str, out: Option<PathBuf>) -> Result<Code, Failure> {
+pub async fn demo(name: &str, out: Option<PathBuf>, json: bool) -> Result<Code, Failure> {
     let Some(d) = demo::find(name) else {
         let names: Vec<&str> = DEMOS.iter().map(|d| d.name).collect();
         return Err(Failure::new(
@@ -43,6 +51,7 @@ pub async fn demo(name: &str, out: Option<PathBuf>) -> Result<Code, Failure> {
         baud: helmsman_host::serial::DEFAULT_BAUD,
         timeout_ms: 300,
     };
+    let mut summary = serde_json::Value::Null;
     let telemetry = dir.join("telemetry.csv");
     let fields = dir.join("fields.png");
     let ran = device::run(
@@ -54,7 +63,8 @@ pub async fn demo(name: &str, out: Option<PathBuf>) -> Result<Code, Failure> {
             force: true,
             plot: Some(&fields),
             telemetry_hz: 100,
-            json: false,
+            json,
+            summary: Some(&mut summary),
         },
     )
     .await;
@@ -65,17 +75,31 @@ pub async fn demo(name: &str, out: Option<PathBuf>) -> Result<Code, Failure> {
     for line in output {
         note!("hil-sim: {line}");
     }
+    let trajectory: Vec<PathBuf> = ["trajectory.csv", "trajectory.png"]
+        .iter()
+        .map(|f| dir.join(f))
+        .filter(|p| p.exists())
+        .collect();
+    if json {
+        let v = serde_json::json!({
+            "demo": d.name,
+            "run": summary,
+            "telemetry": telemetry.display().to_string(),
+            "fields": fields.display().to_string(),
+            "trajectory": trajectory.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        });
+        say!("{v:#}");
+        return Ok(code);
+    }
     say!("telemetry:  {}", telemetry.display());
     say!("fields:     {}", fields.display());
-    for f in ["trajectory.csv", "trajectory.png"] {
-        let p = dir.join(f);
-        if p.exists() {
-            say!(
-                "{:<11} {}",
-                format!("{}:", f.trim_end_matches(".csv").trim_end_matches(".png")),
-                p.display()
-            );
-        }
+    for p in trajectory {
+        let f = p.file_name().and_then(|f| f.to_str()).unwrap_or_default();
+        say!(
+            "{:<11} {}",
+            format!("{}:", f.trim_end_matches(".csv").trim_end_matches(".png")),
+            p.display()
+        );
     }
     Ok(code)
 }
