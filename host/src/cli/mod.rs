@@ -260,6 +260,12 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Print a shell completion script, e.g. `helmsman completions bash >
+    /// ~/.local/share/bash-completion/completions/helmsman`.
+    Completions {
+        /// The shell: bash, zsh, fish, elvish or powershell.
+        shell: clap_complete::Shell,
+    },
     /// Run a demonstration of the study on a simulated rig and write its pictures.
     Demo {
         /// The demonstration (see --list).
@@ -384,6 +390,15 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
         }
         Command::Clear { port, json } => {
             device::simple(&port.resolve()?, device::Simple::ClearFault, json).await
+        }
+        Command::Completions { shell } => {
+            use clap::CommandFactory as _;
+            let mut out = Vec::new();
+            clap_complete::generate(shell, &mut Cli::command(), "helmsman", &mut out);
+            use std::io::Write as _;
+            // A closed pipe (`| head`) is not a failure.
+            let _ = std::io::stdout().write_all(&out);
+            Ok(Code::Ok)
         }
         Command::Demo {
             name,
