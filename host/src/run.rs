@@ -247,10 +247,90 @@ pub async fn run_program(
 /// The CSV header of a telemetry recording.
 pub const TELEMETRY_CSV_HEADER: &str = "t_s,tick,state,segment,bx_mt,by_mt,bz_mt,ix_a,iy_a,iz_a";
 
-/// Writes `samples` as CSV (header [`TELEMETRY_CSV_HEADER`]).
-pub fn write_telemetry_csv(path: &Path, samples: &[Sample]) -> std::io::Result<()> {
+/// What a recording was made of and with: written as `#` comment lines
+/// above the CSV header, so that a recording says which script, firmware
+/// and protocol it came from and when.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordingHeader {
+    /// The script, as given on the command line.
+    pub script: String,
+    /// The program's checksum, as announced at upload.
+    pub checksum: u32,
+    /// The device's firmware name and version.
+    pub firmware: String,
+    /// The device's protocol version.
+    pub protocol_version: u8,
+    /// When the recording started, UTC, ISO 8601.
+    pub started_utc: String,
+}
+
+impl RecordingHeader {
+    /// The header of a recording of `program` from `script` on the device
+    /// described by `info`, started now.
+    pub fn new(script: &str, program: &Program, info: &Info) -> RecordingHeader {
+        RecordingHeader {
+            script: crate::text::printable(script).into_owned(),
+            checksum: program.checksum(),
+            firmware: crate::text::printable(&format!(
+                "{} {}",
+                info.firmware, info.firmware_version
+            ))
+            .into_owned(),
+            protocol_version: info.protocol_version,
+            started_utc: utc(std::time::SystemTime::now()),
+        }
+    }
+
+    /// Writes the comment lines and the CSV header.
+    pub fn write(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        writeln!(out, "# helmsman telemetry recording")?;
+        writeln!(out, "# script: {}", self.script)?;
+        writeln!(out, "# checksum: 0x{:08x}", self.checksum)?;
+        writeln!(out, "# firmware: {}", self.firmware)?;
+        writeln!(out, "# protocol: {}", self.protocol_version)?;
+        writeln!(out, "# started: {}", self.started_utc)?;
+        writeln!(out, "{TELEMETRY_CSV_HEADER}")
+    }
+}
+
+/// `t` as ISO 8601 UTC to the second, e.g. `2026-01-31T12:00:00Z` (a time
+/// before 1970 as 1970-01-01T00:00:00Z).
+pub fn utc(t: std::time::SystemTime) -> String {
+    let secs = t
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    // Days since 1970-01-01 to a civil date (the proleptic Gregorian
+    // calendar, by 400-year eras of 146 097 days).
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
+/// Writes `samples` as CSV (header [`TELEMETRY_CSV_HEADER`], after the
+/// comment lines of `header`, if any).
+pub fn write_telemetry_csv(
+    path: &Path,
+    header: Option<&RecordingHeader>,
+    samples: &[Sample],
+) -> std::io::Result<()> {
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(out, "{TELEMETRY_CSV_HEADER}")?;
+    match header {
+        Some(h) => h.write(&mut out)?,
+        None => writeln!(out, "{TELEMETRY_CSV_HEADER}")?,
+    }
     for s in samples {
         write_telemetry_row(&mut out, s)?;
     }
@@ -258,7 +338,10 @@ pub fn write_telemetry_csv(path: &Path, samples: &[Sample]) -> std::io::Result<(
 }
 
 /// Writes one sample as a row of the telemetry CSV (without flushing), for
-/// recordings written as the samples arrive.
+/// recordings written as the samples arrive. Fields and currents are
+/// printed as the `f32`s they are, in the shortest form that reads back
+/// to the same `f32` (never widened to `f64` first, which would print
+/// 0.05 as 0.05000000074505806); times to the microsecond.
 pub fn write_telemetry_row(out: &mut dyn Write, s: &Sample) -> std::io::Result<()> {
     let t = &s.telemetry;
     writeln!(
@@ -275,4 +358,24 @@ pub fn write_telemetry_row(out: &mut dyn Write, s: &Sample) -> std::io::Result<(
         t.current_a[1],
         t.current_a[2],
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utc_times_are_civil_dates() {
+        use std::time::{Duration, UNIX_EPOCH};
+        assert_eq!(utc(UNIX_EPOCH), "1970-01-01T00:00:00Z");
+        // 2000-02-29 (a leap day of a century divisible by 400), 12:34:56.
+        assert_eq!(
+            utc(UNIX_EPOCH + Duration::from_secs(951_827_696)),
+            "2000-02-29T12:34:56Z"
+        );
+        assert_eq!(
+            utc(UNIX_EPOCH + Duration::from_secs(4_102_444_799)),
+            "2099-12-31T23:59:59Z"
+        );
+    }
 }

@@ -108,6 +108,8 @@ fn a_square_the_slew_limit_flattens_is_reported_with_its_numbers() {
         "{w}"
     );
     assert_eq!(v["device"]["source"], "the firmware's defaults");
+    let program = helmsman_host::gait::parse_file(&s.path).unwrap();
+    assert_eq!(v["checksum"], format!("0x{:08x}", program.checksum()));
     assert_eq!(v["device"]["tick_hz"], 10_000);
 }
 

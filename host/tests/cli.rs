@@ -147,9 +147,42 @@ fn run_over_a_pty_records_the_previewed_setpoints() {
         None,
     )
     .unwrap();
+    // The comment lines: what the recording is of and with.
+    let program = helmsman_host::gait::parse_file(&script).unwrap();
+    let comments: Vec<&str> = recorded
+        .lines()
+        .take_while(|l| l.starts_with('#'))
+        .collect();
+    assert_eq!(comments[0], "# helmsman telemetry recording", "{recorded}");
+    assert_eq!(comments[1], format!("# script: {}", script.display()));
+    assert_eq!(
+        comments[2],
+        format!("# checksum: 0x{:08x}", program.checksum())
+    );
+    assert_eq!(comments[3], "# firmware: helmsman-test 0.1.0");
+    assert_eq!(
+        comments[4],
+        format!("# protocol: {}", helmsman_protocol::PROTOCOL_VERSION)
+    );
+    let started = comments[5].strip_prefix("# started: ").unwrap();
+    assert!(
+        started.len() == 20 && started.ends_with('Z') && &started[10..11] == "T",
+        "{started}"
+    );
+    let mut lines = recorded.lines().skip(comments.len());
+    assert_eq!(
+        lines.next(),
+        Some("t_s,tick,state,segment,bx_mt,by_mt,bz_mt,ix_a,iy_a,iz_a")
+    );
     let mut compared = 0;
-    for line in recorded.lines().skip(1) {
+    for line in lines {
         let cols: Vec<&str> = line.split(',').collect();
+        // Each field and current in its shortest form as an f32: it reads
+        // back to an f32 that prints the same (no 0.049999997 for a value
+        // written as 0.05 and no f64 digits of an f32).
+        for v in &cols[4..10] {
+            assert_eq!(v.parse::<f32>().unwrap().to_string(), *v, "{line}");
+        }
         let t: f64 = cols[0].parse().unwrap();
         let k = (t * support::TICK_HZ as f64).round();
         let b: Vec<f32> = cols[4..7].iter().map(|v| v.parse().unwrap()).collect();

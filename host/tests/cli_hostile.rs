@@ -435,7 +435,11 @@ fn a_recording_is_not_overwritten_without_force_and_outputs_are_checked_first() 
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(&record).unwrap();
-    assert!(csv.starts_with("t_s,tick,state"), "{csv}");
+    assert!(csv.starts_with("# helmsman telemetry recording\n"), "{csv}");
+    assert!(
+        csv.lines().any(|l| l.starts_with("t_s,tick,state")),
+        "{csv}"
+    );
     assert!(csv.lines().count() > 10, "{csv}");
 }
 

@@ -345,6 +345,8 @@ pub async fn simple(args: &PortArgs, what: Simple, json: bool) -> Result<Code, F
 
 /// Where a run's results go.
 pub struct RunOutputs<'a> {
+    /// The script's path as given, for the recording's header.
+    pub script: &'a str,
     /// The telemetry recording (CSV), written as the samples arrive.
     pub record: Option<&'a Path>,
     /// Whether an existing recording may be replaced.
@@ -440,7 +442,8 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    let recorder = Recorder::new(out.record);
+    let header = run::RecordingHeader::new(out.script, program, client.info());
+    let recorder = Recorder::new(out.record, Some(header));
     let record_failed = recorder.failed();
     let mut progress = Bar {
         bar,

@@ -364,6 +364,7 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
                 &port.resolve()?,
                 &program,
                 device::RunOutputs {
+                    script: &script.display().to_string(),
                     record: record.as_deref(),
                     force,
                     plot: plot.as_deref(),

@@ -102,6 +102,8 @@ pub fn advice(e: &std::io::Error) -> &'static str {
 /// reported, and wakes [`Recorder::failed`] so that the run can be stopped.
 pub struct Recorder {
     path: Option<PathBuf>,
+    /// What the recording is of, written above its CSV header.
+    header: Option<run::RecordingHeader>,
     file: Option<BufWriter<File>>,
     error: Option<std::io::Error>,
     failed: Arc<Notify>,
@@ -111,9 +113,10 @@ pub struct Recorder {
 
 impl Recorder {
     /// A recorder writing to `path`, or only keeping samples in memory.
-    pub fn new(path: Option<&Path>) -> Recorder {
+    pub fn new(path: Option<&Path>, header: Option<run::RecordingHeader>) -> Recorder {
         Recorder {
             path: path.map(Path::to_path_buf),
+            header,
             file: None,
             error: None,
             failed: Arc::new(Notify::new()),
@@ -136,7 +139,14 @@ impl Recorder {
         let written = (|| {
             if self.file.is_none() {
                 let mut f = BufWriter::new(File::create(path)?);
-                writeln!(f, "{}", run::TELEMETRY_CSV_HEADER)?;
+                match &mut self.header {
+                    Some(h) => {
+                        // The recording starts with its first sample.
+                        h.started_utc = run::utc(std::time::SystemTime::now());
+                        h.write(&mut f)?;
+                    }
+                    None => writeln!(f, "{}", run::TELEMETRY_CSV_HEADER)?,
+                }
                 self.file = Some(f);
             }
             let f = self.file.as_mut().expect("opened above");

@@ -116,6 +116,7 @@ pub async fn check(path: &Path, probe: &ProbeArgs, json: bool) -> Result<Code, F
                     "name": p.name,
                     "description": p.description,
                     "segments": p.segments.len(),
+                    "checksum": format!("0x{:08x}", p.checksum()),
                     "duration_s": p.duration_s(),
                     "peak_mt": { "x": peak[0], "y": peak[1], "z": peak[2] },
                     "limit_mt": { "x": limit[0], "y": limit[1], "z": limit[2] },
@@ -141,6 +142,7 @@ pub async fn check(path: &Path, probe: &ProbeArgs, json: bool) -> Result<Code, F
                     None => say!("  segments  {}", p.segments.len()),
                 }
                 say!("  duration  {:.3} s", p.duration_s());
+                say!("  checksum  0x{:08x}", p.checksum());
                 for (i, axis) in ["x", "y", "z"].iter().enumerate() {
                     say!("  peak {axis}    {:.3} mT (limit {} mT)", peak[i], limit[i]);
                 }

@@ -58,6 +58,7 @@ pub async fn demo(name: &str, out: Option<PathBuf>, json: bool) -> Result<Code, 
         &args,
         &program,
         RunOutputs {
+            script: &format!("examples/{}.toml", d.name),
             record: Some(&telemetry),
             // A demonstration's directory holds its last results.
             force: true,

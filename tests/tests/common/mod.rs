@@ -161,9 +161,12 @@ pub struct Csv {
 }
 
 impl Csv {
-    /// Parses CSV text (no quoting: the project's files have none).
+    /// Parses CSV text (no quoting: the project's files have none), after
+    /// its `#` comment lines (a recording's header).
     pub fn parse(text: &str) -> Csv {
-        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+        let mut lines = text
+            .lines()
+            .filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
         let header = lines
             .next()
             .expect("CSV has a header")
