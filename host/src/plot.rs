@@ -193,6 +193,47 @@ impl FromIterator<Point> for Envelope {
     }
 }
 
+/// Where a segment starts on a plot, and its label.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Boundary {
+    /// Seconds from the program's start.
+    pub t_s: f64,
+    /// The segment's label (or its block's name), if any.
+    pub label: Option<String>,
+}
+
+/// The segment boundaries of `program`, at the times its segments start
+/// (each play of a repeated segment is one segment here; only the first
+/// is marked). A boundary between two segments of the same label is kept
+/// but unlabelled, so a block played many times is named once per play of
+/// the block, not once per segment.
+pub fn boundaries(program: &crate::gait::Program) -> Vec<Boundary> {
+    let mut out = Vec::with_capacity(program.segments.len());
+    let mut t = 0.0;
+    let mut previous: Option<&Option<String>> = None;
+    for (s, src) in program.segments.iter().zip(&program.sources) {
+        let label = match previous {
+            Some(p) if *p == src.label => None,
+            _ => src.label.clone(),
+        };
+        out.push(Boundary { t_s: t, label });
+        previous = Some(&src.label);
+        t += s.duration_us as f64 * s.repeat as f64 / 1e6;
+    }
+    out
+}
+
+/// What a plot shows besides the field setpoints.
+#[derive(Debug, Clone, Default)]
+pub struct Extras<'a> {
+    /// Segment boundaries, drawn as vertical lines with their labels.
+    pub boundaries: &'a [Boundary],
+    /// Coil currents per axis (A), drawn in a panel of their own.
+    pub currents: Option<&'a Envelope>,
+    /// One field scale per axis instead of one shared by the three.
+    pub own_scales: bool,
+}
+
 /// Plots `points` to `path` with `title`; `limits_mt` draws each axis's
 /// limit as dashed lines.
 ///
@@ -206,7 +247,7 @@ pub fn fields(
     limits_mt: [f32; 3],
 ) -> Result<(), PlotError> {
     let envelope: Envelope = points.iter().copied().collect();
-    fields_of(path, title, &envelope, limits_mt)
+    fields_with(path, title, &envelope, limits_mt, &Extras::default())
 }
 
 /// [`fields`] of a series already reduced as it was built (see
@@ -216,6 +257,23 @@ pub fn fields_of(
     title: &str,
     points: &Envelope,
     limits_mt: [f32; 3],
+) -> Result<(), PlotError> {
+    fields_with(path, title, points, limits_mt, &Extras::default())
+}
+
+/// [`fields_of`] with segment boundaries, currents and the choice of
+/// scales in `extras`.
+///
+/// By default the three field panels share one scale, the largest |B| of
+/// any axis (so that a panel's height compares with another's); each
+/// axis's limit is a dashed line labelled with its value where it falls
+/// within that scale.
+pub fn fields_with(
+    path: &Path,
+    title: &str,
+    points: &Envelope,
+    limits_mt: [f32; 3],
+    extras: &Extras<'_>,
 ) -> Result<(), PlotError> {
     let format = format_of(path)?;
     if points.is_empty() {
@@ -231,7 +289,7 @@ pub fn fields_of(
             let mut svg = String::new();
             {
                 let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-                draw(&root, title, points, limits_mt).map_err(draw_err)?;
+                draw(&root, title, points, limits_mt, extras).map_err(draw_err)?;
                 root.present().map_err(|e| draw_err(e.to_string()))?;
             }
             svg.into_bytes()
@@ -240,7 +298,7 @@ pub fn fields_of(
             let mut rgb = vec![0u8; (w * h * 3) as usize];
             {
                 let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-                draw(&root, title, points, limits_mt).map_err(draw_err)?;
+                draw(&root, title, points, limits_mt, extras).map_err(draw_err)?;
                 root.present().map_err(|e| draw_err(e.to_string()))?;
             }
             let mut png = Vec::new();
@@ -260,16 +318,30 @@ pub fn fields_of(
     })
 }
 
+/// The half-height of a field panel: 10 % above the largest |value|, at
+/// least 1.
+fn scale(peak: f64) -> f64 {
+    peak.max(1.0) * 1.1
+}
+
+/// The half-heights of the three field panels for the axes' largest |B|
+/// `peaks`: one shared by all, the largest, unless `own`.
+fn spans(peaks: [f64; 3], own: bool) -> [f64; 3] {
+    let shared = scale(peaks.iter().copied().fold(0.0, f64::max));
+    peaks.map(|p| if own { scale(p) } else { shared })
+}
+
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
     points: &Envelope,
     limits_mt: [f32; 3],
+    extras: &Extras<'_>,
 ) -> Result<(), String> {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
     let root = root.titled(title, ("sans-serif", 24)).map_err(e)?;
-    let panels = root.split_evenly((3, 1));
+    let panels = root.split_evenly((3 + usize::from(extras.currents.is_some()), 1));
     let (t0, t1) = points.times();
     let t1 = t1.max(t0 + 1e-3);
     let colours = [
@@ -277,11 +349,16 @@ fn draw<DB: DrawingBackend>(
         RGBColor(30, 130, 40),
         RGBColor(40, 70, 200),
     ];
-    for (axis, panel) in panels.iter().enumerate() {
+    let series: Vec<Vec<(f64, f64)>> = (0..3).map(|a| points.series(a)).collect();
+    let peaks: Vec<f64> = series
+        .iter()
+        .map(|s| s.iter().fold(0.0f64, |m, p| m.max(p.1.abs())))
+        .collect();
+    let spans = spans([peaks[0], peaks[1], peaks[2]], extras.own_scales);
+    let label_font = ("sans-serif", 13).into_font().color(&BLACK.mix(0.7));
+    for (axis, panel) in panels.iter().take(3).enumerate() {
         let limit = limits_mt[axis] as f64;
-        let series = points.series(axis);
-        let peak = series.iter().fold(0.0f64, |m, p| m.max(p.1.abs()));
-        let span = (peak.max(1.0) * 1.1).min(limit * 1.1).max(peak * 1.05);
+        let span = spans[axis];
         let mut chart = ChartBuilder::on(panel)
             .margin(8)
             .x_label_area_size(30)
@@ -290,11 +367,22 @@ fn draw<DB: DrawingBackend>(
             .map_err(e)?;
         chart
             .configure_mesh()
-            .x_desc(if axis == 2 { "t (s)" } else { "" })
-            .y_desc(format!("B{} (mT)", ["x", "y", "z"][axis]))
+            .x_desc(if axis == 2 && extras.currents.is_none() {
+                "t (s)"
+            } else {
+                ""
+            })
+            .y_desc(format!("B{} setpoint (mT)", ["x", "y", "z"][axis]))
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(e)?;
+        draw_boundaries(
+            &mut chart,
+            extras.boundaries,
+            (t0, t1),
+            -span..span,
+            axis == 0,
+        )?;
         if limit <= span {
             for l in [limit, -limit] {
                 chart
@@ -306,10 +394,122 @@ fn draw<DB: DrawingBackend>(
                     ))
                     .map_err(e)?;
             }
+            // The label just inside the upper line, at the right.
+            let (x, y) = area_coord(&chart, (t1, limit));
+            chart
+                .plotting_area()
+                .strip_coord_spec()
+                .draw(&Text::new(
+                    format!("limit ±{limit} mT"),
+                    (x - 110, y + 3),
+                    label_font.clone(),
+                ))
+                .map_err(e)?;
         }
         chart
-            .draw_series(LineSeries::new(series, colours[axis].stroke_width(2)))
+            .draw_series(LineSeries::new(
+                series[axis].iter().copied(),
+                colours[axis].stroke_width(2),
+            ))
             .map_err(e)?;
+    }
+    if let (Some(currents), Some(panel)) = (extras.currents, panels.get(3)) {
+        let lines: Vec<Vec<(f64, f64)>> = (0..3).map(|a| currents.series(a)).collect();
+        let peak = lines.iter().flatten().fold(0.0f64, |m, p| m.max(p.1.abs()));
+        let span = peak.max(0.1) * 1.1;
+        let mut chart = ChartBuilder::on(panel)
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(60)
+            .build_cartesian_2d(t0..t1, -span..span)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc("coil current (A)")
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(e)?;
+        draw_boundaries(&mut chart, extras.boundaries, (t0, t1), -span..span, false)?;
+        for (axis, line) in lines.into_iter().enumerate() {
+            chart
+                .draw_series(LineSeries::new(line, colours[axis].stroke_width(2)))
+                .map_err(e)?
+                .label(format!("I{}", ["x", "y", "z"][axis]))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 16, y)], colours[axis].stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK.mix(0.3))
+            .draw()
+            .map_err(e)?;
+    }
+    Ok(())
+}
+
+/// The chart's type: time in s against a value, both `f64`.
+type Chart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// The pixel of `point` within the chart's plotting area (whose own
+/// drawing, without coordinates, counts from its top left corner).
+fn area_coord<DB: DrawingBackend>(chart: &Chart<'_, DB>, point: (f64, f64)) -> (i32, i32) {
+    let (x, y) = chart.backend_coord(&point);
+    let (x0, y0) = chart.plotting_area().get_base_pixel();
+    (x - x0, y - y0)
+}
+
+/// Draws the segment boundaries within `times` as thin vertical lines and,
+/// when `labelled`, their labels along the top.
+fn draw_boundaries<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    marks: &[Boundary],
+    (t0, t1): (f64, f64),
+    values: std::ops::Range<f64>,
+    labelled: bool,
+) -> Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let font = ("sans-serif", 12).into_font().color(&BLACK.mix(0.75));
+    // Two rows of labels: one that would run into the label before it in
+    // the first row goes to the second, and is left out only if both are
+    // taken there.
+    let mut free_from = [i32::MIN; 2];
+    for b in marks.iter().filter(|b| b.t_s > t0 && b.t_s < t1) {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(b.t_s, values.start), (b.t_s, values.end)],
+                BLACK.mix(0.25).stroke_width(1),
+            )))
+            .map_err(e)?;
+    }
+    if !labelled {
+        return Ok(());
+    }
+    for b in marks.iter().filter(|b| b.t_s >= t0 && b.t_s < t1) {
+        let Some(label) = &b.label else { continue };
+        let (x, y) = area_coord(chart, (b.t_s, values.end));
+        // About 7 px a character at this size.
+        let width = 7 * label.chars().count() as i32;
+        let Some(row) = (0..2).find(|&r| x >= free_from[r]) else {
+            continue;
+        };
+        chart
+            .plotting_area()
+            .strip_coord_spec()
+            .draw(&Text::new(
+                label.clone(),
+                (x + 3, y + 2 + 15 * row as i32),
+                font.clone(),
+            ))
+            .map_err(e)?;
+        free_from[row] = x + width + 10;
     }
     Ok(())
 }
@@ -334,6 +534,69 @@ mod tests {
         // Every edge of the square wave is kept.
         let edges = e.windows(2).filter(|w| w[0].1 != w[1].1).count();
         assert_eq!(edges, 99);
+    }
+
+    #[test]
+    fn the_axes_share_one_scale_unless_asked() {
+        assert_eq!(spans([5.0, 24.0, 0.0], false), [24.0 * 1.1; 3]);
+        assert_eq!(spans([5.0, 24.0, 0.0], true), [5.0 * 1.1, 24.0 * 1.1, 1.1]);
+    }
+
+    #[test]
+    fn boundaries_are_labelled_once_per_run_of_a_label() {
+        let p = crate::gait::parse_str(
+            "[[step]]\nlabel = \"a\"\nduration = \"1 s\"\nrepeat = 2\n[[step]]\nlabel = \"a\"\nduration = \"0.5 s\"\n\
+             [[step]]\nlabel = \"b\"\nduration = \"1 s\"\n[[step]]\nduration = \"1 s\"\n",
+            "t",
+        )
+        .unwrap();
+        let b = boundaries(&p);
+        let shown: Vec<(f64, Option<&str>)> =
+            b.iter().map(|b| (b.t_s, b.label.as_deref())).collect();
+        assert_eq!(
+            shown,
+            [(0.0, Some("a")), (2.0, None), (2.5, Some("b")), (3.5, None)]
+        );
+    }
+
+    #[test]
+    fn a_plot_labels_its_limits_segments_and_currents() {
+        let p = crate::gait::parse_str(
+            "[[step]]\nlabel = \"ramp\"\nduration = \"0.75 s\"\ny = { from = \"0 mT\", to = \"24 mT\" }\n\
+             [[step]]\nlabel = \"off\"\nduration = \"0.5 s\"\n",
+            "t",
+        )
+        .unwrap();
+        let rows = crate::preview::preview(&p, crate::preview::config(None), Some(1000.0)).unwrap();
+        let fields: Envelope = rows.iter().map(|r| (r.t_s, r.setpoint_mt)).collect();
+        let currents: Envelope = rows
+            .iter()
+            .map(|r| (r.t_s, r.setpoint_mt.map(|b| b / 2.0)))
+            .collect();
+        let marks = boundaries(&p);
+        let dir = std::env::temp_dir().join(format!("helmsman-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("p.svg");
+        let extras = Extras {
+            boundaries: &marks,
+            currents: Some(&currents),
+            own_scales: false,
+        };
+        fields_with(&path, "t", &fields, [30.0, 25.0, 15.0], &extras).unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        // The shared scale is 26.4 mT: y's and z's limits are within it,
+        // x's is not.
+        assert!(svg.contains("limit ±25 mT") && svg.contains("limit ±15 mT"));
+        assert!(!svg.contains("limit ±30 mT"));
+        assert!(svg.contains(">\nramp\n</text>") && svg.contains(">\noff\n</text>"));
+        assert!(svg.contains("coil current (A)"));
+        // The 0.75 s boundary, on each of the four panels.
+        assert!(
+            svg.matches("<polyline").count() >= 4 + 4 + 6,
+            "{}",
+            svg.matches("<polyline").count()
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

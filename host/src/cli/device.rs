@@ -503,16 +503,32 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
         }
     };
     if let Some(path) = out.plot {
-        let points: Vec<plot::Point> = recorder
+        let points: plot::Envelope = recorder
             .samples
             .iter()
             .map(|s| (s.t_s, s.telemetry.setpoint_mt))
             .collect();
-        match plot::fields(
+        let currents: plot::Envelope = recorder
+            .samples
+            .iter()
+            .map(|s| (s.t_s, s.telemetry.current_a))
+            .collect();
+        let marks = plot::boundaries(program);
+        let sensed = client.info().capabilities & Info::CAP_CURRENT_SENSE != 0;
+        match plot::fields_with(
             path,
-            &format!("{}: recorded field setpoints", program.name),
+            &format!(
+                "{}: recorded field setpoints and {} currents",
+                program.name,
+                if sensed { "measured" } else { "commanded" }
+            ),
             &points,
             client.info().limits_mt,
+            &plot::Extras {
+                boundaries: &marks,
+                currents: Some(&currents),
+                own_scales: false,
+            },
         ) {
             Ok(()) => note!("plot: {}", printable_path(path)),
             Err(plot::PlotError::Empty) => note!("plot: nothing to plot, no sample arrived"),

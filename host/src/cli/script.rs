@@ -242,11 +242,16 @@ pub fn plot(path: &Path, output: &Path, tick_hz: Option<u32>, json: bool) -> Res
         .map_err(refused)?
         .map(|r| (r.t_s, r.setpoint_mt))
         .collect();
-    plot::fields_of(
+    let marks = plot::boundaries(&program);
+    plot::fields_with(
         output,
         &format!("{}: field setpoints", program.name),
         &points,
         FIELD_LIMIT_MT,
+        &plot::Extras {
+            boundaries: &marks,
+            ..plot::Extras::default()
+        },
     )
     .map_err(|e| {
         Failure::new(
