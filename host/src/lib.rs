@@ -3,11 +3,14 @@
 pub mod client;
 pub mod demo;
 pub mod fault;
+pub mod fidelity;
 pub mod flags;
 pub mod plot;
 pub mod preview;
 pub mod run;
 pub mod serial;
+pub mod settings;
+pub mod tcp;
 
 /// The gait script language ([`helmsman_gait`]), where the host has always
 /// had it.

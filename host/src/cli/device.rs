@@ -11,20 +11,27 @@ use super::{Code, Failure, PortArgs};
 use helmsman_host::client::{Client, LinkError, Options};
 use helmsman_host::gait::Program;
 use helmsman_host::run::{self, Outcome, Progress, RunOptions, Sample};
-use helmsman_host::{explain, plot, serial, text};
+use helmsman_host::{explain, plot, serial, tcp, text};
 use helmsman_protocol::{Info, State};
 use indicatif::{ProgressBar, ProgressStyle};
 
-/// Opens the port and the session.
+/// Opens the port (a serial port, or `tcp://HOST:PORT`) and the session.
 pub async fn connect(args: &PortArgs) -> Result<Client, Failure> {
-    let stream = serial::open(&args.port, args.baud).map_err(Failure::open)?;
     let options = Options {
         timeout: Duration::from_millis(args.timeout_ms.max(1)),
         ..Options::default()
     };
-    Client::connect(stream, options)
-        .await
-        .map_err(|e| Failure::client(&args.port, e))
+    let client = match tcp::address(&args.port) {
+        Some(addr) => {
+            let stream = tcp::open(&args.port, addr).await.map_err(Failure::open)?;
+            Client::connect(stream, options).await
+        }
+        None => {
+            let stream = serial::open(&args.port, args.baud).map_err(Failure::open)?;
+            Client::connect(stream, options).await
+        }
+    };
+    client.map_err(|e| Failure::client(&args.port, e))
 }
 
 pub fn ports(json: bool) -> Result<Code, Failure> {
@@ -217,6 +224,7 @@ pub async fn set(
     args: &PortArgs,
     mt: [Option<f32>; 3],
     hold: Option<Duration>,
+    json: bool,
 ) -> Result<Code, Failure> {
     if mt.iter().all(Option::is_none) {
         return Err(Failure::new(
@@ -240,6 +248,7 @@ pub async fn set(
         .set_fields(fields)
         .await
         .map_err(|e| Failure::client(&args.port, e))?;
+    let held_since = std::time::Instant::now();
     note!(
         "holding x {} mT, y {} mT, z {} mT; {}",
         fields[0],
@@ -265,8 +274,20 @@ pub async fn set(
     } else {
         signals.count() + 2
     };
-    ramp_down(&client, &args.port, &signals, estop_at).await?;
+    let held = held_since.elapsed();
+    let state = ramp_down(&client, &args.port, &signals, estop_at).await?;
     note!("ramped down");
+    if json {
+        let v = serde_json::json!({
+            "port": args.port,
+            "fields_mt": { "x": fields[0], "y": fields[1], "z": fields[2] },
+            "held_s": held.as_secs_f64(),
+            "stopped_by": signal.map(|s| s.name()),
+            "ramped_down": true,
+            "state": format!("{state:?}"),
+        });
+        say!("{v:#}");
+    }
     match signal {
         None => Ok(Code::Ok),
         // Ctrl-C is how an open-ended hold is meant to end.
@@ -285,29 +306,47 @@ pub enum Simple {
     ClearFault,
 }
 
-pub async fn simple(args: &PortArgs, what: Simple) -> Result<Code, Failure> {
+pub async fn simple(args: &PortArgs, what: Simple, json: bool) -> Result<Code, Failure> {
     let client = connect(args).await?;
     let err = |e| Failure::client(&args.port, e);
-    match what {
+    let (command, text) = match what {
         Simple::Stop => {
             client.stop().await.map_err(err)?;
             let state = wait_idle(&client, &args.port, Duration::from_secs(5)).await?;
-            say!("stopped: {state:?}");
+            ("stop", format!("stopped: {state:?}"))
         }
         Simple::EmergencyStop => {
             client.emergency_stop().await.map_err(err)?;
-            say!("emergency stop: output zero, fault latched (`helmsman clear` to resume)");
+            (
+                "estop",
+                "emergency stop: output zero, fault latched (`helmsman clear` to resume)".into(),
+            )
         }
         Simple::ClearFault => {
             client.clear_fault().await.map_err(err)?;
-            say!("fault cleared: idle");
+            ("clear", "fault cleared: idle".into())
         }
+    };
+    if json {
+        // The device's own word on where it is now.
+        let s = client.status().await.map_err(err)?;
+        let v = serde_json::json!({
+            "port": args.port,
+            "command": command,
+            "state": format!("{:?}", s.state),
+            "fault": s.fault.map(|f| explain::fault(&f.fault)),
+        });
+        say!("{v:#}");
+    } else {
+        say!("{text}");
     }
     Ok(Code::Ok)
 }
 
 /// Where a run's results go.
 pub struct RunOutputs<'a> {
+    /// The script's path as given, for the recording's header.
+    pub script: &'a str,
     /// The telemetry recording (CSV), written as the samples arrive.
     pub record: Option<&'a Path>,
     /// Whether an existing recording may be replaced.
@@ -318,6 +357,9 @@ pub struct RunOutputs<'a> {
     pub telemetry_hz: u16,
     /// Whether the summary is JSON.
     pub json: bool,
+    /// Where the JSON summary goes instead of standard output (a command
+    /// that prints it inside its own).
+    pub summary: Option<&'a mut serde_json::Value>,
 }
 
 struct Bar<'a> {
@@ -400,7 +442,8 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    let recorder = Recorder::new(out.record);
+    let header = run::RecordingHeader::new(out.script, program, client.info());
+    let recorder = Recorder::new(out.record, Some(header));
     let record_failed = recorder.failed();
     let mut progress = Bar {
         bar,
@@ -460,16 +503,32 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
         }
     };
     if let Some(path) = out.plot {
-        let points: Vec<plot::Point> = recorder
+        let points: plot::Envelope = recorder
             .samples
             .iter()
             .map(|s| (s.t_s, s.telemetry.setpoint_mt))
             .collect();
-        match plot::fields(
+        let currents: plot::Envelope = recorder
+            .samples
+            .iter()
+            .map(|s| (s.t_s, s.telemetry.current_a))
+            .collect();
+        let marks = plot::boundaries(program);
+        let sensed = client.info().capabilities & Info::CAP_CURRENT_SENSE != 0;
+        match plot::fields_with(
             path,
-            &format!("{}: recorded field setpoints", program.name),
+            &format!(
+                "{}: recorded field setpoints and {} currents",
+                program.name,
+                if sensed { "measured" } else { "commanded" }
+            ),
             &points,
             client.info().limits_mt,
+            &plot::Extras {
+                boundaries: &marks,
+                currents: Some(&currents),
+                own_scales: false,
+            },
         ) {
             Ok(()) => note!("plot: {}", printable_path(path)),
             Err(plot::PlotError::Empty) => note!("plot: nothing to plot, no sample arrived"),
@@ -521,7 +580,10 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
             "start_tick": result.as_ref().ok().map(|r| r.start_tick),
             "duration_s": program.duration_s(),
         });
-        say!("{v:#}");
+        match out.summary {
+            Some(into) => *into = v,
+            None => say!("{v:#}"),
+        }
     } else {
         let lost = lost.map_or_else(|| "lost unknown".to_owned(), |l| format!("{l} lost"));
         say!("{}: {ending} ({samples} samples, {lost})", program.name);

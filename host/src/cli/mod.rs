@@ -49,18 +49,79 @@ pub struct Cli {
     command: Command,
 }
 
-/// Where the device is and how patient to be with it.
-#[derive(Debug, Clone, clap::Args)]
+/// Where the device is and how patient to be with it, resolved.
+#[derive(Debug, Clone)]
 pub struct PortArgs {
-    /// Serial port of the device (e.g. /dev/ttyACM0, or a pty like /dev/pts/3).
-    #[arg(long, short)]
     port: String,
+    baud: u32,
+    timeout_ms: u64,
+}
+
+/// Where the device is and how patient to be with it, as given.
+#[derive(Debug, Clone, clap::Args)]
+pub struct PortFlags {
+    /// Serial port of the device (e.g. /dev/ttyACM0, or a pty like
+    /// /dev/pts/3), or tcp://HOST:PORT (e.g. `hil-sim serve --tcp`). Default: $HELMSMAN_PORT, else `port = "..."` in
+    /// $XDG_CONFIG_HOME/helmsman/config.toml (~/.config/helmsman/config.toml).
+    #[arg(long, short)]
+    port: Option<String>,
     /// Baud rate (ignored by pseudo-terminals).
     #[arg(long, default_value_t = helmsman_host::serial::DEFAULT_BAUD, value_parser = flags::baud, allow_negative_numbers = true)]
     baud: u32,
     /// Reply timeout per attempt, in milliseconds (1 to 60000).
     #[arg(long, default_value_t = 300, value_parser = flags::timeout_ms, allow_negative_numbers = true)]
     timeout_ms: u64,
+}
+
+/// The device a script is checked against, if any.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ProbeArgs {
+    /// Check against the device on this port (a serial port or
+    /// tcp://HOST:PORT; its limits, slew limits, tick
+    /// and program capacity, from its `Info`) instead of the firmware's
+    /// defaults. Only this flag connects: the default port is not used.
+    #[arg(long, short)]
+    port: Option<String>,
+    /// Baud rate (ignored by pseudo-terminals).
+    #[arg(long, default_value_t = helmsman_host::serial::DEFAULT_BAUD, value_parser = flags::baud, allow_negative_numbers = true)]
+    baud: u32,
+    /// Reply timeout per attempt, in milliseconds (1 to 60000).
+    #[arg(long, default_value_t = 300, value_parser = flags::timeout_ms, allow_negative_numbers = true)]
+    timeout_ms: u64,
+    /// The telemetry rate a `run` would record at, Hz (1 to 1000): a waveform
+    /// at half this frequency or more is reported as aliased.
+    #[arg(long, default_value_t = 100, value_parser = flags::telemetry_hz, allow_negative_numbers = true)]
+    telemetry_hz: u16,
+    /// Report a waveform the slew limit reshapes, or a duration the tick
+    /// rounds, by more than this percentage.
+    #[arg(long, default_value = "10", value_parser = flags::tolerance, allow_negative_numbers = true)]
+    tolerance: f64,
+}
+
+impl PortFlags {
+    /// The port from the flag, the environment or the configuration file.
+    fn resolve(self) -> Result<PortArgs, Failure> {
+        let env = std::env::var(helmsman_host::settings::PORT_VAR).ok();
+        let config = helmsman_host::settings::config_path();
+        let (port, _) = helmsman_host::settings::port(self.port, env, config.as_deref())
+            .map_err(|e| Failure::new(Code::Usage, e.to_string()))?;
+        Ok(PortArgs {
+            port,
+            baud: self.baud,
+            timeout_ms: self.timeout_ms,
+        })
+    }
+}
+
+impl ProbeArgs {
+    /// The port arguments, when `--port` was given.
+    fn port(&self) -> Option<PortArgs> {
+        self.port.as_ref().map(|p| PortArgs {
+            port: p.clone(),
+            baud: self.baud,
+            timeout_ms: self.timeout_ms,
+        })
+    }
 }
 
 #[derive(Debug, Subcommand)]
@@ -74,7 +135,7 @@ enum Command {
     /// Show the device's description of itself (firmware, limits, rates).
     Info {
         #[command(flatten)]
-        port: PortArgs,
+        port: PortFlags,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -82,23 +143,30 @@ enum Command {
     /// Show what the device is doing.
     Status {
         #[command(flatten)]
-        port: PortArgs,
+        port: PortFlags,
         /// Print JSON.
         #[arg(long)]
         json: bool,
     },
-    /// Validate a gait script; summarise its duration and peak field per axis.
+    /// Validate a gait script against a device (the firmware's defaults
+    /// without --port); summarise its duration and peak field per axis, and
+    /// warn of waveforms the slew limit reshapes or the telemetry aliases.
     Check {
         /// The gait script (TOML).
         script: PathBuf,
+        #[command(flatten)]
+        probe: ProbeArgs,
         /// Print JSON.
         #[arg(long)]
         json: bool,
     },
-    /// Print the exact per-tick setpoints of a script as the firmware computes them.
+    /// Print the exact per-tick setpoints of a script as the firmware computes
+    /// them; the warnings of `check` go to standard error.
     Preview {
         /// The gait script (TOML).
         script: PathBuf,
+        #[command(flatten)]
+        probe: ProbeArgs,
         /// Print CSV `t_s,bx_mt,by_mt,bz_mt` (the only format).
         #[arg(long, required = true)]
         csv: bool,
@@ -109,7 +177,7 @@ enum Command {
         #[arg(long, short)]
         output: Option<PathBuf>,
         /// Control tick rate of the device to preview, 1 to 1000000 Hz
-        /// (default: the firmware's).
+        /// (default: the device's with --port, else the firmware's).
         #[arg(long, value_parser = flags::tick_hz, allow_negative_numbers = true)]
         tick_hz: Option<u32>,
     },
@@ -120,6 +188,9 @@ enum Command {
         /// Output file, .svg or .png.
         #[arg(long, short)]
         output: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
     },
     /// Upload and run a script, with progress; Ctrl-C, SIGTERM or SIGHUP stops with a
     /// controlled ramp-down, and the recording and plot keep what arrived.
@@ -127,7 +198,7 @@ enum Command {
         /// The gait script (TOML).
         script: PathBuf,
         #[command(flatten)]
-        port: PortArgs,
+        port: PortFlags,
         /// Record the telemetry to this CSV file, written as it arrives
         /// (an existing file is kept unless --force).
         #[arg(long)]
@@ -148,7 +219,7 @@ enum Command {
     /// Hold constant fields (mT) until Ctrl-C or --for elapses, then ramp down.
     Set {
         #[command(flatten)]
-        port: PortArgs,
+        port: PortFlags,
         /// Field on x: mT as a number (10, -2.5) or with a unit ("10 mT").
         #[arg(long, allow_hyphen_values = true, value_parser = flags::field_mt)]
         x: Option<f32>,
@@ -161,21 +232,39 @@ enum Command {
         /// Hold for this long (e.g. "2 s", at most 24 h) instead of until Ctrl-C.
         #[arg(long = "for", allow_hyphen_values = true, value_parser = flags::hold)]
         hold: Option<Duration>,
+        /// Print a JSON summary at the end.
+        #[arg(long)]
+        json: bool,
     },
     /// Controlled stop: ramp every axis to zero.
     Stop {
         #[command(flatten)]
-        port: PortArgs,
+        port: PortFlags,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
     },
     /// Emergency stop: zero output now and latch a fault until `clear`.
     Estop {
         #[command(flatten)]
-        port: PortArgs,
+        port: PortFlags,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
     },
     /// Clear a latched fault.
     Clear {
         #[command(flatten)]
-        port: PortArgs,
+        port: PortFlags,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print a shell completion script, e.g. `helmsman completions bash >
+    /// ~/.local/share/bash-completion/completions/helmsman`.
+    Completions {
+        /// The shell: bash, zsh, fish, elvish or powershell.
+        shell: clap_complete::Shell,
     },
     /// Run a demonstration of the study on a simulated rig and write its pictures.
     Demo {
@@ -188,6 +277,9 @@ enum Command {
         /// Output directory (default out/demo-NAME).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Print JSON (the list, or the files written and the run's summary).
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -238,17 +330,26 @@ pub fn main() -> ExitCode {
 async fn dispatch(command: Command) -> Result<Code, Failure> {
     match command {
         Command::Ports { json } => device::ports(json),
-        Command::Info { port, json } => device::info(&port, json).await,
-        Command::Status { port, json } => device::status(&port, json).await,
-        Command::Check { script, json } => script::check(&script, json),
+        Command::Info { port, json } => device::info(&port.resolve()?, json).await,
+        Command::Status { port, json } => device::status(&port.resolve()?, json).await,
+        Command::Check {
+            script,
+            probe,
+            json,
+        } => script::check(&script, &probe, json).await,
         Command::Preview {
             script,
+            probe,
             csv: _,
             rate,
             output,
             tick_hz,
-        } => script::preview(&script, rate, output.as_deref(), tick_hz),
-        Command::Plot { script, output } => script::plot(&script, &output, None),
+        } => script::preview(&script, &probe, rate, output.as_deref(), tick_hz).await,
+        Command::Plot {
+            script,
+            output,
+            json,
+        } => script::plot(&script, &output, None, json),
         Command::Run {
             script,
             port,
@@ -260,14 +361,16 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
         } => {
             let program = script::load(&script)?;
             device::run(
-                &port,
+                &port.resolve()?,
                 &program,
                 device::RunOutputs {
+                    script: &script.display().to_string(),
                     record: record.as_deref(),
                     force,
                     plot: plot.as_deref(),
                     telemetry_hz,
                     json,
+                    summary: None,
                 },
             )
             .await
@@ -278,16 +381,37 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
             y,
             z,
             hold,
-        } => device::set(&port, [x, y, z], hold).await,
-        Command::Stop { port } => device::simple(&port, device::Simple::Stop).await,
-        Command::Estop { port } => device::simple(&port, device::Simple::EmergencyStop).await,
-        Command::Clear { port } => device::simple(&port, device::Simple::ClearFault).await,
-        Command::Demo { name, list, out } => {
+            json,
+        } => device::set(&port.resolve()?, [x, y, z], hold, json).await,
+        Command::Stop { port, json } => {
+            device::simple(&port.resolve()?, device::Simple::Stop, json).await
+        }
+        Command::Estop { port, json } => {
+            device::simple(&port.resolve()?, device::Simple::EmergencyStop, json).await
+        }
+        Command::Clear { port, json } => {
+            device::simple(&port.resolve()?, device::Simple::ClearFault, json).await
+        }
+        Command::Completions { shell } => {
+            use clap::CommandFactory as _;
+            let mut out = Vec::new();
+            clap_complete::generate(shell, &mut Cli::command(), "helmsman", &mut out);
+            use std::io::Write as _;
+            // A closed pipe (`| head`) is not a failure.
+            let _ = std::io::stdout().write_all(&out);
+            Ok(Code::Ok)
+        }
+        Command::Demo {
+            name,
+            list,
+            out,
+            json,
+        } => {
             if list {
-                sim::list();
+                sim::list(json);
                 Ok(Code::Ok)
             } else {
-                sim::demo(name.as_deref().unwrap_or_default(), out).await
+                sim::demo(name.as_deref().unwrap_or_default(), out, json).await
             }
         }
     }
@@ -334,7 +458,7 @@ mod tests {
         fn any_flag_value_parses_or_is_refused_without_a_panic(args in command_lines()) {
             let parsed = Cli::try_parse_from(std::iter::once("helmsman".to_owned()).chain(args));
             match parsed {
-                Ok(Cli { command: Command::Set { x, y, z, hold, port } }) => {
+                Ok(Cli { command: Command::Set { x, y, z, hold, port, .. } }) => {
                     for v in [x, y, z].into_iter().flatten() {
                         prop_assert!(v.is_finite());
                     }

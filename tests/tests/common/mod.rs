@@ -52,7 +52,7 @@ pub fn out_dir(name: &str) -> PathBuf {
 pub struct Sim {
     child: Child,
     stdin: Option<ChildStdin>,
-    /// The pseudo-terminal it serves on.
+    /// The pseudo-terminal it serves on (`tcp://ADDR` with `--tcp`).
     pub port: String,
 }
 
@@ -78,6 +78,10 @@ impl Sim {
                 .expect("read hil-sim output");
             if let Some(p) = line.strip_prefix("serial: ") {
                 break p.trim().to_string();
+            }
+            // With `--tcp ADDR`: the address, as `helmsman --port` takes it.
+            if let Some(a) = line.strip_prefix("tcp: ") {
+                break format!("tcp://{}", a.trim());
             }
         };
         // Keep draining its output so it never blocks on a full pipe.
@@ -157,9 +161,12 @@ pub struct Csv {
 }
 
 impl Csv {
-    /// Parses CSV text (no quoting: the project's files have none).
+    /// Parses CSV text (no quoting: the project's files have none), after
+    /// its `#` comment lines (a recording's header).
     pub fn parse(text: &str) -> Csv {
-        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+        let mut lines = text
+            .lines()
+            .filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
         let header = lines
             .next()
             .expect("CSV has a header")
