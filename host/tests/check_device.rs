@@ -118,6 +118,10 @@ fn the_examples_play_as_written() {
     let examples = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples");
     for entry in std::fs::read_dir(examples).unwrap() {
         let path = entry.unwrap().path();
+        // `examples/templates/` holds sweep templates, not scripts.
+        if !path.is_file() {
+            continue;
+        }
         let o = helmsman(&["check", path.to_str().unwrap(), "--json"]);
         assert!(
             o.status.success(),
