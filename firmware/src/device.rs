@@ -272,8 +272,9 @@ impl<const N: usize> Device<N> {
     /// Bytes received from the host at device tick `now`. Decodes frames,
     /// executes each complete one at once, and queues the replies. Damaged
     /// frames are dropped silently; an intact frame of another protocol
-    /// version or with an unknown message is answered with a `Nack`. Every
-    /// intact frame feeds the link watchdog.
+    /// version, of an unknown kind or with a malformed payload is answered
+    /// with a `Nack` and does not enter the replay window. Every intact
+    /// frame feeds the link watchdog.
     pub fn receive(&mut self, now: u64, bytes: &[u8]) {
         for &b in bytes {
             match self.decoder.push::<HostMessage>(b) {
@@ -287,9 +288,8 @@ impl<const N: usize> Device<N> {
                         FrameError::VersionMismatch { .. } => NackReason::VersionMismatch {
                             device: PROTOCOL_VERSION,
                         },
-                        FrameError::UnknownMessage { .. } | FrameError::TrailingBytes { .. } => {
-                            NackReason::UnknownMessage
-                        }
+                        FrameError::UnknownMessage { .. } => NackReason::UnknownMessage,
+                        FrameError::MalformedMessage { .. } => NackReason::MalformedMessage,
                         _ => continue,
                     };
                     if let Some(seq) = e.seq() {
@@ -514,13 +514,11 @@ impl<const N: usize> Device<N> {
     // --------------------------------------------------------------- tick
 
     /// Whether the watchdog guards anything: a program armed or running,
-    /// waveforms that are not identically zero, or a non-zero setpoint.
+    /// waveforms held (all-zero ones too: the drivers are on, and a device
+    /// whose host is gone must not keep them on), or a non-zero setpoint.
     fn guarded(&self) -> bool {
         match self.mode {
-            Mode::Program => true,
-            Mode::Holding { gens, .. } => {
-                !gens.iter().all(Generator::is_zero) || !self.limiter.is_zero()
-            }
+            Mode::Program | Mode::Holding { .. } => true,
             Mode::Idle | Mode::RampingDown => !self.limiter.is_zero(),
             // A latched fault is not watched again.
             Mode::LinkLossRamp { .. } | Mode::Faulted { .. } => false,

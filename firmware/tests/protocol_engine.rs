@@ -130,6 +130,138 @@ fn unknown_messages_are_nacked_and_damaged_frames_dropped() {
 }
 
 #[test]
+fn a_known_kind_that_does_not_decode_is_nacked_as_malformed_and_changes_nothing() {
+    let mut rig = Rig::new(Config::default());
+    assert_eq!(
+        rig.ask(&H::SetWaveforms {
+            axes: [Waveform::constant(10.0), Waveform::ZERO, Waveform::ZERO],
+        }),
+        D::Ack
+    );
+    // 10 mT at 500 mT/s: 200 ticks of slew at 10 kHz.
+    rig.run(300);
+    let before = rig.dev.status();
+    // A Hello without its version, a Ping with a byte left over, a
+    // SetWaveforms cut after its first waveform's shape, a Run whose start
+    // kind does not exist.
+    let malformed: [&[u8]; 4] = [&[0], &[1, 0], &[2, 0, 0], &[6, 7, 9]];
+    for (seq, payload) in (200u16..).zip(malformed) {
+        rig.dev.receive(rig.now, &raw_frame(seq, payload));
+        let f = rig.drain();
+        assert_eq!(f.len(), 1, "{payload:02x?}");
+        assert_eq!(
+            (f[0].seq, &f[0].message),
+            (seq, &D::Nack(NackReason::MalformedMessage)),
+            "{payload:02x?}"
+        );
+    }
+    rig.run(10);
+    let after = rig.dev.status();
+    assert_eq!(after.state, State::Holding);
+    assert_eq!(after.setpoint_mt, before.setpoint_mt);
+    assert_eq!(after.setpoint_mt[0], 10.0);
+    // Not executed, so not in the replay window: a request may reuse the
+    // number and is executed.
+    rig.send_seq(200, &H::Stop);
+    let f = rig.drain();
+    assert_eq!((f[0].seq, &f[0].message), (200, &D::Ack));
+    rig.run(1);
+    assert_eq!(rig.dev.status().state, State::RampingDown);
+}
+
+#[test]
+fn clear_fault_with_no_fault_latched_changes_nothing() {
+    let mut rig = Rig::new(Config::default());
+    let hold = H::SetWaveforms {
+        axes: [Waveform::constant(10.0), Waveform::ZERO, Waveform::ZERO],
+    };
+    assert_eq!(rig.ask(&hold), D::Ack);
+    rig.run(200);
+    assert_eq!(rig.last.setpoint_mt, [10.0, 0.0, 0.0]);
+    assert_eq!(rig.ask(&H::ClearFault), D::Ack);
+    for _ in 0..1_000 {
+        rig.tick();
+        assert_eq!(rig.last.setpoint_mt, [10.0, 0.0, 0.0]);
+        assert!(rig.last.drivers_enabled);
+    }
+    assert_eq!(rig.dev.status().state, State::Holding);
+    // A program plays on through it too.
+    let program = [seg(200_000, Waveform::constant(5.0))];
+    assert_eq!(upload(&mut rig, 4, &program), D::Ack);
+    assert_eq!(
+        rig.ask(&H::Run {
+            id: 4,
+            start: Start::Now
+        }),
+        D::Ack
+    );
+    rig.run(100);
+    assert_eq!(rig.ask(&H::ClearFault), D::Ack);
+    rig.run(10);
+    let st = rig.dev.status();
+    assert_eq!((st.state, st.segment), (State::Running, Some(0)));
+    // And idle stays idle.
+    let mut rig = Rig::new(Config::default());
+    assert_eq!(rig.ask(&H::ClearFault), D::Ack);
+    rig.run(10);
+    assert_eq!(rig.dev.status().state, State::Idle);
+    assert!(!rig.last.drivers_enabled);
+}
+
+#[test]
+fn the_replay_window_holds_refusals_but_not_frames_it_could_not_execute() {
+    let mut rig = Rig::new(Config::default());
+    // A refused Run enters the window: its repeat gets the same Nack
+    // after the program has arrived, and does not run it.
+    rig.send_seq(50, &H::Run {
+        id: 9,
+        start: Start::Now,
+    });
+    let f = rig.drain();
+    assert_eq!(f[0].message, D::Nack(NackReason::NoProgram { id: 9 }));
+    rig.seq = 50;
+    let program = [seg(200_000, Waveform::constant(5.0))];
+    assert_eq!(upload(&mut rig, 9, &program), D::Ack);
+    rig.send_seq(50, &H::Run {
+        id: 9,
+        start: Start::Now,
+    });
+    let f = rig.drain();
+    assert_eq!(f[0].message, D::Nack(NackReason::NoProgram { id: 9 }));
+    rig.run(10);
+    assert_eq!(rig.dev.status().state, State::Idle);
+
+    // A frame of another version does not enter it: the same number on a
+    // request of this version is executed.
+    let mut wire = [0u8; MAX_FRAME_LEN];
+    let n = encode_versioned(PROTOCOL_VERSION + 1, 60, &H::GetStatus, &mut wire).unwrap();
+    rig.dev.receive(rig.now, &wire[..n]);
+    let f = rig.drain();
+    assert!(matches!(f[0].message, D::Nack(NackReason::VersionMismatch { .. })));
+    rig.send_seq(60, &H::Ping);
+    assert_eq!(rig.drain()[0].message, D::Ack);
+
+    // Hello is executed whatever its number, and empties the window: a
+    // Ping at 70, a Hello at 70 (Info, not the Ping's Ack), then the
+    // Ping's number 60 again is executed, not replayed.
+    rig.send_seq(70, &H::GetStatus);
+    assert!(matches!(rig.drain()[0].message, D::Status(_)));
+    rig.send_seq(
+        70,
+        &H::Hello {
+            version: PROTOCOL_VERSION,
+        },
+    );
+    assert!(matches!(rig.drain()[0].message, D::Info(_)));
+    rig.send_seq(60, &H::GetStatus);
+    assert!(matches!(rig.drain()[0].message, D::Status(_)));
+    // The Hello itself is in the window after it: a GetStatus reusing
+    // its number gets Info again.
+    rig.send_seq(70, &H::GetStatus);
+    assert!(matches!(rig.drain()[0].message, D::Info(_)));
+}
+
+#[test]
 fn garbage_never_panics_and_the_link_recovers() {
     let mut rig = Rig::new(Config::default());
     // A deterministic pseudo-random byte stream, with zeros sprinkled in.

@@ -458,15 +458,41 @@ fn a_restart_after_a_fault_starts_from_a_fresh_loop() {
 }
 
 #[test]
-fn zero_waveforms_need_no_feeding_but_a_ramp_to_them_does() {
-    // Holding zero on every axis, at zero: nothing to guard.
+fn zero_waveforms_are_watched_like_any_other_and_so_is_the_ramp_to_them() {
+    // Holding zero on every axis, at zero: the drivers are on, so a silent
+    // link latches LinkLost (ramping from zero ends at once) and the
+    // device ends faulted with the drivers off.
     let mut rig = Rig::new(Config::default());
     rig.ask(&H::SetWaveforms {
         axes: [Waveform::ZERO; 3],
     });
+    rig.run(4_990);
+    assert_eq!(rig.dev.fault(), None, "before the 5000-tick timeout");
+    assert_eq!(rig.dev.status().state, State::Holding);
+    assert!(rig.last.drivers_enabled);
+    rig.run(20);
+    let record = rig.dev.fault().expect("LinkLost latched");
+    assert_eq!(record.fault, Fault::LinkLost);
+    assert!(
+        (5_000..=5_002).contains(&record.tick),
+        "latched at tick {}",
+        record.tick
+    );
+    rig.run(2);
+    assert_eq!(rig.dev.status().state, State::Faulted);
+    assert!(!rig.last.drivers_enabled);
+    // Stop instead turns the drivers off, and an idle device is not
+    // watched.
+    let mut rig = Rig::new(Config::default());
+    rig.ask(&H::SetWaveforms {
+        axes: [Waveform::ZERO; 3],
+    });
+    rig.run(10);
+    rig.ask(&H::Stop);
     rig.run(20_000);
     assert_eq!(rig.dev.fault(), None);
-    assert_eq!(rig.dev.status().state, State::Holding);
+    assert_eq!(rig.dev.status().state, State::Idle);
+    assert!(!rig.last.drivers_enabled);
     // A slow slew (10 mT/s): switching 10 mT to zero takes a second, past
     // the 500 ms watchdog, and the link falls silent as it starts. The
     // ramp is guarded until the setpoint is zero.

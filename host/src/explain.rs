@@ -11,6 +11,9 @@ use helmsman_protocol::{Fault, Field, NackReason, Shape, Waveform};
 pub fn nack(reason: &NackReason) -> String {
     match *reason {
         NackReason::UnknownMessage => "the device does not know this message".into(),
+        NackReason::MalformedMessage => {
+            "the device knows this message but its fields did not decode (truncated, a value out of its encoding, or bytes left over)".into()
+        }
         NackReason::VersionMismatch { device } => format!(
             "the device speaks protocol version {device}, this host speaks {}",
             helmsman_protocol::PROTOCOL_VERSION

@@ -17,11 +17,18 @@
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
+use crate::message::Kinds;
 use crate::segment::CRC32;
 use crate::PROTOCOL_VERSION;
 
-/// Most bytes of one frame on the wire, the `0x00` delimiter included.
-pub const MAX_FRAME_LEN: usize = 256;
+/// Most bytes of one frame on the wire, the `0x00` delimiter included: the
+/// COBS encoding of a [`MAX_RAW_LEN`]-byte raw frame (one code byte more)
+/// and the delimiter.
+pub const MAX_FRAME_LEN: usize = MAX_ENCODED_LEN + 1;
+
+/// Most COBS-encoded bytes between two delimiters. A receiver that collects
+/// more drops everything up to the next `0x00`.
+pub const MAX_ENCODED_LEN: usize = 253;
 
 /// Most bytes of a raw frame (header + payload + CRC) before COBS.
 pub const MAX_RAW_LEN: usize = 252;
@@ -35,9 +42,9 @@ pub const CRC_LEN: usize = 4;
 /// Most bytes of a postcard payload.
 pub const MAX_PAYLOAD_LEN: usize = MAX_RAW_LEN - HEADER_LEN - CRC_LEN;
 
-// A raw frame of MAX_RAW_LEN bytes must COBS-encode, with its delimiter,
-// into MAX_FRAME_LEN bytes.
-const _: () = assert!(cobs::max_encoding_length(MAX_RAW_LEN) < MAX_FRAME_LEN);
+// A raw frame of MAX_RAW_LEN bytes COBS-encodes into at most
+// MAX_ENCODED_LEN bytes, and no fewer bytes would hold every such frame.
+const _: () = assert!(cobs::max_encoding_length(MAX_RAW_LEN) == MAX_ENCODED_LEN);
 
 /// A decoded frame: the sequence number and the message.
 #[derive(Debug, Clone, PartialEq)]
@@ -52,7 +59,8 @@ pub struct Frame<M> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum FrameError {
-    /// More than [`MAX_FRAME_LEN`] bytes before a delimiter (received), or a
+    /// More than [`MAX_ENCODED_LEN`] bytes before a delimiter, or a frame
+    /// that decodes to more than [`MAX_RAW_LEN`] bytes (received), or a
     /// message too large for one frame (sent). The receiver drops
     /// everything up to the next `0x00`.
     Oversize,
@@ -71,13 +79,14 @@ pub enum FrameError {
         /// The frame's sequence number.
         seq: u16,
     },
-    /// The CRC is right but the payload is not a message this side knows.
+    /// The CRC is right but the payload's kind is not one this side knows.
     UnknownMessage {
         /// The frame's sequence number.
         seq: u16,
     },
-    /// The payload decoded to a message with bytes left over.
-    TrailingBytes {
+    /// The CRC is right and the kind is known, but the payload is not that
+    /// message: truncated, a field that does not decode, or bytes left over.
+    MalformedMessage {
         /// The frame's sequence number.
         seq: u16,
     },
@@ -92,7 +101,7 @@ impl FrameError {
         match *self {
             FrameError::VersionMismatch { seq, .. }
             | FrameError::UnknownMessage { seq }
-            | FrameError::TrailingBytes { seq } => Some(seq),
+            | FrameError::MalformedMessage { seq } => Some(seq),
             _ => None,
         }
     }
@@ -143,7 +152,7 @@ fn encode_raw(raw: &[u8], out: &mut [u8]) -> Result<usize, FrameError> {
 }
 
 /// Decodes one raw frame (the bytes between two delimiters, COBS-decoded).
-pub fn decode_raw<M: DeserializeOwned>(raw: &[u8]) -> Result<Frame<M>, FrameError> {
+pub fn decode_raw<M: DeserializeOwned + Kinds>(raw: &[u8]) -> Result<Frame<M>, FrameError> {
     if raw.len() < HEADER_LEN + 1 + CRC_LEN {
         return Err(FrameError::TooShort);
     }
@@ -162,8 +171,17 @@ pub fn decode_raw<M: DeserializeOwned>(raw: &[u8]) -> Result<Frame<M>, FrameErro
     }
     match postcard::take_from_bytes::<M>(payload) {
         Ok((message, [])) => Ok(Frame { seq, message }),
-        Ok(_) => Err(FrameError::TrailingBytes { seq }),
-        Err(_) => Err(FrameError::UnknownMessage { seq }),
+        Ok(_) => Err(FrameError::MalformedMessage { seq }),
+        Err(_) => Err(not_decoded::<M>(payload, seq)),
+    }
+}
+
+/// Why an intact payload did not decode: its kind (the leading varint) is
+/// not one of `M`'s, or it is and the fields after it are wrong.
+fn not_decoded<M: Kinds>(payload: &[u8], seq: u16) -> FrameError {
+    match postcard::take_from_bytes::<u32>(payload) {
+        Ok((kind, _)) if kind < M::KINDS => FrameError::MalformedMessage { seq },
+        _ => FrameError::UnknownMessage { seq },
     }
 }
 
@@ -175,7 +193,7 @@ pub fn decode_raw<M: DeserializeOwned>(raw: &[u8]) -> Result<Frame<M>, FrameErro
 /// the next `0x00` is discarded and decoding starts afresh there.
 #[derive(Clone)]
 pub struct Decoder {
-    buf: [u8; MAX_FRAME_LEN],
+    buf: [u8; MAX_ENCODED_LEN],
     len: usize,
     overflowed: bool,
 }
@@ -184,7 +202,7 @@ impl Decoder {
     /// An empty decoder.
     pub const fn new() -> Self {
         Decoder {
-            buf: [0; MAX_FRAME_LEN],
+            buf: [0; MAX_ENCODED_LEN],
             len: 0,
             overflowed: false,
         }
@@ -198,7 +216,10 @@ impl Decoder {
 
     /// Feeds one byte. Returns `Some` when a delimiter ends a non-empty frame:
     /// the message, or why the frame was rejected.
-    pub fn push<M: DeserializeOwned>(&mut self, byte: u8) -> Option<Result<Frame<M>, FrameError>> {
+    pub fn push<M: DeserializeOwned + Kinds>(
+        &mut self,
+        byte: u8,
+    ) -> Option<Result<Frame<M>, FrameError>> {
         if byte != 0 {
             if self.overflowed {
                 return None;
@@ -333,7 +354,7 @@ mod tests {
         raw[5..9].copy_from_slice(&crc.to_le_bytes());
         assert_eq!(
             decode_raw::<HostMessage>(&raw[..9]),
-            Err(FrameError::TrailingBytes { seq: 5 })
+            Err(FrameError::MalformedMessage { seq: 5 })
         );
     }
 
@@ -387,9 +408,9 @@ mod tests {
     #[test]
     fn decoded_frames_past_the_raw_limit_are_oversize() {
         // A Ping with junk after it, the CRC right: at the limit (252 raw
-        // bytes) it is an intact frame with bytes left over; past it,
-        // up to the 255 that 256 encoded bytes can hold, it is refused
-        // whole as oversize.
+        // bytes, 253 encoded) it is an intact frame with bytes left over;
+        // past it (254 encoded bytes and more) it is refused whole as
+        // oversize.
         for len in [MAX_RAW_LEN - 1, MAX_RAW_LEN, 253, 254, 255] {
             let mut payload = [0xAAu8; 255];
             payload[0] = 1;
@@ -398,17 +419,49 @@ mod tests {
             assert_eq!(n, len);
             let mut wire = [0u8; 300];
             let m = cobs::encode(&raw[..n], &mut wire);
-            assert!(m <= MAX_FRAME_LEN, "{len}: {m}");
+            assert_eq!(m <= MAX_ENCODED_LEN, len <= MAX_RAW_LEN, "{len}: {m}");
             wire[m] = 0;
             let (out, count) = decode_all(&wire[..m + 1]);
             assert_eq!(count, 1);
             let expect = if len <= MAX_RAW_LEN {
-                Err(FrameError::TrailingBytes { seq: 9 })
+                Err(FrameError::MalformedMessage { seq: 9 })
             } else {
                 Err(FrameError::Oversize)
             };
             assert_eq!(out[0], Some(expect), "{len} bytes");
         }
+    }
+
+    #[test]
+    fn a_known_kind_that_does_not_decode_is_malformed_an_unknown_kind_unknown() {
+        let mut raw = [0u8; 32];
+        let cases: [(&[u8], FrameError); 6] = [
+            // Hello without its version byte: truncated.
+            (&[0], FrameError::MalformedMessage { seq: 9 }),
+            // Subscribe whose varint rate never ends.
+            (&[11, 0x80], FrameError::MalformedMessage { seq: 9 }),
+            // Run with a start kind that does not exist.
+            (&[6, 7, 9], FrameError::MalformedMessage { seq: 9 }),
+            // Ping with a byte left over.
+            (&[1, 0], FrameError::MalformedMessage { seq: 9 }),
+            // Kinds past the last message, one byte and as a long varint.
+            (&[13], FrameError::UnknownMessage { seq: 9 }),
+            (&[0xC8, 0x01], FrameError::UnknownMessage { seq: 9 }),
+        ];
+        for (payload, expect) in cases {
+            let n = raw_frame(payload, &mut raw);
+            assert_eq!(
+                decode_raw::<HostMessage>(&raw[..n]),
+                Err(expect),
+                "{payload:02x?}"
+            );
+        }
+        // A kind whose varint does not end is no kind at all.
+        let n = raw_frame(&[0x80], &mut raw);
+        assert_eq!(
+            decode_raw::<HostMessage>(&raw[..n]),
+            Err(FrameError::UnknownMessage { seq: 9 })
+        );
     }
 
     /// Bytes that postcard writes as a varint length and the bytes.

@@ -50,8 +50,8 @@ pub mod waveform;
 pub use axis::Axis;
 pub use frame::{Frame, FrameError, MAX_FRAME_LEN};
 pub use message::{
-    DeviceMessage, Fault, FaultRecord, Field, HostMessage, Info, NackReason, Start, State, Status,
-    Telemetry,
+    DeviceMessage, Fault, FaultRecord, Field, HostMessage, Info, Kinds, NackReason, Start, State,
+    Status, Telemetry,
 };
 pub use segment::Segment;
 pub use waveform::{Shape, Waveform};
@@ -65,5 +65,9 @@ pub use waveform::{Shape, Waveform};
 /// at the end does not need a bump, reordering or removing one does.
 ///
 /// Version 2 appended the timing, receive-error and further-fault counters
-/// to [`Status`].
-pub const PROTOCOL_VERSION: u8 = 2;
+/// to [`Status`]. Version 3 answers a malformed payload of a known kind with
+/// [`NackReason::MalformedMessage`] (version 2 said `UnknownMessage`), makes
+/// `ClearFault` with no fault latched change nothing, watches a held
+/// all-zero field with the link watchdog, and keeps `Hello` to the replay
+/// rule like any other request.
+pub const PROTOCOL_VERSION: u8 = 3;

@@ -9,6 +9,22 @@ use serde::{Deserialize, Serialize};
 
 use crate::{Axis, Segment, Waveform};
 
+/// The message enum of one direction, and how many kinds it has: a
+/// receiver tells an unknown message (its kind is not one of these) from a
+/// malformed one (a known kind whose fields do not decode).
+pub trait Kinds {
+    /// Kinds `0 .. KINDS` are known.
+    const KINDS: u32;
+}
+
+impl Kinds for HostMessage {
+    const KINDS: u32 = 13;
+}
+
+impl Kinds for DeviceMessage {
+    const KINDS: u32 = 6;
+}
+
 /// A message from the host to the device.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum HostMessage {
@@ -110,7 +126,8 @@ pub enum DeviceMessage {
 /// Why the device refused a request.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum NackReason {
-    /// The frame held a message this firmware does not know.
+    /// The frame's kind (its first payload byte) is not one this firmware
+    /// knows.
     UnknownMessage,
     /// The peer speaks another protocol version.
     VersionMismatch {
@@ -182,6 +199,11 @@ pub enum NackReason {
         /// The latched fault.
         fault: Fault,
     },
+    /// The frame was intact and its kind is known, but the payload is not
+    /// that message: a field missing (truncated), a field out of its
+    /// encoding (an enum variant that does not exist, a bad varint), or
+    /// bytes left over after the message.
+    MalformedMessage,
 }
 
 /// A value named in [`NackReason::InvalidValue`].

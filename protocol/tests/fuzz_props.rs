@@ -22,7 +22,7 @@ fn config(cases: u32) -> ProptestConfig {
 }
 
 /// Feeds `bytes`, returns what came out.
-fn decode<M: serde::de::DeserializeOwned>(
+fn decode<M: serde::de::DeserializeOwned + helmsman_protocol::Kinds>(
     d: &mut Decoder,
     bytes: &[u8],
 ) -> Vec<Result<Frame<M>, FrameError>> {

@@ -189,6 +189,10 @@ fn examples() -> Vec<(&'static str, Example)> {
             ),
         ),
         (
+            "nack-malformed",
+            D(9, DeviceMessage::Nack(NackReason::MalformedMessage)),
+        ),
+        (
             "info",
             D(
                 1,
@@ -197,12 +201,15 @@ fn examples() -> Vec<(&'static str, Example)> {
                     firmware_version: name16("0.1.0"),
                     protocol_version: PROTOCOL_VERSION,
                     limits_mt: limits::FIELD_LIMIT_MT,
-                    slew_mt_per_s: [1000.0; 3],
+                    slew_mt_per_s: [500.0; 3],
                     magnitude_limit_mt: None,
                     tick_hz: 10_000,
                     program_capacity: 1024,
                     watchdog_ms: 500,
-                    capabilities: Info::CAP_SIMULATED | Info::CAP_TELEMETRY,
+                    capabilities: Info::CAP_SIMULATED
+                        | Info::CAP_CURRENT_SENSE
+                        | Info::CAP_TELEMETRY
+                        | Info::CAP_START_AT_TICK,
                 }),
             ),
         ),
@@ -351,6 +358,7 @@ fn every_message_variant_has_an_example() {
     }
     assert_eq!(host, (0..=12).collect());
     assert_eq!(device, (0..=5).collect());
+    assert_eq!((HostMessage::KINDS, DeviceMessage::KINDS), (13, 6));
     // And there is no variant past the last one: kind 13 / 6 is unknown.
     for (kind, is_host) in [(13u8, true), (6u8, false)] {
         let mut raw = vec![PROTOCOL_VERSION, 1, 0, kind];

@@ -113,6 +113,7 @@ fn field() -> impl Strategy<Value = Field> {
 fn nack() -> impl Strategy<Value = NackReason> {
     prop_oneof![
         Just(NackReason::UnknownMessage),
+        Just(NackReason::MalformedMessage),
         any::<u8>().prop_map(|device| NackReason::VersionMismatch { device }),
         Just(NackReason::BadSequence),
         (axis(), f(), f()).prop_map(|(axis, requested_mt, limit_mt)| {
@@ -229,7 +230,7 @@ fn device_message() -> impl Strategy<Value = DeviceMessage> {
 /// covers NaN payloads, where `==` on the message would not).
 fn round_trip<M>(seq: u16, m: &M) -> Result<(), TestCaseError>
 where
-    M: serde::Serialize + serde::de::DeserializeOwned,
+    M: serde::Serialize + serde::de::DeserializeOwned + helmsman_protocol::Kinds,
 {
     let mut wire = [0u8; MAX_FRAME_LEN];
     let n = frame::encode(seq, m, &mut wire).expect("every message fits a frame");
