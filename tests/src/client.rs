@@ -38,7 +38,9 @@ pub struct Client {
     pending: VecDeque<u8>,
     seq: u16,
     last_sent: Vec<u8>,
-    events: VecDeque<DeviceMessage>,
+    /// Events received while waiting for replies, with the event counter
+    /// from their header.
+    events: VecDeque<(u16, DeviceMessage)>,
     damaged: usize,
     stale: usize,
 }
@@ -106,6 +108,18 @@ impl Client {
                 Err(e) => return Err(e.context(format!("no answer to Hello on {}", self.path))),
             }
         }
+    }
+
+    /// Sends `message` with sequence number `seq`, whatever the client's
+    /// own count, and waits for the reply carrying `seq`: for checks of
+    /// the replay window, which need a number used before.
+    pub fn request_with_seq(&mut self, seq: u16, message: &HostMessage) -> Result<DeviceMessage> {
+        let mut wire = [0u8; MAX_FRAME_LEN];
+        let n = frame::encode(seq, message, &mut wire)
+            .map_err(|e| anyhow!("encoding {message:?}: {e:?}"))?;
+        self.send_raw(&wire[..n])?;
+        self.reply_to(seq, REPLY_TIMEOUT)
+            .with_context(|| format!("waiting for the reply to {message:?} (seq {seq})"))
     }
 
     /// Sends `message` with the next sequence number and returns that number.
@@ -187,7 +201,9 @@ impl Client {
             let left = deadline.saturating_duration_since(Instant::now());
             match self.receive(left)? {
                 None => bail!("no reply within {timeout:?}"),
-                Some(Ok(frame)) if is_event(&frame.message) => self.events.push_back(frame.message),
+                Some(Ok(frame)) if is_event(&frame.message) => {
+                    self.events.push_back((frame.seq, frame.message))
+                }
                 Some(Ok(frame)) if frame.seq == seq => return Ok(frame.message),
                 Some(Ok(_)) => self.stale += 1,
                 Some(Err(_)) => self.damaged += 1,
@@ -201,6 +217,15 @@ impl Client {
     /// out the events already received (while waiting for replies), so a
     /// loop that drains them ends even under a steady stream.
     pub fn next_event(&mut self, timeout: Duration) -> Result<Option<DeviceMessage>> {
+        Ok(self.next_counted_event(timeout)?.map(|(_, event)| event))
+    }
+
+    /// Like [`Client::next_event`], with the event counter the event
+    /// carries in its header's sequence-number field.
+    pub fn next_counted_event(
+        &mut self,
+        timeout: Duration,
+    ) -> Result<Option<(u16, DeviceMessage)>> {
         if let Some(event) = self.events.pop_front() {
             return Ok(Some(event));
         }
@@ -209,7 +234,9 @@ impl Client {
             let left = deadline.saturating_duration_since(Instant::now());
             match self.receive(left)? {
                 None => return Ok(None),
-                Some(Ok(frame)) if is_event(&frame.message) => return Ok(Some(frame.message)),
+                Some(Ok(frame)) if is_event(&frame.message) => {
+                    return Ok(Some((frame.seq, frame.message)))
+                }
                 Some(Ok(_)) => self.stale += 1,
                 Some(Err(_)) => self.damaged += 1,
             }

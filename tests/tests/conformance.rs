@@ -84,6 +84,31 @@ macro_rules! suite {
             fn garbage_on_the_line_then_a_valid_request_is_answered() {
                 run::<$backend>(super::garbage_on_the_line_then_a_valid_request_is_answered);
             }
+
+            #[test]
+            fn malformed_frames_are_told_from_unknown_and_change_nothing() {
+                run::<$backend>(super::malformed_frames_are_told_from_unknown_and_change_nothing);
+            }
+
+            #[test]
+            fn the_replay_window_keeps_refusals_and_hello_always_runs() {
+                run::<$backend>(super::the_replay_window_keeps_refusals_and_hello_always_runs);
+            }
+
+            #[test]
+            fn clear_fault_without_a_fault_stop_and_a_programs_end() {
+                run::<$backend>(super::clear_fault_without_a_fault_stop_and_a_programs_end);
+            }
+
+            #[test]
+            fn a_step_is_slewed_and_telemetry_counts_from_zero() {
+                run::<$backend>(super::a_step_is_slewed_and_telemetry_counts_from_zero);
+            }
+
+            #[test]
+            fn an_all_zero_hold_is_watched_by_the_link_watchdog() {
+                run::<$backend>(super::an_all_zero_hold_is_watched_by_the_link_watchdog);
+            }
         }
     };
 }
@@ -310,8 +335,13 @@ fn program_upload_run_and_stop(s: &mut Session) -> Result<()> {
         })?;
     }
     let reason = s.client.refusal(&HostMessage::ProgramCommit { id: 7 })?;
+    // `expected` is what ProgramBegin announced, `computed` what arrived.
     ensure!(
-        matches!(reason, NackReason::ChecksumMismatch { .. }),
+        reason
+            == NackReason::ChecksumMismatch {
+                expected: program_checksum(&program) ^ 1,
+                computed: program_checksum(&program),
+            },
         "a wrong checksum gave {reason:?}"
     );
     let reason = s.client.refusal(&HostMessage::Run {
@@ -443,6 +473,30 @@ fn emergency_stop_during_a_program(s: &mut Session) -> Result<()> {
         status.setpoint_mt == [0.0; 3],
         "setpoint while faulted: {status:?}"
     );
+    // Everything else is answered as usual, and changes nothing: Ping,
+    // Heartbeat, Stop, a second EmergencyStop, Subscribe, and an upload.
+    for m in [
+        HostMessage::Ping,
+        HostMessage::Heartbeat,
+        HostMessage::Stop,
+        HostMessage::EmergencyStop,
+        HostMessage::Subscribe { rate_hz: 0 },
+    ] {
+        s.client
+            .command(&m)
+            .with_context(|| format!("{m:?} while faulted"))?;
+    }
+    s.client
+        .upload(4, &program)
+        .context("an upload while faulted")?;
+    let status = s.client.status()?;
+    ensure!(
+        status.state == State::Faulted
+            && status.setpoint_mt == [0.0; 3]
+            && status.program == Some(4)
+            && matches!(status.fault, Some(r) if r.fault == Fault::EmergencyStop),
+        "after the requests answered while faulted: {status:?}"
+    );
 
     s.client.command(&HostMessage::ClearFault)?;
     let status = s.client.status()?;
@@ -451,7 +505,7 @@ fn emergency_stop_during_a_program(s: &mut Session) -> Result<()> {
         "after ClearFault: {status:?}"
     );
     s.client.command(&HostMessage::Run {
-        id: 3,
+        id: 4,
         start: Start::Now,
     })?;
     s.client.command(&HostMessage::Stop)?;
@@ -638,6 +692,311 @@ fn garbage_on_the_line_then_a_valid_request_is_answered(s: &mut Session) -> Resu
         status.state == State::Idle && status.fault.is_none() && status.setpoint_mt == [0.0; 3],
         "garbage changed the device: {status:?}"
     );
+    Ok(())
+}
+
+fn malformed_frames_are_told_from_unknown_and_change_nothing(s: &mut Session) -> Result<()> {
+    let target = [10.0, 0.0, 0.0];
+    s.client.command(&HostMessage::SetWaveforms {
+        axes: target.map(Waveform::constant),
+    })?;
+    wait_for(s, "the field to be on", |st| {
+        st.state == State::Holding && close(st.setpoint_mt, target, 0.0)
+    })?;
+    let malformed: [(&str, &[u8]); 5] = [
+        ("a Hello without its version", &[0x00]),
+        ("a Ping with a byte left over", &[0x01, 0x00]),
+        (
+            "a SetWaveforms cut after its first shape",
+            &[0x02, 0x00, 0x00],
+        ),
+        ("a Run whose start kind does not exist", &[0x06, 0x07, 0x09]),
+        ("a Subscribe whose rate varint never ends", &[0x0B, 0x80]),
+    ];
+    let base = s.client.next_seq().wrapping_add(1000);
+    for (seq, (what, payload)) in (base..).zip(malformed) {
+        s.client
+            .send_raw(&raw_frame(PROTOCOL_VERSION, seq, payload))?;
+        let reply = s.client.reply_to(seq, Duration::from_secs(2))?;
+        ensure!(
+            reply == DeviceMessage::Nack(NackReason::MalformedMessage),
+            "{what} was answered with {reply:?}"
+        );
+    }
+    // A kind past the last one is unknown, not malformed.
+    let seq = base.wrapping_add(10);
+    s.client
+        .send_raw(&raw_frame(PROTOCOL_VERSION, seq, &[13]))?;
+    let reply = s.client.reply_to(seq, Duration::from_secs(2))?;
+    ensure!(
+        reply == DeviceMessage::Nack(NackReason::UnknownMessage),
+        "kind 13 was answered with {reply:?}"
+    );
+
+    // The frame limit is exact: a Ping padded to the largest raw frame
+    // (252 bytes, 253 encoded, 254 on the wire) is intact and answered;
+    // one raw byte more (254 encoded) is dropped without a word.
+    let mut padded = vec![0xAAu8; 252 - 7];
+    padded[0] = 0x01;
+    let largest = raw_frame(PROTOCOL_VERSION, seq.wrapping_add(1), &padded);
+    ensure!(largest.len() == MAX_FRAME_LEN, "{} bytes", largest.len());
+    s.client.send_raw(&largest)?;
+    let reply = s
+        .client
+        .reply_to(seq.wrapping_add(1), Duration::from_secs(2))?;
+    ensure!(
+        reply == DeviceMessage::Nack(NackReason::MalformedMessage),
+        "the largest frame was answered with {reply:?}"
+    );
+    padded.push(0xAA);
+    let over = raw_frame(PROTOCOL_VERSION, seq.wrapping_add(2), &padded);
+    ensure!(over.len() == MAX_FRAME_LEN + 1, "{} bytes", over.len());
+    s.client.send_raw(&over)?;
+    let ping = s.client.request(&HostMessage::Ping)?;
+    ensure!(
+        ping == DeviceMessage::Ack,
+        "Ping after an oversize frame: {ping:?}"
+    );
+    ensure!(
+        s.client.stale_replies() == 0,
+        "the oversize frame was answered"
+    );
+
+    // None of it changed the field, nor entered the replay window: a
+    // request reusing a malformed frame's number is executed.
+    let status = s.client.status()?;
+    ensure!(
+        status.state == State::Holding && status.setpoint_mt == target,
+        "after the malformed frames: {status:?}"
+    );
+    let reply = s.client.request_with_seq(base, &HostMessage::Stop)?;
+    ensure!(reply == DeviceMessage::Ack, "Stop: {reply:?}");
+    wait_for(s, "idle after Stop", |st| st.state == State::Idle)?;
+    Ok(())
+}
+
+fn the_replay_window_keeps_refusals_and_hello_always_runs(s: &mut Session) -> Result<()> {
+    // A refused Run is in the window: after the program has arrived its
+    // repeat gets the same refusal and runs nothing.
+    let seq = s.client.next_seq().wrapping_add(500);
+    let run = HostMessage::Run {
+        id: 12,
+        start: Start::Now,
+    };
+    let first = s.client.request_with_seq(seq, &run)?;
+    ensure!(
+        first == DeviceMessage::Nack(NackReason::NoProgram { id: 12 }),
+        "Run without a program: {first:?}"
+    );
+    let program = [Segment {
+        duration_us: 2_000_000,
+        repeat: 1,
+        axes: [Waveform::constant(3.0), Waveform::ZERO, Waveform::ZERO],
+    }];
+    // Begin, one segment, commit: three frames, so `seq` is still one of
+    // the last four.
+    s.client.upload(12, &program)?;
+    let again = s.client.request_with_seq(seq, &run)?;
+    ensure!(
+        again == first,
+        "the repeated Run after the upload: {again:?}"
+    );
+    let status = s.client.status()?;
+    ensure!(
+        status.state == State::Idle && status.program == Some(12),
+        "the repeat ran: {status:?}"
+    );
+
+    // A frame of another version is not in the window: a request of this
+    // version with its number is executed.
+    let other_seq = seq.wrapping_add(1);
+    let mut wire = [0u8; MAX_FRAME_LEN];
+    let n = encode_versioned(
+        PROTOCOL_VERSION.wrapping_add(1),
+        other_seq,
+        &HostMessage::GetStatus,
+        &mut wire,
+    )
+    .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    s.client.send_raw(&wire[..n])?;
+    let reply = s.client.reply_to(other_seq, Duration::from_secs(2))?;
+    ensure!(
+        matches!(
+            reply,
+            DeviceMessage::Nack(NackReason::VersionMismatch { .. })
+        ),
+        "the other version's frame: {reply:?}"
+    );
+    let reply = s
+        .client
+        .request_with_seq(other_seq, &HostMessage::GetStatus)?;
+    ensure!(
+        matches!(reply, DeviceMessage::Status(_)),
+        "GetStatus reusing the other version's number: {reply:?}"
+    );
+
+    // Hello reusing a recent number is executed (Info, not the earlier
+    // frame's Status) and empties the window: the refused Run's number is
+    // then new, and runs the program.
+    let hello = HostMessage::Hello {
+        version: PROTOCOL_VERSION,
+    };
+    let reply = s.client.request_with_seq(other_seq, &hello)?;
+    ensure!(
+        reply == DeviceMessage::Info(s.info.clone()),
+        "Hello reusing a recent number: {reply:?}"
+    );
+    let reply = s.client.request_with_seq(seq, &run)?;
+    ensure!(reply == DeviceMessage::Ack, "Run after Hello: {reply:?}");
+    wait_for(s, "the program to run", |st| st.state == State::Running)?;
+    s.client.command(&HostMessage::Stop)?;
+    Ok(())
+}
+
+fn clear_fault_without_a_fault_stop_and_a_programs_end(s: &mut Session) -> Result<()> {
+    // ClearFault with nothing latched changes nothing: a held field stays.
+    let target = [10.0, 0.0, 0.0];
+    s.client.command(&HostMessage::SetWaveforms {
+        axes: target.map(Waveform::constant),
+    })?;
+    wait_for(s, "the field to be on", |st| {
+        st.state == State::Holding && st.setpoint_mt == target
+    })?;
+    s.client.command(&HostMessage::ClearFault)?;
+    let after = s.client.status()?;
+    // At least a tenth of a second of device time later, still held.
+    let until = after.tick + u64::from(s.info.tick_hz / 10);
+    let later = wait_for(s, "a tenth of a second to pass", |st| st.tick >= until)?;
+    for st in [&after, &later] {
+        ensure!(
+            st.state == State::Holding && st.setpoint_mt == target && st.fault.is_none(),
+            "after ClearFault with no fault latched: {st:?}"
+        );
+    }
+
+    // Stop ramps down under the slew limit to Idle; nothing else changes.
+    s.client.command(&HostMessage::Stop)?;
+    let first = s.client.status()?;
+    ensure!(
+        first.state == State::RampingDown || first.state == State::Idle,
+        "after Stop: {first:?}"
+    );
+    wait_for(s, "idle after Stop", |st| {
+        st.state == State::Idle && st.setpoint_mt == [0.0; 3]
+    })?;
+
+    // A program's end is a Stop: ramp down, Idle, the program still
+    // stored, no segment.
+    let program = [Segment {
+        duration_us: 100_000,
+        repeat: 2,
+        axes: [Waveform::constant(4.0), Waveform::ZERO, Waveform::ZERO],
+    }];
+    s.client.upload(31, &program)?;
+    s.client.command(&HostMessage::Run {
+        id: 31,
+        start: Start::Now,
+    })?;
+    let ended = wait_for(s, "the program to end", |st| {
+        st.state == State::Idle && st.program == Some(31)
+    })?;
+    ensure!(
+        ended.segment.is_none() && ended.setpoint_mt == [0.0; 3] && ended.fault.is_none(),
+        "after the program's end: {ended:?}"
+    );
+    // And it can run again.
+    s.client.command(&HostMessage::Run {
+        id: 31,
+        start: Start::Now,
+    })?;
+    s.client.command(&HostMessage::Stop)?;
+    Ok(())
+}
+
+fn a_step_is_slewed_and_telemetry_counts_from_zero(s: &mut Session) -> Result<()> {
+    // 20 mT on x from zero: a constant step, slewed. At 100 Hz telemetry
+    // the ramp (40 ms at 500 mT/s) shows in several samples.
+    let step = 20.0f32;
+    let slew = s.info.slew_mt_per_s[0];
+    let tick_hz = f64::from(s.info.tick_hz);
+    s.client.command(&HostMessage::Subscribe { rate_hz: 100 })?;
+    s.client.command(&HostMessage::SetWaveforms {
+        axes: [Waveform::constant(step), Waveform::ZERO, Waveform::ZERO],
+    })?;
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let mut samples: Vec<(u16, u64, f32)> = Vec::new();
+    while samples.last().is_none_or(|&(_, _, x)| x < step) {
+        let left = deadline.saturating_duration_since(Instant::now());
+        ensure!(!left.is_zero(), "the step never completed: {samples:?}");
+        match s.client.next_counted_event(left)? {
+            Some((counter, DeviceMessage::Telemetry(t))) => {
+                samples.push((counter, t.tick, t.setpoint_mt[0]))
+            }
+            Some(other) => bail!("unexpected event {other:?}"),
+            None => {}
+        }
+    }
+    s.client.command(&HostMessage::Subscribe { rate_hz: 0 })?;
+    // The event counter starts at 0 and counts up by one per event.
+    ensure!(samples[0].0 == 0, "the first event's counter: {samples:?}");
+    for w in samples.windows(2) {
+        ensure!(
+            w[1].0 > w[0].0,
+            "event counters not increasing: {samples:?}"
+        );
+        // The slewed setpoint, not the target: it moves no faster than
+        // the slew limit between two samples.
+        let dt = (w[1].1 - w[0].1) as f64 / tick_hz;
+        let moved = f64::from(w[1].2 - w[0].2);
+        ensure!(
+            moved <= f64::from(slew) * dt + 1e-3,
+            "{moved} mT in {dt} s between samples: {samples:?}"
+        );
+    }
+    let between = samples
+        .iter()
+        .filter(|&&(_, _, x)| x > 0.0 && x < step)
+        .count();
+    ensure!(
+        between >= 2,
+        "only {between} samples on the way to the step: {samples:?}"
+    );
+    s.client.command(&HostMessage::Stop)?;
+    Ok(())
+}
+
+fn an_all_zero_hold_is_watched_by_the_link_watchdog(s: &mut Session) -> Result<()> {
+    s.client.command(&HostMessage::SetWaveforms {
+        axes: [Waveform::ZERO; 3],
+    })?;
+    let silent_from = s.client.status()?;
+    ensure!(
+        silent_from.state == State::Holding,
+        "after an all-zero SetWaveforms: {silent_from:?}"
+    );
+    let wait = Duration::from_secs_f64(10.0 * f64::from(s.info.watchdog_ms) / 1000.0 + 5.0);
+    let event = s.client.next_event(wait)?;
+    let Some(DeviceMessage::Fault(record)) = event else {
+        bail!("after {wait:?} of silence: {event:?}");
+    };
+    ensure!(record.fault == Fault::LinkLost, "fault: {record:?}");
+    let watchdog_ticks = u64::from(s.info.watchdog_ms) * u64::from(s.info.tick_hz) / 1000;
+    // The timeout counts device ticks from the last frame (the GetStatus
+    // whose reply gave `silent_from.tick`); 2 ms for that reply's latency.
+    let slack = u64::from(s.info.tick_hz) / 500 + 1;
+    ensure!(
+        record.tick >= silent_from.tick + watchdog_ticks
+            && record.tick <= silent_from.tick + watchdog_ticks + slack,
+        "LinkLost at tick {}, {} ticks after the last frame; the timeout is {watchdog_ticks}",
+        record.tick,
+        record.tick - silent_from.tick
+    );
+    let status = s.client.status()?;
+    ensure!(
+        status.state == State::Faulted && status.setpoint_mt == [0.0; 3],
+        "after LinkLost: {status:?}"
+    );
+    s.client.command(&HostMessage::ClearFault)?;
     Ok(())
 }
 
