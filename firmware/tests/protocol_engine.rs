@@ -213,19 +213,25 @@ fn the_replay_window_holds_refusals_but_not_frames_it_could_not_execute() {
     let mut rig = Rig::new(Config::default());
     // A refused Run enters the window: its repeat gets the same Nack
     // after the program has arrived, and does not run it.
-    rig.send_seq(50, &H::Run {
-        id: 9,
-        start: Start::Now,
-    });
+    rig.send_seq(
+        50,
+        &H::Run {
+            id: 9,
+            start: Start::Now,
+        },
+    );
     let f = rig.drain();
     assert_eq!(f[0].message, D::Nack(NackReason::NoProgram { id: 9 }));
     rig.seq = 50;
     let program = [seg(200_000, Waveform::constant(5.0))];
     assert_eq!(upload(&mut rig, 9, &program), D::Ack);
-    rig.send_seq(50, &H::Run {
-        id: 9,
-        start: Start::Now,
-    });
+    rig.send_seq(
+        50,
+        &H::Run {
+            id: 9,
+            start: Start::Now,
+        },
+    );
     let f = rig.drain();
     assert_eq!(f[0].message, D::Nack(NackReason::NoProgram { id: 9 }));
     rig.run(10);
@@ -237,7 +243,10 @@ fn the_replay_window_holds_refusals_but_not_frames_it_could_not_execute() {
     let n = encode_versioned(PROTOCOL_VERSION + 1, 60, &H::GetStatus, &mut wire).unwrap();
     rig.dev.receive(rig.now, &wire[..n]);
     let f = rig.drain();
-    assert!(matches!(f[0].message, D::Nack(NackReason::VersionMismatch { .. })));
+    assert!(matches!(
+        f[0].message,
+        D::Nack(NackReason::VersionMismatch { .. })
+    ));
     rig.send_seq(60, &H::Ping);
     assert_eq!(rig.drain()[0].message, D::Ack);
 
