@@ -66,8 +66,7 @@ pub use waveform::{Shape, Waveform};
 ///
 /// Version 2 appended the timing, receive-error and further-fault counters
 /// to [`Status`]. Version 3 answers a malformed payload of a known kind with
-/// [`NackReason::MalformedMessage`] (version 2 said `UnknownMessage`), makes
-/// `ClearFault` with no fault latched change nothing, watches a held
-/// all-zero field with the link watchdog, and keeps `Hello` to the replay
-/// rule like any other request.
+/// [`NackReason::MalformedMessage`] (version 2 said `UnknownMessage`) and
+/// watches held all-zero waveforms with the link watchdog (version 2 let a
+/// device hold them, drivers on, under a silent link for ever).
 pub const PROTOCOL_VERSION: u8 = 3;
