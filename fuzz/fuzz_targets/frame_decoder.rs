@@ -51,8 +51,10 @@ fuzz_target!(|data: &[u8]| {
         .filter_map(|&b| host.push::<HostMessage>(b))
         .collect();
     // The leading delimiter ends whatever partial frame the input left
-    // (one rejected result at most), then the clean frame decodes.
-    assert!(got.len() == 1 || (got.len() == 2 && got[0].is_err()));
+    // (one result at most: a rejection, or a message if those bytes were a
+    // whole frame that only lacked its delimiter), then the clean frame
+    // decodes.
+    assert!(got.len() == 1 || got.len() == 2);
     let last = got.last().expect("a result");
     assert_eq!(last.as_ref().map(|f| &f.message), Ok(&HostMessage::Ping));
 });

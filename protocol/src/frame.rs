@@ -304,6 +304,40 @@ mod tests {
     }
 
     #[test]
+    fn a_whole_frame_without_its_delimiter_is_decoded_by_a_flushing_zero() {
+        // Found by cargo-fuzz (frame_decoder): junk, a delimiter, then the
+        // protocol document's GetStatus example without its delimiter. The lone
+        // 0x00 a host sends to flush a partial frame completes that one: it
+        // is intact, so it is decoded, and the next frame after it too.
+        let input = [
+            0x0b, 0x60, 0x3e, 0xc2, 0x0b, 0x00, 0x03, 0x03, 0x0c, 0x06, 0x0a, 0x88, 0x60, 0x3e,
+            0xda,
+        ];
+        let mut wire = [0u8; MAX_FRAME_LEN + 1];
+        let n = encode(7, &HostMessage::Ping, &mut wire[1..]).unwrap();
+        let mut all = [0u8; 64];
+        all[..input.len()].copy_from_slice(&input);
+        all[input.len()..input.len() + n + 1].copy_from_slice(&wire[..n + 1]);
+        let (out, count) = decode_all(&all[..input.len() + n + 1]);
+        assert_eq!(count, 3);
+        assert!(matches!(out[0], Some(Err(_))));
+        assert_eq!(
+            out[1],
+            Some(Ok(Frame {
+                seq: 12,
+                message: HostMessage::GetStatus
+            }))
+        );
+        assert_eq!(
+            out[2],
+            Some(Ok(Frame {
+                seq: 7,
+                message: HostMessage::Ping
+            }))
+        );
+    }
+
+    #[test]
     fn overflow_discards_to_the_next_delimiter_then_recovers() {
         let mut bytes = [0x55u8; MAX_FRAME_LEN + 40];
         let mut frame = [0u8; MAX_FRAME_LEN];
