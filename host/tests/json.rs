@@ -95,3 +95,23 @@ fn plot_and_the_demo_list_print_json() {
     assert!(names.contains(&"crawl"), "{v:#}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn status_reports_the_devices_timing_and_receive_counters() {
+    let dev = PtyDevice::start();
+    let v = json(&["status", "--port", &dev.path, "--json"]);
+    for key in [
+        "further_faults",
+        "tick_backlog",
+        "worst_tick_backlog",
+        "rx_overflows",
+        "rx_errors",
+    ] {
+        assert_eq!(v[key], 0, "{key} of a fresh device: {v:#}");
+    }
+    let o = helmsman(&["status", "--port", &dev.path]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    for line in ["current ", "heating ", "timing ", "receiver "] {
+        assert!(text.contains(line), "no {line:?} line in:\n{text}");
+    }
+}

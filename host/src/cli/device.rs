@@ -133,12 +133,23 @@ pub async fn status(args: &PortArgs, json: bool) -> Result<Code, Failure> {
             "setpoint_mt": s.setpoint_mt,
             "current_a": s.current_a,
             "temperature_rise_k": s.temperature_rise_k,
+            "further_faults": s.further_faults,
+            "tick_backlog": s.tick_backlog,
+            "worst_tick_backlog": s.worst_tick_backlog,
+            "rx_overflows": s.rx_overflows,
+            "rx_errors": s.rx_errors,
         });
         say!("{v:#}");
     } else {
         say!("state     {:?}", s.state);
         if let Some(f) = s.fault {
             say!("fault     {} (tick {})", explain::fault(&f.fault), f.tick);
+            if s.further_faults > 0 {
+                say!(
+                    "          and {} more since, not recorded (the first is kept)",
+                    s.further_faults
+                );
+            }
         }
         say!(
             "setpoint  x {:.3} mT, y {:.3} mT, z {:.3} mT",
@@ -146,7 +157,32 @@ pub async fn status(args: &PortArgs, json: bool) -> Result<Code, Failure> {
             s.setpoint_mt[1],
             s.setpoint_mt[2]
         );
+        say!(
+            "current   x {:.3} A, y {:.3} A, z {:.3} A",
+            s.current_a[0],
+            s.current_a[1],
+            s.current_a[2]
+        );
+        say!(
+            "heating   x {:.2} K, y {:.2} K, z {:.2} K above ambient (estimated)",
+            s.temperature_rise_k[0],
+            s.temperature_rise_k[1],
+            s.temperature_rise_k[2]
+        );
         say!("tick      {}", s.tick);
+        // How late the control ticks ran (now, and at worst since the last
+        // status request), and what the receiver lost: what a user checks
+        // when a run misbehaves.
+        say!(
+            "timing    {} ticks behind now, {} at worst since the last status",
+            s.tick_backlog,
+            s.worst_tick_backlog
+        );
+        say!(
+            "receiver  {} bytes lost to overruns, {} with line errors, since power-on",
+            s.rx_overflows,
+            s.rx_errors
+        );
     }
     Ok(Code::Ok)
 }
