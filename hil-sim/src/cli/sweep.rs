@@ -3,7 +3,6 @@
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::Context as _;
 use plotters::prelude::*;
@@ -170,14 +169,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let done = AtomicUsize::new(0);
     let started = std::time::Instant::now();
     let results: Vec<(usize, anyhow::Result<Metrics>)> = pool.install(|| {
         points
             .par_iter()
             .map(|(i, point)| {
                 let m = sweep::run(point, args.settle_s);
-                done.fetch_add(1, Ordering::Relaxed);
                 bar.inc(1);
                 (*i, m)
             })
