@@ -1,6 +1,7 @@
-//! Protocol costs over a real pseudo-terminal against `hil-sim serve`:
-//! round-trip latency of `Ping`, the upload of a 1000-segment program, and
-//! the telemetry rate the link sustains with no lost sample.
+//! Protocol costs against `hil-sim serve`, over a real pseudo-terminal and
+//! over TCP on the loopback: round-trip latency of `Ping`, the telemetry
+//! rate the link sustains with no lost sample, and (on the pty) the upload
+//! of a 1000-segment program.
 //!
 //! ```sh
 //! cargo bench -p helmsman-tests --bench link
@@ -12,8 +13,9 @@
 //!
 //! Wall-clock numbers only, printed as Markdown; nothing here asserts on
 //! time. The served rig runs in real time, so every number includes the
-//! simulator's own pacing (it sleeps 0.5 ms when it has caught up with the
-//! wall clock), as a board's would include its UART and tick.
+//! simulator's own pacing (between ticks it waits on the link, and for a
+//! moment after a request it polls instead), as a board's would include
+//! its UART and tick.
 
 use std::io::{ErrorKind, Read as _, Write as _};
 use std::path::PathBuf;
@@ -42,27 +44,50 @@ const LISTEN: Duration = Duration::from_secs(4);
 
 fn main() -> Result<()> {
     // `cargo bench` passes `--bench` (and a filter, if any); nothing to parse.
-    let sim = HilSim::serve(&served_binary()?)?;
+    let binary = served_binary()?;
+    let sim = HilSim::serve(&binary)?;
     let port = helmsman_tests::Backend::port(&sim).to_string();
 
     let (mut client, info) = Client::connect(&port)?;
     println!(
-        "## Link costs over a pty against `hil-sim serve` ({} {})\n",
+        "## Link costs against `hil-sim serve` ({} {})\n",
         info.firmware, info.firmware_version
     );
-
-    let rtt = ping_round_trips(&mut client)?;
     let upload = uploads(&mut client)?;
-    // The telemetry part reads frames itself (the client keeps events but
-    // not their sequence numbers): the port can only be open once.
+    // Pings and telemetry read frames themselves (the client keeps events
+    // but not their sequence numbers): the port can only be open once.
     drop(client);
+    let pty = round_trips_and_telemetry(|| Line::open(&port))?;
+    drop(sim);
+
+    let sim = HilSim::serve_tcp(&binary)?;
+    let addr = helmsman_tests::Backend::port(&sim).to_string();
+    let tcp = round_trips_and_telemetry(|| Line::connect(&addr))?;
+
+    println!("### Over a pty\n");
+    print_link(&pty);
+    print_upload(&upload);
+    println!("### Over TCP (loopback, `serve --tcp`)\n");
+    print_link(&tcp);
+    Ok(())
+}
+
+/// What one transport delivered: ping round trips and telemetry.
+struct LinkCosts {
+    /// Round trips, sorted, µs.
+    rtt: Vec<f64>,
+    telemetry: Vec<Listened>,
+}
+
+/// Pings, then every telemetry rate, each on a session of its own opened
+/// by `open`.
+fn round_trips_and_telemetry(open: impl Fn() -> Result<Line>) -> Result<LinkCosts> {
+    let rtt = ping_round_trips(&mut Line::session(open()?)?)?;
     let telemetry = RATES_HZ
         .iter()
-        .map(|&rate| listen(&port, rate))
+        .map(|&rate| listen(Line::session(open()?)?, rate))
         .collect::<Result<Vec<_>>>()?;
-
-    print_report(&rtt, &upload, &telemetry);
-    Ok(())
+    Ok(LinkCosts { rtt, telemetry })
 }
 
 /// The `hil-sim` to serve: `HELMSMAN_HIL_SIM`, or the one a release build
@@ -99,14 +124,14 @@ fn served_binary() -> Result<PathBuf> {
 }
 
 /// Round-trip times of `PINGS` pings, sorted, in microseconds.
-fn ping_round_trips(client: &mut Client) -> Result<Vec<f64>> {
+fn ping_round_trips(line: &mut Line) -> Result<Vec<f64>> {
     for _ in 0..WARM_UP_PINGS {
-        expect_ack(client.request(&HostMessage::Ping)?)?;
+        expect_ack(line.request(&HostMessage::Ping)?)?;
     }
     let mut rtt = Vec::with_capacity(PINGS);
     for _ in 0..PINGS {
         let t = Instant::now();
-        let reply = client.request(&HostMessage::Ping)?;
+        let reply = line.request(&HostMessage::Ping)?;
         rtt.push(t.elapsed().as_secs_f64() * 1e6);
         expect_ack(reply)?;
     }
@@ -165,24 +190,60 @@ struct Listened {
     damaged: u64,
 }
 
+/// A byte stream to the device: a pty or a TCP connection.
+trait Port: std::io::Read + std::io::Write {}
+impl<T: std::io::Read + std::io::Write> Port for T {}
+
+/// How long a read waits, so that loops can watch their own deadlines.
+const READ_TIMEOUT: Duration = Duration::from_millis(20);
+
 /// The raw line: the port and a frame decoder, keeping sequence numbers.
 struct Line {
-    port: serialport::TTYPort,
+    port: Box<dyn Port>,
     decoder: Decoder,
     seq: u16,
 }
 
 impl Line {
+    /// Opens the pty at `path`.
     fn open(path: &str) -> Result<Line> {
         let port = serialport::new(path, 115_200)
-            .timeout(Duration::from_millis(20))
+            .timeout(READ_TIMEOUT)
             .open_native()
             .with_context(|| format!("opening {path}"))?;
-        Ok(Line {
+        Ok(Line::over(Box::new(port)))
+    }
+
+    /// Connects to `addr` (`serve --tcp`), without Nagle's delay, as the
+    /// simulator's side is.
+    fn connect(addr: &str) -> Result<Line> {
+        let stream =
+            std::net::TcpStream::connect(addr).with_context(|| format!("connecting to {addr}"))?;
+        stream.set_nodelay(true)?;
+        stream.set_read_timeout(Some(READ_TIMEOUT))?;
+        Ok(Line::over(Box::new(stream)))
+    }
+
+    fn over(port: Box<dyn Port>) -> Line {
+        Line {
             port,
             decoder: Decoder::new(),
             seq: 0x4000,
-        })
+        }
+    }
+
+    /// Starts a session on `line`: a leading delimiter ends any partial
+    /// frame from an earlier one, and `Hello` starts a new one (the device
+    /// answers a sequence number it executed recently again instead of
+    /// executing it, and every session here counts from the same number).
+    fn session(mut line: Line) -> Result<Line> {
+        line.port.write_all(&[0])?;
+        match line.request(&HostMessage::Hello {
+            version: helmsman_protocol::PROTOCOL_VERSION,
+        })? {
+            DeviceMessage::Info(_) => Ok(line),
+            other => bail!("Hello answered with {other:?}"),
+        }
     }
 
     fn send(&mut self, message: &HostMessage) -> Result<u16> {
@@ -211,8 +272,8 @@ impl Line {
                 }
                 Ok(())
             }
-            Err(e) if e.kind() == ErrorKind::TimedOut => Ok(()),
-            Err(e) => Err(e).context("reading the pty"),
+            Err(e) if matches!(e.kind(), ErrorKind::TimedOut | ErrorKind::WouldBlock) => Ok(()),
+            Err(e) => Err(e).context("reading the link"),
         }
     }
 
@@ -246,19 +307,7 @@ impl Line {
 
 /// Subscribes at `rate_hz` and counts telemetry events and the gaps in
 /// their sequence numbers over [`LISTEN`].
-fn listen(path: &str, rate_hz: u16) -> Result<Listened> {
-    let mut line = Line::open(path)?;
-    // A leading delimiter ends any partial frame from an earlier session,
-    // and `Hello` starts a new one: the device answers a sequence number it
-    // executed recently again instead of executing it, and every session
-    // here counts from the same number.
-    line.port.write_all(&[0])?;
-    match line.request(&HostMessage::Hello {
-        version: helmsman_protocol::PROTOCOL_VERSION,
-    })? {
-        DeviceMessage::Info(_) => {}
-        other => bail!("Hello answered with {other:?}"),
-    }
+fn listen(mut line: Line, rate_hz: u16) -> Result<Listened> {
     line.command(&HostMessage::Subscribe { rate_hz })?;
     let (mut events, mut gaps, mut lost, mut damaged) = (0u64, 0u64, 0u64, 0u64);
     let mut last: Option<u16> = None;
@@ -298,9 +347,10 @@ fn quantile(v: &[f64], q: f64) -> f64 {
     v[i]
 }
 
-fn print_report(rtt: &[f64], upload: &[f64], telemetry: &[Listened]) {
+fn print_link(costs: &LinkCosts) {
+    let rtt = &costs.rtt;
     let mean = rtt.iter().sum::<f64>() / rtt.len() as f64;
-    println!("### Ping round trip ({} requests, µs)\n", rtt.len());
+    println!("#### Ping round trip ({} requests, µs)\n", rtt.len());
     println!("| min | median | mean | p99 | max |\n|---|---|---|---|---|");
     println!(
         "| {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |",
@@ -310,36 +360,14 @@ fn print_report(rtt: &[f64], upload: &[f64], telemetry: &[Listened]) {
         quantile(rtt, 0.99),
         rtt[rtt.len() - 1]
     );
-    // The served loop sleeps 0.5 ms when it has nothing to do: a request
-    // that arrives while it is awake is answered far faster than one that
-    // waits for it to wake, and the two show as two clusters.
     let fast = rtt.iter().filter(|&&t| t < 100.0).count();
-    println!(
-        "\n{fast} of {} round trips under 100 µs (the served loop awake)\n",
-        rtt.len()
-    );
+    println!("\n{fast} of {} round trips under 100 µs\n", rtt.len());
 
-    let mut sorted = upload.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let requests = SEGMENTS + 2;
-    let median = quantile(&sorted, 0.5);
-    println!("### Upload of a {SEGMENTS}-segment program ({requests} requests, each acked)\n");
-    println!(
-        "runs: {}; median {:.3} s, {:.0} µs per request\n",
-        upload
-            .iter()
-            .map(|t| format!("{t:.3} s"))
-            .collect::<Vec<_>>()
-            .join(", "),
-        median,
-        median / requests as f64 * 1e6
-    );
-
-    println!("### Telemetry ({:.0} s per rate)\n", LISTEN.as_secs_f64());
+    println!("#### Telemetry ({:.0} s per rate)\n", LISTEN.as_secs_f64());
     println!(
         "| asked Hz | received Hz | events | gaps | lost | damaged |\n|---|---|---|---|---|---|"
     );
-    for l in telemetry {
+    for l in &costs.telemetry {
         println!(
             "| {} | {:.1} | {} | {} | {} | {} |",
             l.rate_hz,
@@ -350,13 +378,32 @@ fn print_report(rtt: &[f64], upload: &[f64], telemetry: &[Listened]) {
             l.damaged
         );
     }
-    let best = telemetry
+    let best = costs
+        .telemetry
         .iter()
         .filter(|l| l.events > 0 && l.lost == 0 && l.damaged == 0)
         .map(|l| l.rate_hz)
         .max();
     match best {
-        Some(r) => println!("\nhighest rate with zero loss: {r} Hz"),
-        None => println!("\nno rate tried was received without loss"),
+        Some(r) => println!("\nhighest rate with zero loss: {r} Hz\n"),
+        None => println!("\nno rate tried was received without loss\n"),
     }
+}
+
+fn print_upload(upload: &[f64]) {
+    let mut sorted = upload.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let requests = SEGMENTS + 2;
+    let median = quantile(&sorted, 0.5);
+    println!("#### Upload of a {SEGMENTS}-segment program ({requests} requests, each acked)\n");
+    println!(
+        "runs: {}; median {:.3} s, {:.0} µs per request\n",
+        upload
+            .iter()
+            .map(|t| format!("{t:.3} s"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        median,
+        median / requests as f64 * 1e6
+    );
 }

@@ -70,7 +70,7 @@ struct Served {
 
 impl Served {
     /// Spawns `command` and waits for a line of its stdout or stderr that
-    /// `find_port` turns into a pty path.
+    /// `find_port` turns into the port (a pty path or an address).
     fn spawn(
         mut command: Command,
         what: &str,
@@ -287,6 +287,20 @@ pub struct HilSim {
 impl HilSim {
     /// Starts `binary serve` (see [`paths::hil_sim_binary`]).
     pub fn serve(binary: &Path) -> Result<Self> {
+        Self::serve_with(binary, &[], sim_pty)
+    }
+
+    /// Starts `binary serve --tcp 127.0.0.1:0`; [`Backend::port`] is then
+    /// the address it listens on.
+    pub fn serve_tcp(binary: &Path) -> Result<Self> {
+        Self::serve_with(binary, &["--tcp", "127.0.0.1:0"], sim_tcp)
+    }
+
+    fn serve_with(
+        binary: &Path,
+        extra: &[&str],
+        find_port: fn(&str) -> Option<String>,
+    ) -> Result<Self> {
         if !binary.is_file() {
             bail!(
                 "hil-sim binary {} is missing: build it with `cargo build -p helmsman-sim` \
@@ -298,8 +312,9 @@ impl HilSim {
         command
             .arg("serve")
             .arg("--stdin-stop")
+            .args(extra)
             .stdin(Stdio::piped());
-        let served = Served::spawn(command, "hil-sim serve", sim_pty)?;
+        let served = Served::spawn(command, "hil-sim serve", find_port)?;
         let stdin = served
             .child
             .lock()
@@ -313,6 +328,12 @@ impl HilSim {
 /// Parses the simulator's `serial: /dev/pts/N`.
 pub fn sim_pty(line: &str) -> Option<String> {
     let rest = line.trim().strip_prefix("serial:")?;
+    rest.split_whitespace().next().map(str::to_string)
+}
+
+/// Parses the simulator's `tcp: HOST:PORT`.
+pub fn sim_tcp(line: &str) -> Option<String> {
+    let rest = line.trim().strip_prefix("tcp:")?;
     rest.split_whitespace().next().map(str::to_string)
 }
 
@@ -373,6 +394,11 @@ mod tests {
     fn sim_pty_line_is_parsed() {
         assert_eq!(sim_pty("serial: /dev/pts/3").as_deref(), Some("/dev/pts/3"));
         assert_eq!(sim_pty("scene: coil-only"), None);
+        assert_eq!(
+            sim_tcp("tcp: 127.0.0.1:40123").as_deref(),
+            Some("127.0.0.1:40123")
+        );
+        assert_eq!(sim_tcp("serial: /dev/pts/3"), None);
     }
 
     #[test]

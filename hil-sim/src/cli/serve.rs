@@ -117,6 +117,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// heartbeats, which arrive in wall time.
 pub const MAX_LAG_S: f64 = 0.05;
 
+/// How long the loop keeps polling without sleeping after bytes arrived.
+/// A host in a conversation sends its next request within a round trip of
+/// the last reply; polling through that window saves it the wake-up of a
+/// sleeping process (tens of microseconds on a virtual machine, more on a
+/// loaded one). Only received bytes open the window, so a silent host (or
+/// one that only reads telemetry) costs nothing.
+pub const POLL_AFTER_RX: Duration = Duration::from_micros(150);
+
 /// The real-time loop: the rig's tick count follows the wall clock; bytes
 /// are delivered at the tick they arrive and replies sent as they are made.
 /// When the simulation cannot keep up (a robot model at a snap, a loaded
@@ -135,12 +143,14 @@ fn serve(
     let mut rx = [0u8; 4096];
     let mut tx = [0u8; MAX_FRAME_LEN];
     let mut reported = false;
+    let mut rx_at = start;
     while !stop.load(Ordering::SeqCst) && until.is_none_or(|u| Instant::now() < u) {
         let mut idle = true;
         // Drain what has arrived.
         while let Read::Data(n) = link.read(&mut rx)? {
             sim.receive(&rx[..n]);
             idle = false;
+            rx_at = Instant::now();
         }
         let mut target = ((start.elapsed().as_secs_f64() * tick_hz) as u64).saturating_sub(slipped);
         if target > sim.tick() + max_lag {
@@ -172,7 +182,10 @@ fn serve(
             link.write(&tx[..n])?;
             idle = false;
         }
-        if idle && target <= sim.tick() {
+        if idle && target <= sim.tick() && rx_at.elapsed() < POLL_AFTER_RX {
+            // Give the core away, but stay runnable.
+            std::thread::yield_now();
+        } else if idle && target <= sim.tick() {
             // Until the next tick is due, or a request arrives: a request
             // is then seen within the tick it arrives in.
             let next = (sim.tick() + slipped + 1) as f64 / tick_hz;
