@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 
 pub mod client;
+pub mod control;
 pub mod demo;
 pub mod fault;
 pub mod fidelity;

@@ -1,5 +1,9 @@
 //! Commands that talk to a device: `ports`, `info`, `status`, `run`, `set`,
 //! `stop`, `estop`, `clear`.
+//!
+//! `run` and `set` hold the port and listen on its control socket
+//! ([`helmsman_host::control`]); `stop`, `estop` and `status` ask the
+//! holder there first, and open the port themselves when nobody holds it.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -8,11 +12,12 @@ use std::time::Duration;
 use super::output::{self, Existing, Recorder};
 use super::signals::{Signals, Stop};
 use super::{Code, Failure, PortArgs};
-use helmsman_host::client::{Client, LinkError, Options};
+use helmsman_host::client::{Client, Event, LinkError, Options};
+use helmsman_host::control::{self, MonitorSample, Reply, Request, Server};
 use helmsman_host::gait::Program;
 use helmsman_host::run::{self, Outcome, Progress, RunOptions, Sample};
 use helmsman_host::{explain, plot, serial, tcp, text};
-use helmsman_protocol::{Info, State};
+use helmsman_protocol::{Info, State, Status};
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Opens the port (a serial port, or `tcp://HOST:PORT`) and the session.
@@ -27,11 +32,116 @@ pub async fn connect(args: &PortArgs) -> Result<Client, Failure> {
             Client::connect(stream, options).await
         }
         None => {
-            let stream = serial::open(&args.port, args.baud).map_err(Failure::open)?;
+            let stream = serial::open(&args.port, args.baud).map_err(|e| busy(args, e))?;
             Client::connect(stream, options).await
         }
     };
     client.map_err(|e| Failure::client(&args.port, e))
+}
+
+/// A port that would not open; when it is busy, whether a helmsman holds
+/// it (its control socket answers) or another program.
+fn busy(args: &PortArgs, e: serial::OpenError) -> Failure {
+    if !matches!(e, serial::OpenError::Busy(_)) {
+        return Failure::open(e);
+    }
+    let port = text::printable(&args.port).into_owned();
+    let socket = control::socket_path(&args.port);
+    let answers = std::os::unix::net::UnixStream::connect(&socket).is_ok();
+    Failure::new(
+        Code::Link,
+        if answers {
+            format!(
+                "serial port {port} is held by another helmsman `run` or `set`; \
+                 `helmsman stop`, `estop`, `status` and `monitor` with --port {port} reach it, \
+                 or wait for it to end"
+            )
+        } else {
+            format!(
+                "serial port {port} is in use by another program, and no helmsman `run` or `set` \
+                 holds it (none answers on {}); close that program and retry",
+                printable_path(&socket)
+            )
+        },
+    )
+}
+
+/// Listens on the port's control socket while a command holds the port.
+/// Without one the command still runs (signals still stop it), so a
+/// failure is a warning.
+fn listen(args: &PortArgs, client: &Arc<Client>, what: &str) -> Option<Server> {
+    let holder = format!("helmsman {what} (pid {})", std::process::id());
+    match Server::bind(&args.port, client.clone(), holder) {
+        Ok(s) => Some(s),
+        Err(e) => {
+            note!(
+                "warning: no control socket, so `helmsman stop` and `monitor` cannot reach this {what} \
+                 from another terminal: {e}"
+            );
+            None
+        }
+    }
+}
+
+/// Resolves when a second terminal asked for a controlled stop.
+async fn remote_stop(server: Option<&Server>) {
+    match server {
+        Some(s) => s.stop_asked().await,
+        None => std::future::pending().await,
+    }
+}
+
+/// Resolves when a second terminal sent an emergency stop.
+async fn remote_estop(server: Option<&Server>) {
+    match server {
+        Some(s) => s.estop_asked().await,
+        None => std::future::pending().await,
+    }
+}
+
+/// Asks the helmsman holding the port, if one does, to forward `request`:
+/// the holder's name and the device's status after it, or `None` when no
+/// holder answers.
+async fn through_holder(
+    args: &PortArgs,
+    request: Request,
+) -> Result<Option<(String, Status)>, Failure> {
+    let port = text::printable(&args.port).into_owned();
+    let link = |e: control::ControlError| {
+        Failure::new(
+            Code::Link,
+            format!(
+                "{e}; the {} may not have reached the device on {port}",
+                request.name()
+            ),
+        )
+    };
+    let Some(mut c) = control::Connection::open(&args.port).await.map_err(link)? else {
+        return Ok(None);
+    };
+    match c.request(request).await.map_err(link)? {
+        Reply::Done { holder, status } => Ok(Some((text::printable(&holder).into_owned(), *status))),
+        Reply::Failed {
+            holder,
+            error,
+            link,
+        } => Err(Failure::new(
+            if link { Code::Link } else { Code::Refused },
+            format!(
+                "{} holds {port} and sent the {} on its link: {}",
+                text::printable(&holder),
+                request.name(),
+                text::printable(&error)
+            ),
+        )),
+        Reply::Monitoring { .. } => Err(Failure::new(
+            Code::Link,
+            format!(
+                "the helmsman holding {port} answered the {} with a monitor feed; is it the same version?",
+                request.name()
+            ),
+        )),
+    }
 }
 
 pub fn ports(json: bool) -> Result<Code, Failure> {
@@ -118,13 +228,20 @@ pub async fn info(args: &PortArgs, json: bool) -> Result<Code, Failure> {
 }
 
 pub async fn status(args: &PortArgs, json: bool) -> Result<Code, Failure> {
-    let client = connect(args).await?;
-    let s = client
-        .status()
-        .await
-        .map_err(|e| Failure::client(&args.port, e))?;
+    let (s, via) = match through_holder(args, Request::Status).await? {
+        Some((holder, s)) => (s, holder),
+        None => {
+            let client = connect(args).await?;
+            let s = client
+                .status()
+                .await
+                .map_err(|e| Failure::client(&args.port, e))?;
+            (s, "port".to_owned())
+        }
+    };
     if json {
         let v = serde_json::json!({
+            "via": via,
             "tick": s.tick,
             "state": format!("{:?}", s.state),
             "fault": s.fault.map(|f| explain::fault(&f.fault)),
@@ -141,6 +258,9 @@ pub async fn status(args: &PortArgs, json: bool) -> Result<Code, Failure> {
         });
         say!("{v:#}");
     } else {
+        if via != "port" {
+            say!("via       {via}, which holds the port");
+        }
         say!("state     {:?}", s.state);
         if let Some(f) = s.fault {
             say!("fault     {} (tick {})", explain::fault(&f.fault), f.tick);
@@ -254,8 +374,22 @@ fn lost_while_holding(port: &str, why: LinkError) -> Failure {
     f
 }
 
-/// Holds constant fields until a stop signal or the end of `hold`, then
-/// ramps them down. A refused field changes nothing on the device.
+/// What ended a hold.
+#[derive(Clone, Copy)]
+enum HoldEnd {
+    /// `--for` elapsed.
+    Elapsed,
+    /// A stop signal.
+    Signal(Stop),
+    /// `helmsman stop` from another terminal.
+    Remote,
+    /// `helmsman estop` from another terminal: the device is faulted.
+    Estop,
+}
+
+/// Holds constant fields until a stop signal, a stop from another terminal
+/// or the end of `hold`, then ramps them down. A refused field changes
+/// nothing on the device. Telemetry (10 Hz) feeds the monitors.
 pub async fn set(
     args: &PortArgs,
     mt: [Option<f32>; 3],
@@ -270,7 +404,7 @@ pub async fn set(
     }
     let fields = mt.map(|v| v.unwrap_or(0.0));
     let signals = Signals::install()?;
-    let client = connect(args).await?;
+    let client = Arc::new(connect(args).await?);
     if let Some(s) = signals.first() {
         return Err(Failure::new(
             s.code(),
@@ -280,11 +414,18 @@ pub async fn set(
             ),
         ));
     }
+    let server = listen(args, &client, "set");
+    let mut events = client.events();
     client
         .set_fields(fields)
         .await
         .map_err(|e| Failure::client(&args.port, e))?;
     let held_since = std::time::Instant::now();
+    let tick_hz = f64::from(client.info().tick_hz.max(1));
+    if server.is_some() && client.info().capabilities & Info::CAP_TELEMETRY != 0 {
+        // Only for the monitors: a hold works without it.
+        let _ = client.subscribe(10).await;
+    }
     note!(
         "holding x {} mT, y {} mT, z {} mT; {}",
         fields[0],
@@ -295,43 +436,116 @@ pub async fn set(
             None => "press Ctrl-C to ramp down".into(),
         }
     );
-    let signal = tokio::select! {
-        s = signals.received(1) => Some(s),
-        () = async { match hold { Some(d) => tokio::time::sleep(d).await, None => std::future::pending().await } } => None,
-        why = client.closed() => return Err(lost_while_holding(&args.port, why)),
+    let elapsed = async {
+        match hold {
+            Some(d) => tokio::time::sleep(d).await,
+            None => std::future::pending().await,
+        }
     };
-    if let Some(s) = signal {
-        note!("{}: ramping down (again for an emergency stop)", s.name());
+    tokio::pin!(elapsed);
+    let mut first_tick = None;
+    let end = loop {
+        tokio::select! {
+            s = signals.received(1) => break HoldEnd::Signal(s),
+            () = &mut elapsed => break HoldEnd::Elapsed,
+            () = remote_stop(server.as_ref()) => break HoldEnd::Remote,
+            () = remote_estop(server.as_ref()) => break HoldEnd::Estop,
+            why = client.closed() => return Err(lost_while_holding(&args.port, why)),
+            ev = events.recv() => {
+                if let (Ok(Event::Telemetry { sample, .. }), Some(server)) = (ev, &server) {
+                    let t0 = *first_tick.get_or_insert(sample.tick);
+                    server.publish(monitor_sample(&sample, (sample.tick as f64 - t0 as f64) / tick_hz, None, None));
+                }
+            }
+        }
+    };
+    if let HoldEnd::Estop = end {
+        if let Some(s) = server {
+            s.close("an emergency stop from another terminal ended the hold")
+                .await;
+        }
+        return Err(Failure::new(
+            Code::Fault,
+            format!(
+                "emergency stop from another terminal (`helmsman estop`): output zero, fault latched \
+                 (`helmsman clear --port {}` to resume)",
+                text::printable(&args.port)
+            ),
+        ));
     }
-    // After a signal, the next one is the second; after the hold, the first
-    // one during the ramp-down only asks for what is already happening.
-    let estop_at = if signal.is_some() {
+    match end {
+        HoldEnd::Signal(s) => note!("{}: ramping down (again for an emergency stop)", s.name()),
+        HoldEnd::Remote => note!("stop from another terminal: ramping down"),
+        HoldEnd::Elapsed | HoldEnd::Estop => {}
+    }
+    // After a signal, the next one is the second; otherwise the first one
+    // during the ramp-down only asks for what is already happening.
+    let estop_at = if matches!(end, HoldEnd::Signal(_)) {
         2
     } else {
         signals.count() + 2
     };
     let held = held_since.elapsed();
-    let state = ramp_down(&client, &args.port, &signals, estop_at).await?;
+    let ramped = ramp_down(&client, &args.port, &signals, estop_at).await;
+    if let Some(s) = server {
+        s.close(match &ramped {
+            Ok(_) => "the hold ended: fields ramped down",
+            Err(_) => "the hold ended without a ramp-down",
+        })
+        .await;
+    }
+    let state = ramped?;
     note!("ramped down");
     if json {
+        let stopped_by = match end {
+            HoldEnd::Signal(s) => Some(s.name()),
+            HoldEnd::Remote => Some("helmsman stop"),
+            HoldEnd::Elapsed | HoldEnd::Estop => None,
+        };
         let v = serde_json::json!({
             "port": args.port,
             "fields_mt": { "x": fields[0], "y": fields[1], "z": fields[2] },
             "held_s": held.as_secs_f64(),
-            "stopped_by": signal.map(|s| s.name()),
+            "stopped_by": stopped_by,
             "ramped_down": true,
             "state": format!("{state:?}"),
         });
         say!("{v:#}");
     }
-    match signal {
-        None => Ok(Code::Ok),
-        // Ctrl-C is how an open-ended hold is meant to end.
-        Some(Stop::Interrupt) if hold.is_none() => Ok(Code::Ok),
-        Some(s) => Err(Failure::new(
+    match end {
+        HoldEnd::Elapsed | HoldEnd::Estop => Ok(Code::Ok),
+        // Ctrl-C, or a stop from another terminal, is how an open-ended
+        // hold is meant to end.
+        HoldEnd::Signal(Stop::Interrupt) | HoldEnd::Remote if hold.is_none() => Ok(Code::Ok),
+        HoldEnd::Remote => Err(Failure::new(
+            Code::Stopped,
+            "stopped from another terminal (`helmsman stop`): the fields were ramped down",
+        )),
+        HoldEnd::Signal(s) => Err(Failure::new(
             s.code(),
             format!("stopped by {}: the fields were ramped down", s.name()),
         )),
+    }
+}
+
+/// A telemetry sample as the monitors see it.
+fn monitor_sample(
+    t: &helmsman_protocol::Telemetry,
+    t_s: f64,
+    label: Option<String>,
+    progress: Option<f64>,
+) -> MonitorSample {
+    MonitorSample {
+        t_s,
+        tick: t.tick,
+        state: t.state,
+        segment: t.segment,
+        label,
+        progress,
+        setpoint_mt: t.setpoint_mt,
+        current_a: t.current_a,
+        fault: None,
+        dropped: 0,
     }
 }
 
@@ -342,7 +556,45 @@ pub enum Simple {
     ClearFault,
 }
 
+/// Sends a one-shot command: a stop or an emergency stop through the
+/// helmsman holding the port when one does, otherwise (and `clear`
+/// always) on the port itself.
 pub async fn simple(args: &PortArgs, what: Simple, json: bool) -> Result<Code, Failure> {
+    let request = match what {
+        Simple::Stop => Some(Request::Stop),
+        Simple::EmergencyStop => Some(Request::Estop),
+        Simple::ClearFault => None,
+    };
+    if let Some(request) = request {
+        if let Some((holder, s)) = through_holder(args, request).await? {
+            let text = match what {
+                Simple::Stop if !matches!(s.state, State::Idle | State::Faulted) => {
+                    return Err(Failure::new(
+                        Code::Fault,
+                        format!(
+                            "{holder} sent the stop, but the device is still {:?}; check the rig",
+                            s.state
+                        ),
+                    ))
+                }
+                Simple::Stop => format!("stopped: {:?}", s.state),
+                _ => "emergency stop: output zero, fault latched (`helmsman clear` to resume once the holder ends)".to_owned(),
+            };
+            if json {
+                let v = serde_json::json!({
+                    "port": args.port,
+                    "command": request.name(),
+                    "state": format!("{:?}", s.state),
+                    "fault": s.fault.map(|f| explain::fault(&f.fault)),
+                    "via": holder,
+                });
+                say!("{v:#}");
+            } else {
+                say!("{text} (through {holder}, which holds the port)");
+            }
+            return Ok(Code::Ok);
+        }
+    }
     let client = connect(args).await?;
     let err = |e| Failure::client(&args.port, e);
     let (command, text) = match what {
@@ -371,6 +623,7 @@ pub async fn simple(args: &PortArgs, what: Simple, json: bool) -> Result<Code, F
             "command": command,
             "state": format!("{:?}", s.state),
             "fault": s.fault.map(|f| explain::fault(&f.fault)),
+            "via": "port",
         });
         say!("{v:#}");
     } else {
@@ -402,11 +655,21 @@ struct Bar<'a> {
     bar: ProgressBar,
     program: &'a Program,
     recorder: Recorder,
+    /// The control socket's monitors get every sample too.
+    server: Option<&'a Server>,
 }
 
 impl Progress for Bar<'_> {
     fn sample(&mut self, s: &Sample, fraction: f64) {
         self.recorder.push(s);
+        if let Some(server) = self.server {
+            let label = s
+                .telemetry
+                .segment
+                .and_then(|i| self.program.sources.get(i as usize))
+                .and_then(|src| src.label.clone());
+            server.publish(monitor_sample(&s.telemetry, s.t_s, label, Some(fraction)));
+        }
         self.bar
             .set_position((fraction * self.bar.length().unwrap_or(1) as f64) as u64);
         let label = s
@@ -464,6 +727,7 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
             ),
         ));
     }
+    let server = listen(args, &client, "run");
     let estop = {
         let client = client.clone();
         let signals = signals.clone();
@@ -485,6 +749,7 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
         bar,
         program,
         recorder,
+        server: server.as_ref(),
     };
     let options = RunOptions {
         telemetry_hz: out.telemetry_hz,
@@ -492,10 +757,12 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
     };
     let stop = {
         let signals = signals.clone();
+        let server = server.as_ref();
         async move {
             tokio::select! {
                 _ = signals.received(1) => {}
                 () = record_failed.notified() => {}
+                () = remote_stop(server) => {}
             }
         }
     };
@@ -503,6 +770,7 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
     progress.bar.finish_and_clear();
     estop.abort();
     let estopped = signals.count() >= 2;
+    let asked = server.as_ref().map(Server::asked).unwrap_or_default();
     let mut recorder = progress.recorder;
     let samples = recorder.samples.len();
     if samples == 0 {
@@ -589,11 +857,29 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
                         ),
                     )),
                 ),
+                None if asked.stop => (
+                    "stopped from another terminal (`helmsman stop`); fields ramped down"
+                        .to_owned(),
+                    Some(Failure::new(
+                        Code::Stopped,
+                        "stopped from another terminal (`helmsman stop`): the run was stopped and the fields ramped down",
+                    )),
+                ),
                 None => (
                     "stopped because the recording failed; fields ramped down".to_owned(),
                     None,
                 ),
             },
+            Outcome::Faulted(f)
+                if asked.estop && f.fault == helmsman_protocol::Fault::EmergencyStop =>
+            {
+                let what = format!(
+                    "emergency stop from another terminal (`helmsman estop`): output zero, fault latched \
+                     (`helmsman clear --port {}` to resume)",
+                    text::printable(&args.port)
+                );
+                (what.clone(), Some(Failure::new(Code::Fault, what)))
+            }
             Outcome::Faulted(f) => {
                 let what = format!(
                     "fault: {} (output is zero; `helmsman clear` to resume)",
@@ -607,6 +893,9 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
             (f.message.clone(), Some(f))
         }
     };
+    if let Some(s) = server {
+        s.close(&format!("the run ended: {ending}")).await;
+    }
     let lost = result.as_ref().ok().map(|r| r.lost_samples);
     if out.json {
         let v = serde_json::json!({

@@ -23,6 +23,9 @@ pub enum Code {
     Fault = 5,
     /// The simulator is missing or failed.
     Simulator = 6,
+    /// Stopped from another terminal (`helmsman stop`) after a controlled
+    /// ramp-down.
+    Stopped = 7,
     /// Stopped by SIGHUP after a controlled ramp-down.
     Hangup = 129,
     /// Stopped by SIGINT (Ctrl-C) after a controlled ramp-down.

@@ -40,7 +40,8 @@ pub use exit::{Code, Failure};
 /// the host, with the device's limits) refused a request; 3 the link failed
 /// (no such port, port busy, no reply, disconnected, device silent); 4 the
 /// device speaks another protocol version; 5 a fault latched during a run;
-/// 6 the simulator is missing or failed; 129, 130, 143 stopped by SIGHUP,
+/// 6 the simulator is missing or failed; 7 stopped from another terminal
+/// (`helmsman stop`), fields ramped down; 129, 130, 143 stopped by SIGHUP,
 /// SIGINT (Ctrl-C) or SIGTERM, fields ramped down.
 #[derive(Debug, Parser)]
 #[command(name = "helmsman", version, about, long_about)]

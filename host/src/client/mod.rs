@@ -363,8 +363,26 @@ impl Client {
     }
 
     /// Emergency stop: zero output now, fault latched.
+    ///
+    /// Sent at once, beside a request still waiting for its reply: the
+    /// protocol lets a host send `EmergencyStop` at any time (the device
+    /// always executes it and never answers a retransmission from it), so
+    /// it does not queue behind an upload or a status poll.
     pub async fn emergency_stop(&self) -> Result<(), Error> {
-        self.command(HostMessage::EmergencyStop).await
+        let reply = send_request(
+            &self.shared,
+            HostMessage::EmergencyStop,
+            self.shared.options.retries,
+        )
+        .await?;
+        match reply {
+            DeviceMessage::Ack => Ok(()),
+            DeviceMessage::Nack(r) => Err(Error::Refused(r)),
+            other => Err(Error::Unexpected {
+                request: "EmergencyStop",
+                reply: Box::new(other),
+            }),
+        }
     }
 
     /// Clears a latched fault.
@@ -445,6 +463,16 @@ async fn request_on(
     retries: u32,
 ) -> Result<DeviceMessage, Error> {
     let _turn = shared.inflight.lock().await;
+    send_request(shared, message, retries).await
+}
+
+/// Sends `message` and waits for its reply, retransmitting; the caller
+/// decides whether it waits for its turn first.
+async fn send_request(
+    shared: &Shared,
+    message: HostMessage,
+    retries: u32,
+) -> Result<DeviceMessage, Error> {
     let name = request_name(&message);
     let seq = shared.next_seq.fetch_add(1, Ordering::Relaxed);
     let mut wire = [0u8; MAX_FRAME_LEN];
