@@ -158,11 +158,17 @@ pub async fn run_program(
     let mut seen_active = false;
     let mut stopping = false;
     let mut stop_deadline: Option<tokio::time::Instant> = None;
+    // A fault event comes before the sample that shows its zeroed output:
+    // the run waits a few telemetry periods for that sample, so that a
+    // recording ends on what the fault left.
+    let mut fault: Option<(FaultRecord, tokio::time::Instant)> = None;
+    let fault_grace = Duration::from_secs_f64((3.0 / f64::from(rate)).clamp(0.1, 1.0));
     tokio::pin!(stop);
     let mut stop_armed = true;
     let end_tick = start_tick + (total_s * tick_hz).round() as u64;
     loop {
         let deadline = stop_deadline;
+        let fault_at = fault.map(|(_, at)| at);
         tokio::select! {
             () = &mut stop, if stop_armed => {
                 stop_armed = false;
@@ -173,6 +179,12 @@ pub async fn run_program(
             }
             () = async { tokio::time::sleep_until(deadline.expect("deadline")).await }, if deadline.is_some() => {
                 return Err(RunError::RampDownTimeout(options.ramp_down_timeout));
+            }
+            () = async { tokio::time::sleep_until(fault_at.expect("fault")).await }, if fault_at.is_some() => {
+                if let Some((record, _)) = fault {
+                    report.outcome = Outcome::Faulted(record);
+                }
+                return Ok(report);
             }
             ev = events.recv() => match ev {
                 Ok(Event::Telemetry { counter, sample }) => {
@@ -194,6 +206,10 @@ pub async fn run_program(
                         seen_active = true;
                     }
                     if state == State::Faulted {
+                        if let Some((record, _)) = fault {
+                            report.outcome = Outcome::Faulted(record);
+                            return Ok(report);
+                        }
                         // The Fault event carries the details; it follows or precedes.
                         if let Ok(st) = client.status().await {
                             if let Some(f) = st.fault {
@@ -208,8 +224,12 @@ pub async fn run_program(
                     }
                 }
                 Ok(Event::Fault(record)) => {
-                    report.outcome = Outcome::Faulted(record);
-                    return Ok(report);
+                    if info.capabilities & Info::CAP_TELEMETRY == 0 {
+                        report.outcome = Outcome::Faulted(record);
+                        return Ok(report);
+                    }
+                    // The first fault is the one latched.
+                    fault.get_or_insert((record, tokio::time::Instant::now() + fault_grace));
                 }
                 Ok(Event::Closed(why)) => return Err(Error::Link(why).into()),
                 Err(RecvError::Lagged(n)) => {

@@ -1,0 +1,258 @@
+//! A second terminal beside a `helmsman run` or `set` that holds the port,
+//! against `hil-sim serve` over a pseudo-terminal: `stop`, `estop`,
+//! `status` and `monitor` reach the holder through its control socket,
+//! the holder forwards them over its own link and ends as after a stop
+//! signal, and without a holder the commands open the port themselves or
+//! say why they cannot.
+
+mod common;
+
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use common::{binary, helmsman, out_dir, text, Csv, Sim};
+
+/// A program far longer than any test waits for.
+const LONG: &str = "[[step]]\nlabel = \"hold\"\nduration = \"30 s\"\ny = \"5 mT\"\n";
+
+fn spawn(args: &[&str]) -> Child {
+    Command::new(binary("helmsman"))
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start helmsman")
+}
+
+/// Waits for `child` with a time limit (a command that hangs is a failure).
+fn finish(child: Child, limit: Duration) -> Output {
+    let pid = child.id();
+    let (tx, rx) = std::sync::mpsc::channel::<()>();
+    let guard = std::thread::spawn(move || {
+        if rx.recv_timeout(limit).is_err() {
+            let _ = Command::new("kill").arg("-9").arg(pid.to_string()).status();
+            return true;
+        }
+        false
+    });
+    let out = child.wait_with_output().expect("helmsman output");
+    let _ = tx.send(());
+    assert!(
+        !guard.join().unwrap_or(false),
+        "helmsman did not end within {limit:?}"
+    );
+    out
+}
+
+/// Waits until `path` exists: the recording is created at the first sample.
+fn wait_for(path: &Path) {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !path.exists() {
+        assert!(
+            Instant::now() < deadline,
+            "{} never appeared",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// A command's one JSON document, after checking it succeeded.
+fn json(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", text(o));
+    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {}", text(o)))
+}
+
+/// Starts a long `run` with a recording and a plot, and waits until it
+/// plays.
+fn long_run(dir: &Path, name: &str, port: &str) -> (Child, std::path::PathBuf, std::path::PathBuf) {
+    let script = dir.join("long.toml");
+    std::fs::write(&script, LONG).unwrap();
+    let record = dir.join(format!("{name}.csv"));
+    let plot = dir.join(format!("{name}.svg"));
+    let child = spawn(&[
+        "run",
+        script.to_str().unwrap(),
+        "--port",
+        port,
+        "--record",
+        record.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    wait_for(&record);
+    // Into the program, past its start.
+    std::thread::sleep(Duration::from_millis(800));
+    (child, record, plot)
+}
+
+/// The recording held the program playing.
+fn recorded_playing(csv: &Csv) {
+    let state = csv.col("state");
+    let by = csv.f64s("by_mt");
+    assert!(
+        csv.rows
+            .iter()
+            .zip(&by)
+            .any(|(r, &b)| r[state] == "Running" && b == 5.0),
+        "the program was recorded playing"
+    );
+}
+
+#[test]
+fn estop_from_a_second_terminal_ends_a_run_at_once_with_the_fault_recorded() {
+    let dir = out_dir("control-estop");
+    let sim = Sim::serve(&[]);
+    let (run, record, plot) = long_run(&dir, "estop", &sim.port);
+
+    let v = json(&helmsman(&["estop", "--port", &sim.port, "--json"]));
+    assert_eq!(v["command"], "estop", "{v:#}");
+    assert_eq!(v["state"], "Faulted", "{v:#}");
+    assert!(
+        v["fault"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("emergency"),
+        "{v:#}"
+    );
+    assert!(
+        v["via"]
+            .as_str()
+            .unwrap_or_default()
+            .starts_with("helmsman run"),
+        "the running process forwarded it: {v:#}"
+    );
+
+    let o = finish(run, Duration::from_secs(30));
+    assert_eq!(o.status.code(), Some(5), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("emergency stop from another terminal"),
+        "says what happened: {err}"
+    );
+    assert!(err.contains("telemetry:") && err.contains("plot:"), "{err}");
+    let csv = Csv::read(&record);
+    recorded_playing(&csv);
+    let last = csv.rows.last().expect("rows");
+    assert_eq!(last[csv.col("state")], "Faulted", "{last:?}");
+    for axis in ["bx_mt", "by_mt", "bz_mt"] {
+        assert_eq!(*csv.f64s(axis).last().unwrap(), 0.0, "{axis}: {last:?}");
+    }
+    assert!(std::fs::read_to_string(&plot).unwrap().contains("<svg"));
+    // The run is gone, its socket with it: the port is free again.
+    let v = json(&helmsman(&["clear", "--port", &sim.port, "--json"]));
+    assert_eq!(v["state"], "Idle", "{v:#}");
+    sim.finish();
+}
+
+#[test]
+fn stop_from_a_second_terminal_ramps_a_run_down_and_status_sees_it_running() {
+    let dir = out_dir("control-stop");
+    let sim = Sim::serve(&[]);
+    let (run, record, plot) = long_run(&dir, "stop", &sim.port);
+
+    let v = json(&helmsman(&["status", "--port", &sim.port, "--json"]));
+    assert_eq!(v["state"], "Running", "{v:#}");
+    assert!(
+        v["via"]
+            .as_str()
+            .unwrap_or_default()
+            .starts_with("helmsman run"),
+        "{v:#}"
+    );
+
+    let v = json(&helmsman(&["stop", "--port", &sim.port, "--json"]));
+    assert_eq!(v["command"], "stop", "{v:#}");
+    assert_eq!(v["state"], "Idle", "ramped down before the answer: {v:#}");
+    assert!(v["fault"].is_null(), "{v:#}");
+
+    let o = finish(run, Duration::from_secs(30));
+    assert_eq!(o.status.code(), Some(7), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("stopped from another terminal") && err.contains("ramped down"),
+        "{err}"
+    );
+    assert!(err.contains("telemetry:") && err.contains("plot:"), "{err}");
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("stopped from another terminal"), "{out}");
+    let csv = Csv::read(&record);
+    recorded_playing(&csv);
+    let last = csv.rows.last().expect("rows");
+    assert_eq!(last[csv.col("state")], "Idle", "{last:?}");
+    assert_eq!(*csv.f64s("by_mt").last().unwrap(), 0.0);
+    assert!(std::fs::read_to_string(&plot).unwrap().contains("<svg"));
+    // Ramped down by the host, not by the watchdog: idle, no fault, and
+    // asked on the port itself now that the run is gone.
+    let v = json(&helmsman(&["status", "--port", &sim.port, "--json"]));
+    assert_eq!(v["via"], "port", "{v:#}");
+    assert_eq!(v["state"], "Idle", "{v:#}");
+    assert!(v["fault"].is_null(), "{v:#}");
+    sim.finish();
+}
+
+#[test]
+fn stop_from_a_second_terminal_ends_an_open_ended_set() {
+    let sim = Sim::serve(&[]);
+    let mut set = spawn(&["set", "--port", &sim.port, "--y", "10", "--json"]);
+    let stderr = set.stderr.take().expect("stderr");
+    let mut lines = BufReader::new(stderr).lines();
+    let said = lines.next().and_then(Result::ok).unwrap_or_default();
+    assert!(said.starts_with("holding"), "{said:?}");
+    let v = json(&helmsman(&["stop", "--port", &sim.port, "--json"]));
+    assert_eq!(v["state"], "Idle", "{v:#}");
+    assert!(
+        v["via"]
+            .as_str()
+            .unwrap_or_default()
+            .starts_with("helmsman set"),
+        "{v:#}"
+    );
+    let rest: Vec<String> = lines.map_while(Result::ok).collect();
+    let o = finish(set, Duration::from_secs(30));
+    assert_eq!(o.status.code(), Some(0), "{rest:?}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("set JSON");
+    assert_eq!(v["stopped_by"], "helmsman stop", "{v:#}");
+    assert_eq!(v["ramped_down"], true, "{v:#}");
+    sim.finish();
+}
+
+#[test]
+fn without_a_holder_a_stale_socket_is_replaced_and_a_busy_port_is_explained() {
+    let sim = Sim::serve(&[]);
+    // A socket left by a killed holder: its file, nobody listening.
+    let socket = helmsman_host::control::socket_path(&sim.port);
+    std::fs::create_dir_all(socket.parent().unwrap()).unwrap();
+    let _ = std::fs::remove_file(&socket);
+    drop(std::os::unix::net::UnixListener::bind(&socket).expect("bind a socket"));
+    assert!(socket.exists());
+    // Commands go to the port itself past it...
+    let v = json(&helmsman(&["status", "--port", &sim.port, "--json"]));
+    assert_eq!(v["via"], "port", "{v:#}");
+    // ...and a holder replaces it, then removes its own at exit.
+    let o = helmsman(&["set", "--port", &sim.port, "--x", "2", "--for", "0.3 s"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        !String::from_utf8_lossy(&o.stderr).contains("warning"),
+        "{}",
+        text(&o)
+    );
+    assert!(!socket.exists(), "the holder removed its socket");
+
+    // Another program holds the port: no helmsman to ask, and it says so.
+    let held = serialport::new(&sim.port, 115_200)
+        .open_native()
+        .expect("hold the port");
+    let o = helmsman(&["estop", "--port", &sim.port]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("in use by another program") && err.contains("no helmsman"),
+        "{err}"
+    );
+    drop(held);
+    sim.finish();
+}
