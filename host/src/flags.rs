@@ -53,24 +53,55 @@ pub fn field_mt(text: &str) -> Result<f32, String> {
 /// A hold time for `set --for`: a time with its unit (`"2 s"`, `"500 ms"`),
 /// more than zero and at most [`MAX_HOLD`].
 pub fn hold(text: &str) -> Result<Duration, String> {
+    span(
+        text,
+        "the hold",
+        "hold",
+        "without --for, `set` holds until Ctrl-C",
+    )
+}
+
+/// How long `monitor --for` watches: a time with its unit, more than zero
+/// and at most [`MAX_HOLD`].
+pub fn watch_time(text: &str) -> Result<Duration, String> {
+    span(
+        text,
+        "the time to watch",
+        "watch",
+        "without --for, `monitor` watches until q or Ctrl-C",
+    )
+}
+
+/// A time with its unit, more than zero and at most [`MAX_HOLD`]; `what`
+/// and `noun` name it in the messages and `otherwise` says what leaving
+/// it out does.
+fn span(text: &str, what: &str, noun: &str, otherwise: &str) -> Result<Duration, String> {
     let s = quantity(text, Kind::Time)?;
     let shown = crate::text::printable(text.trim()).into_owned();
-    // Below a nanosecond a positive time is still no hold at all.
+    // Below a nanosecond a positive time is still no time at all.
     if s < 1e-9 {
         return Err(format!(
-            "the hold must be longer than 0 s, not {shown}; without --for, `set` holds until Ctrl-C"
+            "{what} must be longer than 0 s, not {shown}; {otherwise}"
         ));
     }
     match Duration::try_from_secs_f64(s) {
         Ok(d) if d.is_zero() => Err(format!(
-            "the hold must be longer than 0 s, not {shown}; without --for, `set` holds until Ctrl-C"
+            "{what} must be longer than 0 s, not {shown}; {otherwise}"
         )),
         Ok(d) if d <= MAX_HOLD => Ok(d),
         _ => Err(format!(
-            "{shown} is longer than the longest hold, 24 h ({} s); without --for, `set` holds until Ctrl-C",
+            "{shown} is longer than the longest {noun}, 24 h ({} s); {otherwise}",
             MAX_HOLD.as_secs()
         )),
     }
+}
+
+/// The most samples `monitor --samples` waits for.
+pub const MAX_SAMPLES: u64 = 1_000_000_000;
+
+/// A number of samples for `monitor --samples`: 1 to [`MAX_SAMPLES`].
+pub fn sample_count(text: &str) -> Result<u64, String> {
+    integer_in(text, 1u64, MAX_SAMPLES, " samples")
 }
 
 /// A whole number between `lo` and `hi` inclusive; `unit` follows the

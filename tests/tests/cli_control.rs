@@ -256,3 +256,105 @@ fn without_a_holder_a_stale_socket_is_replaced_and_a_busy_port_is_explained() {
     drop(held);
     sim.finish();
 }
+
+/// The JSON lines a monitor printed.
+fn samples(o: &Output) -> Vec<serde_json::Value> {
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l:?}")))
+        .collect()
+}
+
+fn f32s(v: &serde_json::Value) -> Vec<f32> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|x| x.as_f64().unwrap() as f32)
+        .collect()
+}
+
+#[test]
+fn a_monitor_beside_a_run_gets_the_samples_it_records_until_the_run_ends() {
+    let dir = out_dir("control-monitor");
+    let sim = Sim::serve(&[]);
+    let (run, record, _plot) = long_run(&dir, "monitor", &sim.port);
+    // Not a terminal: one JSON line per sample, until the run ends.
+    let monitor = spawn(&["monitor", "--port", &sim.port]);
+    std::thread::sleep(Duration::from_millis(700));
+    let v = json(&helmsman(&["stop", "--port", &sim.port, "--json"]));
+    assert_eq!(v["state"], "Idle", "{v:#}");
+    let m = finish(monitor, Duration::from_secs(30));
+    assert!(m.status.success(), "{}", text(&m));
+    let err = String::from_utf8_lossy(&m.stderr);
+    assert!(
+        err.contains("helmsman run")
+            && err.contains("ended")
+            && err.contains("stopped from another terminal"),
+        "the monitor says the run ended and how: {err}"
+    );
+    let o = finish(run, Duration::from_secs(30));
+    assert_eq!(o.status.code(), Some(7), "{}", text(&o));
+
+    let lines = samples(&m);
+    assert!(lines.len() >= 20, "{} samples", lines.len());
+    let csv = Csv::read(&record);
+    let (tick, state) = (csv.col("tick"), csv.col("state"));
+    let rows: std::collections::HashMap<&str, &Vec<String>> =
+        csv.rows.iter().map(|r| (r[tick].as_str(), r)).collect();
+    let mut compared = 0;
+    for s in &lines {
+        let t = s["tick"].to_string();
+        let row = rows
+            .get(t.as_str())
+            .unwrap_or_else(|| panic!("tick {t} of the monitor is not in the recording"));
+        assert_eq!(s["state"], row[state].as_str(), "{s}");
+        let recorded: Vec<f32> = (4..10).map(|c| row[c].parse().unwrap()).collect();
+        let mut shown = f32s(&s["setpoint_mt"]);
+        shown.extend(f32s(&s["current_a"]));
+        assert_eq!(shown, recorded, "tick {t}");
+        if s["state"] == "Running" {
+            assert_eq!(s["label"], "hold", "{s}");
+            let p = s["progress"].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&p), "{s}");
+            assert_eq!(f32s(&s["setpoint_mt"]), [0.0, 5.0, 0.0], "{s}");
+        }
+        assert_eq!(
+            s["dropped"], 0,
+            "a monitor that keeps up misses nothing: {s}"
+        );
+        compared += 1;
+    }
+    assert_eq!(compared, lines.len());
+    sim.finish();
+}
+
+#[test]
+fn a_monitor_on_a_free_port_subscribes_itself_and_stops_at_its_bound() {
+    let sim = Sim::serve(&[]);
+    let o = helmsman(&[
+        "monitor",
+        "--port",
+        &sim.port,
+        "--samples",
+        "5",
+        "--telemetry-hz",
+        "50",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let lines = samples(&o);
+    assert_eq!(lines.len(), 5, "{}", text(&o));
+    let ticks: Vec<u64> = lines.iter().map(|s| s["tick"].as_u64().unwrap()).collect();
+    assert!(ticks.windows(2).all(|w| w[0] < w[1]), "{ticks:?}");
+    for s in &lines {
+        assert_eq!(s["state"], "Idle", "{s}");
+        assert_eq!(f32s(&s["setpoint_mt"]), [0.0; 3], "{s}");
+        assert!(s["fault"].is_null() && s["progress"].is_null(), "{s}");
+    }
+    // It let go of the port and of the control socket.
+    assert!(!helmsman_host::control::socket_path(&sim.port).exists());
+    let o = helmsman(&["monitor", "--port", &sim.port, "--for", "0.3 s"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!samples(&o).is_empty(), "{}", text(&o));
+    sim.finish();
+}

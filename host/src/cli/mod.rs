@@ -19,6 +19,7 @@ macro_rules! note {
 
 mod device;
 mod exit;
+mod monitor;
 mod output;
 mod script;
 mod signals;
@@ -141,7 +142,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Show what the device is doing.
+    /// Show what the device is doing (asked through the `run` or `set`
+    /// holding the port, when one does).
     Status {
         #[command(flatten)]
         port: PortFlags,
@@ -237,7 +239,30 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Controlled stop: ramp every axis to zero.
+    /// Watch the device live: setpoints, currents, state, segment and
+    /// progress, faults. Beside a `run` or `set` that holds the port it
+    /// shows what that command receives; on a free port it subscribes
+    /// itself. One JSON line per sample with --json or when standard
+    /// output is not a terminal; q or Ctrl-C quits.
+    Monitor {
+        #[command(flatten)]
+        port: PortFlags,
+        /// Telemetry rate asked of the device when this monitor opens the
+        /// port itself, Hz (1 to 1000); beside a run, the run's rate.
+        #[arg(long, default_value_t = 20, value_parser = flags::telemetry_hz, allow_negative_numbers = true)]
+        telemetry_hz: u16,
+        /// Watch for this long (e.g. "5 s", at most 24 h), then quit.
+        #[arg(long = "for", allow_hyphen_values = true, value_parser = flags::watch_time)]
+        watch: Option<Duration>,
+        /// Quit after this many samples (1 to 1000000000).
+        #[arg(long, value_parser = flags::sample_count, allow_negative_numbers = true)]
+        samples: Option<u64>,
+        /// Print one JSON line per sample instead of the live view.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Controlled stop: ramp every axis to zero (through the `run` or
+    /// `set` holding the port, when one does).
     Stop {
         #[command(flatten)]
         port: PortFlags,
@@ -245,7 +270,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Emergency stop: zero output now and latch a fault until `clear`.
+    /// Emergency stop: zero output now and latch a fault until `clear`
+    /// (sent at once through the `run` or `set` holding the port, when one
+    /// does).
     Estop {
         #[command(flatten)]
         port: PortFlags,
@@ -384,6 +411,24 @@ async fn dispatch(command: Command) -> Result<Code, Failure> {
             hold,
             json,
         } => device::set(&port.resolve()?, [x, y, z], hold, json).await,
+        Command::Monitor {
+            port,
+            telemetry_hz,
+            watch,
+            samples,
+            json,
+        } => {
+            monitor::monitor(
+                &port.resolve()?,
+                telemetry_hz,
+                monitor::Bounds {
+                    duration: watch,
+                    samples,
+                },
+                json,
+            )
+            .await
+        }
         Command::Stop { port, json } => {
             device::simple(&port.resolve()?, device::Simple::Stop, json).await
         }
