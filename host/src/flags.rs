@@ -229,6 +229,24 @@ mod tests {
     }
 
     #[test]
+    fn a_monitors_bounds_are_checked_and_say_what_leaving_them_out_does() {
+        assert_eq!(watch_time("2 s"), Ok(Duration::from_secs(2)));
+        let e = watch_time("0 s").unwrap_err();
+        assert!(
+            e.contains("the time to watch") && e.contains("`monitor`"),
+            "{e}"
+        );
+        let e = watch_time("90000 s").unwrap_err();
+        assert!(e.contains("longest watch"), "{e}");
+        assert!(watch_time("5").is_err(), "a time needs its unit");
+        assert_eq!(sample_count("1"), Ok(1));
+        assert_eq!(sample_count("1000000000"), Ok(MAX_SAMPLES));
+        for bad in ["0", "-1", "1000000001", "1.5", "many"] {
+            assert!(sample_count(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
     fn tolerances_are_percentages() {
         assert_eq!(tolerance("10"), Ok(0.1));
         assert_eq!(tolerance("2.5 %"), Ok(0.025));

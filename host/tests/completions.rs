@@ -47,6 +47,10 @@ fn bash_completes_the_commands_and_their_flags() {
     for f in ["--telemetry-hz", "--tolerance", "--timeout-ms"] {
         assert!(flags.iter().any(|w| w == f), "{f}: {flags:?}");
     }
+    let flags = bash_complete(&script, &["helmsman", "monitor", "--"]);
+    for f in ["--for", "--samples", "--json", "--port"] {
+        assert!(flags.iter().any(|w| w == f), "monitor {f}: {flags:?}");
+    }
 }
 
 #[test]
