@@ -139,6 +139,25 @@ pub async fn run_program(
     } else {
         (Start::Now, 0)
     };
+    // A stop asked for during the upload: the program is not started at
+    // all rather than started and stopped at once.
+    tokio::pin!(stop);
+    let stopped_early = tokio::select! {
+        biased;
+        () = &mut stop => true,
+        () = std::future::ready(()) => false,
+    };
+    if stopped_early {
+        if info.capabilities & Info::CAP_TELEMETRY != 0 {
+            let _ = client.subscribe(0).await;
+        }
+        return Ok(Report {
+            outcome: Outcome::Stopped,
+            samples: Vec::new(),
+            start_tick,
+            lost_samples: 0,
+        });
+    }
     client.run(options.program_id, start).await?;
     if start == Start::Now {
         start_tick = client.status().await?.tick;
@@ -163,7 +182,6 @@ pub async fn run_program(
     // recording ends on what the fault left.
     let mut fault: Option<(FaultRecord, tokio::time::Instant)> = None;
     let fault_grace = Duration::from_secs_f64((3.0 / f64::from(rate)).clamp(0.1, 1.0));
-    tokio::pin!(stop);
     let mut stop_armed = true;
     let end_tick = start_tick + (total_s * tick_hz).round() as u64;
     loop {

@@ -130,3 +130,51 @@ async fn stop_and_estop_are_forwarded_and_answered_with_the_devices_state() {
         "no holder once it is gone"
     );
 }
+
+#[tokio::test]
+async fn an_emergency_stop_overtakes_a_request_waiting_for_its_reply() {
+    // The status request's first frame is lost: it waits a whole reply
+    // timeout before it is sent again.
+    let knobs = Knobs {
+        drop_once: vec!["GetStatus"],
+        ..Knobs::default()
+    };
+    let seen = knobs.seen.clone();
+    let options = Options {
+        timeout: std::time::Duration::from_secs(3),
+        silence: std::time::Duration::from_secs(30),
+        ..Options::default()
+    };
+    let client = Arc::new(
+        Client::connect(memory_device(knobs), options)
+            .await
+            .unwrap(),
+    );
+    let c = client.clone();
+    let status = tokio::spawn(async move { c.status().await });
+    // Let the status go out (and be lost) first.
+    tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    client.emergency_stop().await.expect("estop acknowledged");
+    assert!(
+        !status.is_finished(),
+        "the emergency stop was answered while the status still waited"
+    );
+    let s = status
+        .await
+        .unwrap()
+        .expect("status after the retransmission");
+    assert_eq!(s.state, State::Faulted);
+    // Heartbeats may come in between; the order of the two is the point.
+    let seen: Vec<String> = seen
+        .lock()
+        .unwrap()
+        .iter()
+        .filter(|k| *k != "Heartbeat")
+        .cloned()
+        .collect();
+    assert_eq!(
+        seen.iter().rev().take(2).collect::<Vec<_>>(),
+        ["GetStatus", "EmergencyStop"],
+        "the device got the emergency stop before the status it was sent after: {seen:?}"
+    );
+}

@@ -52,9 +52,9 @@ fn busy(args: &PortArgs, e: serial::OpenError) -> Failure {
         Code::Link,
         if answers {
             format!(
-                "serial port {port} is held by another helmsman `run` or `set`; \
-                 `helmsman stop`, `estop`, `status` and `monitor` with --port {port} reach it, \
-                 or wait for it to end"
+                "serial port {port} is held by another helmsman (`run`, `set` or `monitor`); \
+                 `helmsman stop`, `estop`, `status` and `monitor` with --port {port} reach the device \
+                 through it, or wait for it to end"
             )
         } else {
             format!(
@@ -777,7 +777,25 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
         // Refused or failed before the device sent anything: nothing was
         // created, and the error says why.
         if let Err(e) = &result {
-            return Err(run_failure(&args.port, e, estopped));
+            let failure = if asked.estop {
+                Failure::new(
+                    Code::Fault,
+                    format!(
+                        "emergency stop from another terminal (`helmsman estop`) before the program started: \
+                         output zero, fault latched (`helmsman clear --port {}` to resume)",
+                        text::printable(&args.port)
+                    ),
+                )
+            } else {
+                run_failure(&args.port, e, estopped)
+            };
+            if let Some(s) = server {
+                // An estop from another terminal may be what refused the
+                // upload: its answer is let out before the process ends.
+                s.close(&format!("the run failed: {}", failure.message))
+                    .await;
+            }
+            return Err(failure);
         }
     }
 
