@@ -202,6 +202,14 @@ fn stop_from_a_second_terminal_ends_an_open_ended_set() {
     let mut lines = BufReader::new(stderr).lines();
     let said = lines.next().and_then(Result::ok).unwrap_or_default();
     assert!(said.starts_with("holding"), "{said:?}");
+    // A monitor beside the hold sees it.
+    let m = helmsman(&["monitor", "--port", &sim.port, "--samples", "3"]);
+    assert!(m.status.success(), "{}", text(&m));
+    let seen = samples(&m);
+    assert_eq!(seen.len(), 3, "{}", text(&m));
+    let last = seen.last().unwrap();
+    assert_eq!(last["state"], "Holding", "{last}");
+    assert_eq!(f32s(&last["setpoint_mt"]), [0.0, 10.0, 0.0], "{last}");
     let v = json(&helmsman(&["stop", "--port", &sim.port, "--json"]));
     assert_eq!(v["state"], "Idle", "{v:#}");
     assert!(

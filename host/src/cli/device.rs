@@ -422,10 +422,10 @@ pub async fn set(
         .map_err(|e| Failure::client(&args.port, e))?;
     let held_since = std::time::Instant::now();
     let tick_hz = f64::from(client.info().tick_hz.max(1));
-    if server.is_some() && client.info().capabilities & Info::CAP_TELEMETRY != 0 {
-        // Only for the monitors: a hold works without it.
-        let _ = client.subscribe(10).await;
-    }
+    // Only for the monitors: a hold works without it.
+    let subscribed = server.is_some()
+        && client.info().capabilities & Info::CAP_TELEMETRY != 0
+        && client.subscribe(10).await.is_ok();
     note!(
         "holding x {} mT, y {} mT, z {} mT; {}",
         fields[0],
@@ -460,6 +460,9 @@ pub async fn set(
         }
     };
     if let HoldEnd::Estop = end {
+        if subscribed {
+            let _ = client.subscribe(0).await;
+        }
         if let Some(s) = server {
             s.close("an emergency stop from another terminal ended the hold")
                 .await;
@@ -487,6 +490,10 @@ pub async fn set(
     };
     let held = held_since.elapsed();
     let ramped = ramp_down(&client, &args.port, &signals, estop_at).await;
+    if subscribed {
+        // Best effort: the subscription would outlive this command.
+        let _ = client.subscribe(0).await;
+    }
     if let Some(s) = server {
         s.close(match &ramped {
             Ok(_) => "the hold ended: fields ramped down",
