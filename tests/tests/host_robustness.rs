@@ -28,12 +28,17 @@ fn a_second_process_on_the_same_port_is_told_it_is_busy() {
     let mut lines = std::io::BufRead::lines(std::io::BufReader::new(stderr));
     let said = lines.next().and_then(Result::ok).unwrap_or_default();
     assert!(said.starts_with("holding"), "the holder said {said:?}");
-    let second = helmsman(&["status", "--port", &sim.port]);
+    // `info` is not forwarded by the holder (`status`, `stop`, `estop`
+    // and `monitor` are: tests/cli_control.rs).
+    let second = helmsman(&["info", "--port", &sim.port]);
     let _ = holder.kill();
     let _ = holder.wait();
     assert_eq!(second.status.code(), Some(3), "{}", text(&second));
     let err = String::from_utf8_lossy(&second.stderr);
-    assert!(err.contains("in use"), "{err}");
+    assert!(
+        err.contains("held by another helmsman") && err.contains("helmsman stop"),
+        "{err}"
+    );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
 }
 
