@@ -47,6 +47,13 @@ pub trait System<const N: usize> {
         }
         jac
     }
+
+    /// The derivative and the Jacobian at one point, as the two calls give
+    /// them; a system whose two share work (the tilt angle's trigonometry)
+    /// overrides it, so that a method needing both pays once.
+    fn derivative_and_jacobian(&self, t: f64, x: &[f64; N]) -> ([f64; N], [[f64; N]; N]) {
+        (self.derivative(t, x), self.jacobian(t, x))
+    }
 }
 
 /// Why a step was refused or failed.

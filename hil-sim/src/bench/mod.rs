@@ -19,6 +19,7 @@
 pub mod clock;
 pub mod coil_log;
 pub mod compare;
+pub mod floor;
 pub mod order;
 pub mod replay;
 pub mod suite;

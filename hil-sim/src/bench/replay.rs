@@ -130,8 +130,31 @@ impl Outcome {
 /// Steps `scene` at `fidelity` under the field of `log`'s currents from
 /// the log's first tick to its last: each step under the currents at its
 /// midpoint in time, linear between ticks ([`CoilLog::between`]), as the
-/// simulator steps its world.
+/// simulator steps its world. No energy balance is kept (its bookkeeping
+/// costs more than the step it checks): [`energy_drift`] is that run again.
 pub fn replay(scene: &Scene, log: &CoilLog, fidelity: &Fidelity) -> Result<Outcome, StepError> {
+    run(scene, log, fidelity, false)
+}
+
+/// The energy balance's residual of [`replay`]'s run (see
+/// [`Outcome::energy_drift`]): the same steps again, untimed, with the
+/// balance kept over each. `None` where no balance is kept.
+pub fn energy_drift(
+    scene: &Scene,
+    log: &CoilLog,
+    fidelity: &Fidelity,
+) -> Result<Option<f64>, StepError> {
+    Ok(run(scene, log, fidelity, true)?.energy_drift)
+}
+
+/// [`replay`], keeping the energy balance if `balance` and the fidelity
+/// allows one.
+fn run(
+    scene: &Scene,
+    log: &CoilLog,
+    fidelity: &Fidelity,
+    balance: bool,
+) -> Result<Outcome, StepError> {
     let scene = fidelity.apply(scene);
     if scene.adaptive.is_some() {
         return replay_adaptive(&scene, log);
@@ -148,7 +171,8 @@ pub fn replay(scene: &Scene, log: &CoilLog, fidelity: &Fidelity) -> Result<Outco
         ratio.ceil() as u64
     };
     let currents = log.between();
-    let keep_balance = fidelity.fidelity == scene::Fidelity::Dynamic && world.cylinder.is_none();
+    let keep_balance =
+        balance && fidelity.fidelity == scene::Fidelity::Dynamic && world.cylinder.is_none();
     let mut balance = Balance::new(&world);
     let started = Stopwatch::start();
     for i in 0..steps {

@@ -13,7 +13,7 @@ use super::clock::Stopwatch;
 use super::coil_log::{self, CoilLog};
 use super::compare::{self, errors, mark_pareto, Errors, Metric, Row};
 use super::order::{self, Order};
-use super::replay::{replay, Fidelity, Outcome};
+use super::replay::{energy_drift, replay, Fidelity, Outcome};
 
 /// The demonstration scenes of physics.md §3 with their example scripts.
 pub const SCENES: [(&str, &str); 8] = [
@@ -133,6 +133,22 @@ pub struct SceneOrder {
     pub points: Vec<(f64, f64)>,
 }
 
+/// The world path's fixed-step RK4 against the floor (`bench::floor`) at
+/// one step, timed in the same run.
+#[derive(Debug, Clone, Serialize)]
+pub struct FloorCheck {
+    /// The step (s).
+    pub dt_s: f64,
+    /// Real-time factor of the world path's RK4 row (uniform field).
+    pub world_rtf: f64,
+    /// Real-time factor of the floor.
+    pub floor_rtf: f64,
+    /// How many times the floor's cost the world path takes.
+    pub world_over_floor: f64,
+    /// The floor's end state against the world path's.
+    pub agreement: Errors,
+}
+
 /// One scene's part of the report.
 #[derive(Debug, Clone, Serialize)]
 pub struct SceneReport {
@@ -154,6 +170,9 @@ pub struct SceneReport {
     pub front: Vec<(String, String, String, f64)>,
     /// Slope of error against step per integrator.
     pub orders: Vec<SceneOrder>,
+    /// The world path's RK4 rows against the floor, where the scene has
+    /// one (free units only).
+    pub floor: Vec<FloorCheck>,
 }
 
 /// The L-path target: 1000x real time with at most 0.1 mm final-position
@@ -413,9 +432,17 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
         fids.push(own);
     }
     let mut rows = Vec::new();
+    let mut world_runs = Vec::new();
     for fid in &fids {
         let mut row = match best_of(|| replay(&scene, &log, fid)) {
-            Ok(run) => Row::of(name, fid, &run, &errors(&run, &reference), firmware_s_per_s),
+            Ok(run) => {
+                let mut row = Row::of(name, fid, &run, &errors(&run, &reference), firmware_s_per_s);
+                // The energy balance is bookkeeping, not the answer: kept
+                // in one more run of the row, outside the timed ones.
+                row.energy_drift = energy_drift(&scene, &log, fid).ok().flatten();
+                world_runs.push((*fid, run));
+                row
+            }
             Err(e) => Row::failed(name, fid, e.to_string()),
         };
         row.default = *fid == own;
@@ -457,6 +484,33 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
         });
     }
 
+    // The floor beside each RK4 row of the uniform field that ran. Not on
+    // the front: it is the same answer as its world row.
+    let mut floor = Vec::new();
+    for (fid, world) in &world_runs {
+        let plain = fid.fidelity == scene::Fidelity::Dynamic
+            && fid.integrator == Integrator::Rk4
+            && fid.field_model == scene::FieldModel::Uniform
+            && fid.adaptive.is_none();
+        if !plain || super::floor::unsupported(&scene).is_some() {
+            continue;
+        }
+        let run = best_of(|| {
+            super::floor::run(&scene, &log, fid.dt_s).ok_or(anyhow::anyhow!("no floor"))
+        })?;
+        let mut row = Row::of(name, fid, &run, &errors(&run, &reference), firmware_s_per_s);
+        row.path = "floor";
+        let world_rtf = world.sim_s / world.cpu_s;
+        floor.push(FloorCheck {
+            dt_s: fid.dt_s,
+            world_rtf,
+            floor_rtf: row.rtf,
+            world_over_floor: row.rtf / world_rtf,
+            agreement: errors(&run, world),
+        });
+        rows.push(row);
+    }
+
     // The shipped path: firmware, plant and world per control tick, at the
     // scene's own tick and the plan's others. They are measured, not put on
     // a front: a slower tick's error against the reference does not shrink
@@ -491,6 +545,7 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
         default_on_front,
         front,
         orders,
+        floor,
     })
 }
 

@@ -108,6 +108,19 @@ pub fn markdown(report: &Report) -> String {
                 mark
             ));
         }
+        for f in &sc.floor {
+            s.push_str(&format!(
+                "\nfloor at dt {:.1e} s: rtf {:.0}, world path rk4 uniform {:.0}: the world path takes {:.2}x the floor's time; \
+                 they differ by pos {:.1e} mm, heading {:.1e} deg, switch {}\n",
+                f.dt_s,
+                f.floor_rtf,
+                f.world_rtf,
+                f.world_over_floor,
+                f.agreement.pos_err_mm,
+                f.agreement.heading_err_deg,
+                if f.agreement.snaps_match { opt(f.agreement.switch_time_err_s) } else { "snaps differ".into() },
+            ));
+        }
         s.push_str("\nslope of error against dt: ");
         for o in &sc.orders {
             s.push_str(&format!(

@@ -48,13 +48,10 @@ pub fn advance<const N: usize, M: Method, S: System<N>>(
     events: &[EventFn<'_, N>],
 ) -> Result<Advance<N>, Error> {
     let x1 = method.step(sys, t, x, dt)?;
-    let g0: Vec<f64> = events.iter().map(|g| g(t, x)).collect();
-    let fired = |h: f64, y: &[f64; N]| {
-        events
-            .iter()
-            .zip(&g0)
-            .position(|(g, &g0)| changed(g0, g(t + h, y)))
-    };
+    // Each event's value at the start is taken again when it is needed
+    // rather than kept in a list: an event function is a subtraction, and
+    // a list would be an allocation per step.
+    let fired = |h: f64, y: &[f64; N]| events.iter().position(|g| changed(g(t, x), g(t + h, y)));
     let Some(mut index) = fired(dt, &x1) else {
         return Ok(Advance {
             t: t + dt,

@@ -43,6 +43,12 @@ const SQUARINGS: u32 = 6;
 
 /// An upper estimate of the spectral radius of `a` by Gelfand's formula,
 /// ρ(A) = lim ‖A^k‖^(1/k), with rescaling so the powers cannot overflow.
+///
+/// Each power is rescaled by a power of two near its norm, which is exact,
+/// so the scale is kept as a binary exponent and one logarithm at the end
+/// takes the root (a logarithm per squaring made this the costliest part of
+/// an RK4 step of the tilt angle). Norms outside the range where that
+/// scaling is exact fall back to dividing by the norm.
 pub fn spectral_radius<const N: usize>(a: &[[f64; N]; N]) -> f64 {
     let norm = |m: &[[f64; N]; N]| {
         m.iter()
@@ -50,27 +56,154 @@ pub fn spectral_radius<const N: usize>(a: &[[f64; N]; N]) -> f64 {
             .fold(0.0f64, f64::max)
     };
     let mut m = *a;
-    let mut log_c = 0.0;
+    // log2 of the scale taken out of m so far (m · 2^log2_c = A^(2^k)), and
+    // the natural logarithm of any part not a power of two.
+    let mut log2_c = 0i64;
+    let mut ln_c = 0.0;
     for _ in 0..SQUARINGS {
         let n = norm(&m);
         if n == 0.0 || !n.is_finite() {
             return if n == 0.0 { 0.0 } else { f64::INFINITY };
         }
-        log_c += n.ln();
+        let biased = ((n.to_bits() >> 52) & 0x7ff) as i64;
+        let inv = if (1..2046).contains(&biased) {
+            // 2^-(e) for n = f · 2^e, 1 <= f < 2.
+            log2_c += biased - 1023;
+            f64::from_bits(((2046 - biased) as u64) << 52)
+        } else {
+            ln_c += n.ln();
+            1.0 / n
+        };
         let mut sq = [[0.0; N]; N];
         for i in 0..N {
             for j in 0..N {
-                sq[i][j] = (0..N).map(|k| m[i][k] * m[k][j]).sum::<f64>() / (n * n);
+                sq[i][j] = (0..N)
+                    .map(|k| (m[i][k] * inv) * (m[k][j] * inv))
+                    .sum::<f64>();
             }
         }
         m = sq;
-        log_c *= 2.0;
+        log2_c *= 2;
+        ln_c *= 2.0;
     }
     let n = norm(&m);
     if n == 0.0 {
         return 0.0;
     }
-    ((log_c + n.ln()) / f64::from(1u32 << SQUARINGS)).exp()
+    let ln = log2_c as f64 * std::f64::consts::LN_2 + ln_c + n.ln();
+    (ln / f64::from(1u32 << SQUARINGS)).exp()
+}
+
+/// An upper bound of [`spectral_radius`]'s estimate of a 2×2 matrix with
+/// two well separated eigenvalues, from the eigenvalues themselves: with
+/// A = V Λ V⁻¹, ‖A^n‖ ≤ κ(V) ρⁿ, so ‖A^64‖^(1/64) ≤ κ(V)^(1/64) ρ (six
+/// square roots, no logarithm). `None` where the eigenvalues are close or
+/// the matrix is triangular, where κ(V) is large or undefined.
+fn gelfand_upper_2x2(a: [[f64; 2]; 2]) -> Option<f64> {
+    let [[p, q], [r, s]] = a;
+    if q == 0.0 {
+        return None;
+    }
+    // λ = α ± sqrt(disc); eigenvectors (q, λ - p).
+    let alpha = 0.5 * (p + s);
+    let disc = 0.25 * (p - s) * (p - s) + q * r;
+    let (rho, gap, v1, v2) = if disc >= 0.0 {
+        let d = disc.sqrt();
+        let (l1, l2) = (alpha + d, alpha - d);
+        (
+            l1.abs().max(l2.abs()),
+            2.0 * d,
+            (l1 - p).abs(),
+            (l2 - p).abs(),
+        )
+    } else {
+        let b = (-disc).sqrt();
+        let m = ((alpha - p) * (alpha - p) + b * b).sqrt();
+        ((alpha * alpha + b * b).sqrt(), 2.0 * b, m, m)
+    };
+    if !(gap > 1e-6 * rho) || !rho.is_finite() {
+        return None;
+    }
+    // ‖V‖∞ ‖V⁻¹‖∞ for V = [[q, q], [λ1 - p, λ2 - p]], det V = q (λ2 - λ1).
+    let qa = q.abs();
+    let kappa = (2.0 * qa).max(v1 + v2) * (v1.max(v2) + qa) / (qa * gap);
+    let (_, e) = split(kappa.max(1.0))?;
+    let powers = f64::from(1u32 << SQUARINGS);
+    if e + 1 > powers as i64 {
+        return None;
+    }
+    Some(rho * (1.0 + (e + 1) as f64 / powers) * (1.0 + 1e-9))
+}
+
+/// `x` as `(f, e)` with `x = f · 2^e`, `1 <= f < 2`, for a positive normal
+/// `x`; `None` otherwise.
+fn split(x: f64) -> Option<(f64, i64)> {
+    let biased = ((x.to_bits() >> 52) & 0x7ff) as i64;
+    if !(x > 0.0) || biased == 0 || biased == 0x7ff {
+        return None;
+    }
+    let f = f64::from_bits((x.to_bits() & ((1u64 << 52) - 1)) | (1023u64 << 52));
+    Some((f, biased - 1023))
+}
+
+/// Whether [`spectral_radius`]'s estimate of `a` is certainly at most
+/// `bound` (with a relative margin of 1e-9 for rounding), decided without a
+/// logarithm and usually in fewer squarings: ‖A^(2k)‖ ≤ ‖A^k‖², so each
+/// power's root ‖A^(2^k)‖^(1/2^k) bounds the estimate from above, and the
+/// first of them below `bound` settles it. `false` means "not certainly";
+/// the caller then takes the estimate itself.
+pub fn spectral_radius_at_most<const N: usize>(a: &[[f64; N]; N], bound: f64) -> bool {
+    const MARGIN: f64 = 1.0 - 1e-9;
+    if N == 2 {
+        if let Some(upper) = gelfand_upper_2x2([[a[0][0], a[0][1]], [a[1][0], a[1][1]]]) {
+            if upper <= bound * MARGIN {
+                return true;
+            }
+        }
+    }
+    let norm = |m: &[[f64; N]; N]| {
+        m.iter()
+            .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0f64, f64::max)
+    };
+    // bound^(2^k) = l · 2^le, and A^(2^k) = m · 2^e.
+    let Some((mut l, mut le)) = split(bound) else {
+        return false;
+    };
+    let (mut m, mut e) = (*a, 0i64);
+    for k in 0..=SQUARINGS {
+        let n = norm(&m);
+        if n == 0.0 {
+            return true;
+        }
+        let Some((nf, ne)) = split(n) else {
+            return false;
+        };
+        // ‖A^(2^k)‖ = nf · 2^(ne + e) against l · 2^le.
+        let de = ne + e - le;
+        if de <= -2 || (de < 2 && nf * f64::from(1u32 << (de + 1) as u32) * 0.5 <= l * MARGIN) {
+            return true;
+        }
+        if k == SQUARINGS || !(-1000..1000).contains(&ne) {
+            return false;
+        }
+        let inv = f64::from_bits(((1023 - ne) as u64) << 52);
+        let mut sq = [[0.0; N]; N];
+        for i in 0..N {
+            for j in 0..N {
+                sq[i][j] = (0..N)
+                    .map(|q| (m[i][q] * inv) * (m[q][j] * inv))
+                    .sum::<f64>();
+            }
+        }
+        m = sq;
+        e = 2 * (e + ne);
+        let Some((lf, lx)) = split(l * l) else {
+            return false;
+        };
+        (l, le) = (lf, 2 * le + lx);
+    }
+    false
 }
 
 /// `a + h k`, componentwise: a stage's state from its start and slope.

@@ -149,3 +149,27 @@ fn integrator_by_name() {
     assert_eq!(i.name(), "sdirk2");
     assert_eq!(i.max_step(&Drift, 0.0, &[0.0]), 0.002);
 }
+
+#[test]
+fn the_quick_bound_never_accepts_what_the_estimate_refuses() {
+    use super::linalg::spectral_radius_at_most;
+    // Jacobians of damped oscillators over nine decades of stiffness, and
+    // bounds around their estimates: the quick answer is "at most" only
+    // where the estimate is.
+    for k in 0..90 {
+        let w2 = 10f64.powf(f64::from(k) / 10.0);
+        for zeta in [0.0, 0.01, 0.3, 1.0, 5.0] {
+            let a = [[0.0, 1.0], [-w2, -2.0 * zeta * w2.sqrt()]];
+            let r = spectral_radius(&a);
+            for f in [0.5, 0.9, 0.999, 1.0, 1.001, 1.1, 2.0, 10.0, 1e3] {
+                let bound = r * f;
+                if spectral_radius_at_most(&a, bound) {
+                    assert!(r <= bound * (1.0 + 1e-12), "{a:?} {r} {bound}");
+                }
+            }
+            assert!(spectral_radius_at_most(&a, 2.0 * r), "{a:?}: {r}");
+        }
+    }
+    assert!(spectral_radius_at_most(&[[0.0, 1.0], [0.0, 0.0]], 1.0));
+    assert!(!spectral_radius_at_most(&[[0.0, 1.0], [-4.0, 0.0]], 1.0));
+}

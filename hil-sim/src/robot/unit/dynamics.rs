@@ -18,7 +18,8 @@
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
 
-use super::Unit;
+use super::energy::Stiffness;
+use super::{magnet, Unit};
 use crate::integrate::{advance, Error, Method, System};
 
 /// The tilt angle and its rate.
@@ -81,11 +82,58 @@ pub fn stop_energy(unit: &Unit, theta_a: f64) -> f64 {
 /// θa'' (rad/s²) under body-frame field `b_body_t` (T) and extra generalised
 /// force `q_ext` (N m).
 pub fn acceleration(unit: &Unit, s: UnitState, b_body_t: [f64; 2], q_ext: f64) -> f64 {
+    acceleration_with(unit, &Stiffness::of(&unit.params), s, b_body_t, q_ext)
+}
+
+/// [`acceleration`] with the energy's constants `k` of `unit` taken
+/// already.
+pub fn acceleration_with(
+    unit: &Unit,
+    k: &Stiffness,
+    s: UnitState,
+    b_body_t: [f64; 2],
+    q_ext: f64,
+) -> f64 {
+    // One sine and cosine of θa serve the energy and the magnetic force.
+    let (sn, cs) = s.theta_a.sin_cos();
     let p = &unit.params;
-    let f = -unit.denergy(s.theta_a) + stop_torque(unit, s.theta_a) - p.damping * s.omega
-        + unit.magnetic_force(s.theta_a, b_body_t)
-        + q_ext;
+    acceleration_of(
+        unit,
+        s,
+        k.denergy(s.theta_a, sn, cs),
+        magnet::generalised_force_sc(&unit.magnetisation, p.disk_moment(), sn, cs, b_body_t),
+        q_ext,
+    )
+}
+
+/// θa'' from the energy's slope `du` and the magnetic force `q` at θa.
+fn acceleration_of(unit: &Unit, s: UnitState, du: f64, q: f64, q_ext: f64) -> f64 {
+    let p = &unit.params;
+    let f = -du + stop_torque(unit, s.theta_a) - p.damping * s.omega + q + q_ext;
     f / p.inertia
+}
+
+/// [`acceleration`] and [`acceleration_jacobian`] at once (`k` the energy's
+/// constants of `unit`), sharing their trigonometry: the same values as the
+/// two calls.
+pub fn acceleration_and_jacobian(
+    unit: &Unit,
+    k: &Stiffness,
+    s: UnitState,
+    b_body_t: [f64; 2],
+    q_ext: f64,
+) -> (f64, [f64; 2]) {
+    let (sn, cs) = s.theta_a.sin_cos();
+    let p = &unit.params;
+    let (du, d2u) = k.denergy_pair(s.theta_a, sn, cs);
+    let mag = &unit.magnetisation;
+    let q = magnet::generalised_force_sc(mag, p.disk_moment(), sn, cs, b_body_t);
+    let n = magnet::net_moment_sc(mag, p.disk_moment(), sn, cs);
+    let dq = -(n[0] * b_body_t[0] + n[1] * b_body_t[1]);
+    (
+        acceleration_of(unit, s, du, q, q_ext),
+        jacobian_of(unit, s, d2u, dq),
+    )
 }
 
 /// The time derivative of the state: (θa', θa'').
@@ -99,13 +147,23 @@ pub fn derivative(unit: &Unit, s: UnitState, b_body_t: [f64; 2], q_ext: f64) -> 
 /// ∂θa''/∂θa and ∂θa''/∂ω, analytic, for implicit integrators and for the
 /// world's own Jacobians.
 pub fn acceleration_jacobian(unit: &Unit, s: UnitState, b_body_t: [f64; 2]) -> [f64; 2] {
+    jacobian_of(
+        unit,
+        s,
+        unit.d2energy(s.theta_a),
+        unit.dmagnetic_force(s.theta_a, b_body_t),
+    )
+}
+
+/// The Jacobian row from the energy's curvature `d2u` and dQ/dθa `dq`.
+fn jacobian_of(unit: &Unit, s: UnitState, d2u: f64, dq: f64) -> [f64; 2] {
     let p = &unit.params;
     let stop = if (0.0..=FRAC_PI_2).contains(&s.theta_a) {
         0.0
     } else {
         p.contact_stiffness
     };
-    let k = -unit.d2energy(s.theta_a) - stop + unit.dmagnetic_force(s.theta_a, b_body_t);
+    let k = -d2u - stop + dq;
     [k / p.inertia, -p.damping / p.inertia]
 }
 
@@ -144,6 +202,13 @@ impl<F: Fn(f64) -> [f64; 2]> System<2> for UnitOde<'_, F> {
             [0.0, 1.0],
             acceleration_jacobian(self.unit, UnitState::from_array(*x), (self.field)(t)),
         ]
+    }
+
+    fn derivative_and_jacobian(&self, t: f64, x: &[f64; 2]) -> ([f64; 2], [[f64; 2]; 2]) {
+        let s = UnitState::from_array(*x);
+        let k = Stiffness::of(&self.unit.params);
+        let (acc, row) = acceleration_and_jacobian(self.unit, &k, s, (self.field)(t), self.q_ext);
+        ([s.omega, acc], [[0.0, 1.0], row])
     }
 }
 

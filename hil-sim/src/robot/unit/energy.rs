@@ -74,26 +74,87 @@ pub fn energy(p: &UnitParams, theta: f64) -> Energy {
     }
 }
 
+/// The constants of the energy's slope and curvature, taken once from the
+/// parameters: a caller that evaluates them many times (an integrator's
+/// stages) keeps them rather than paying their divisions and powers each
+/// time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stiffness {
+    /// Lx (m).
+    lx: f64,
+    /// θe factor over Le (1/m).
+    a: f64,
+    /// 3 E I / Le³, the beam's bending coefficient.
+    beam: f64,
+    /// D H / Lc, the hinges' coefficient.
+    dh_lc: f64,
+}
+
+impl Stiffness {
+    /// The constants of `p`.
+    pub fn of(p: &UnitParams) -> Stiffness {
+        Stiffness {
+            lx: p.lx_m,
+            a: p.theta_e_factor / p.le_m,
+            beam: beam_coefficient(p),
+            dh_lc: p.hinge_rigidity() * p.h_m / p.lc_m,
+        }
+    }
+
+    /// δ0 and its first two derivatives from sin θa and cos θa.
+    fn deflection(&self, s: f64, c: f64) -> (f64, f64, f64) {
+        (
+            self.lx * (s + c - 1.0),
+            self.lx * (c - s),
+            -self.lx * (s + c),
+        )
+    }
+
+    /// θe, θe' and the factors of θe'' (its numerator over q²) from δ0.
+    fn end_slope(&self, (d0, d1, d2): (f64, f64, f64)) -> (f64, f64, f64) {
+        let u = self.a * d0;
+        let q = 1.0 + u * u;
+        let e1 = self.a * d1 / q;
+        let e2 = (self.a * d2 - 2.0 * u * self.a * d1 * e1) / q;
+        (u.atan(), e1, e2)
+    }
+
+    /// dU_total/dθa (N m/rad) at θa with its sine and cosine.
+    pub fn denergy(&self, theta: f64, s: f64, c: f64) -> f64 {
+        let d = self.deflection(s, c);
+        let u = self.a * d.0;
+        let e1 = self.a * d.1 / (1.0 + u * u);
+        self.slope(theta, d, u.atan(), e1)
+    }
+
+    /// dU_total/dθa and d²U_total/dθa² at θa with its sine and cosine.
+    pub fn denergy_pair(&self, theta: f64, s: f64, c: f64) -> (f64, f64) {
+        let d = self.deflection(s, c);
+        let (te, te1, te2) = self.end_slope(d);
+        let ub = 2.0 * self.beam * (d.1 * d.1 + d.0 * d.2);
+        let uh1 = 4.0 * self.dh_lc;
+        let uh2 = self.dh_lc * ((1.0 - te1) * (1.0 - te1) - (theta - te) * te2);
+        (self.slope(theta, d, te, te1), 4.0 * (ub + uh1 + uh2))
+    }
+
+    fn slope(&self, theta: f64, (d0, d1, _): (f64, f64, f64), te: f64, te1: f64) -> f64 {
+        let ub = 2.0 * self.beam * d0 * d1;
+        let uh1 = 4.0 * self.dh_lc * theta;
+        let uh2 = self.dh_lc * (theta - te) * (1.0 - te1);
+        4.0 * (ub + uh1 + uh2)
+    }
+}
+
 /// dU_total/dθa (N m/rad), analytic.
 pub fn denergy(p: &UnitParams, theta: f64) -> f64 {
-    let (d0, d1, _) = deflection(p, theta);
-    let (te, te1, _) = end_slope(p, theta);
-    let dh = p.hinge_rigidity() * p.h_m;
-    let ub = 2.0 * beam_coefficient(p) * d0 * d1;
-    let uh1 = 4.0 * dh * theta / p.lc_m;
-    let uh2 = dh / p.lc_m * (theta - te) * (1.0 - te1);
-    4.0 * (ub + uh1 + uh2)
+    let (s, c) = theta.sin_cos();
+    Stiffness::of(p).denergy(theta, s, c)
 }
 
 /// d²U_total/dθa² (N m/rad²), analytic.
 pub fn d2energy(p: &UnitParams, theta: f64) -> f64 {
-    let (d0, d1, d2) = deflection(p, theta);
-    let (te, te1, te2) = end_slope(p, theta);
-    let dh = p.hinge_rigidity() * p.h_m;
-    let ub = 2.0 * beam_coefficient(p) * (d1 * d1 + d0 * d2);
-    let uh1 = 4.0 * dh / p.lc_m;
-    let uh2 = dh / p.lc_m * ((1.0 - te1).powi(2) - (theta - te) * te2);
-    4.0 * (ub + uh1 + uh2)
+    let (s, c) = theta.sin_cos();
+    Stiffness::of(p).denergy_pair(theta, s, c).1
 }
 
 #[cfg(test)]

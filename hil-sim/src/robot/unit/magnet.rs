@@ -16,10 +16,40 @@ pub const SIGNS: [f64; 4] = [1.0, -1.0, 1.0, -1.0];
 
 /// Magnetisation direction of each disk at θa = 0, in the body frame
 /// (X along the robot's length, Y along its width), radians from +X.
+///
+/// The cosine and sine of each angle are taken once, when it is built: the
+/// moments at any tilt then follow from one `sin_cos` of θa by the angle
+/// sum, cos(φ0 + s θ) = cos φ0 cos θ − s sin φ0 sin θ, instead of four (the
+/// world evaluates them several times per step and module).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(from = "Angles", into = "Angles")]
 pub struct Magnetisation {
     /// Angle of disk 1..4 from body +X (rad), counter-clockwise positive.
-    pub angles_rad: [f64; 4],
+    angles_rad: [f64; 4],
+    /// `[cos φ_i0, sin φ_i0]` per disk.
+    trig: [[f64; 2]; 4],
+    /// Σ cos φ_i0, Σ sin φ_i0, Σ s_i cos φ_i0, Σ s_i sin φ_i0.
+    sums: [f64; 4],
+}
+
+/// The serialised form of a [`Magnetisation`]: its angles alone.
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
+struct Angles {
+    angles_rad: [f64; 4],
+}
+
+impl From<Angles> for Magnetisation {
+    fn from(a: Angles) -> Self {
+        Magnetisation::from_rad(a.angles_rad)
+    }
+}
+
+impl From<Magnetisation> for Angles {
+    fn from(m: Magnetisation) -> Self {
+        Angles {
+            angles_rad: m.angles_rad,
+        }
+    }
 }
 
 impl Magnetisation {
@@ -35,9 +65,32 @@ impl Magnetisation {
 
     /// Any arrangement, angles in degrees from body +X.
     pub fn from_deg(deg: [f64; 4]) -> Self {
-        Magnetisation {
-            angles_rad: deg.map(f64::to_radians),
+        Magnetisation::from_rad(deg.map(f64::to_radians))
+    }
+
+    /// Any arrangement, angles in radians from body +X.
+    pub fn from_rad(angles_rad: [f64; 4]) -> Self {
+        let trig = angles_rad.map(|a| {
+            let (s, c) = a.sin_cos();
+            [c, s]
+        });
+        let mut sums = [0.0; 4];
+        for (t, s) in trig.iter().zip(SIGNS) {
+            sums[0] += t[0];
+            sums[1] += t[1];
+            sums[2] += s * t[0];
+            sums[3] += s * t[1];
         }
+        Magnetisation {
+            angles_rad,
+            trig,
+            sums,
+        }
+    }
+
+    /// Angle of disk 1..4 from body +X at θa = 0 (rad).
+    pub fn angles_rad(&self) -> [f64; 4] {
+        self.angles_rad
     }
 
     /// Direction φ_i of each disk at tilt `theta` (rad).
@@ -58,25 +111,42 @@ impl Default for Magnetisation {
 
 /// In-plane moment of each disk (A m²), body frame, for disk moment `m`.
 pub fn disk_moments(mag: &Magnetisation, m: f64, theta: f64) -> [[f64; 2]; 4] {
-    mag.directions(theta)
-        .map(|phi| [m * phi.cos(), m * phi.sin()])
+    let (s, c) = theta.sin_cos();
+    let mut out = [[0.0; 2]; 4];
+    for ((o, t), si) in out.iter_mut().zip(&mag.trig).zip(SIGNS) {
+        *o = [
+            m * (t[0] * c - si * t[1] * s),
+            m * (t[1] * c + si * t[0] * s),
+        ];
+    }
+    out
 }
 
 /// Sum of the disk moments (A m²), body frame.
 pub fn net_moment(mag: &Magnetisation, m: f64, theta: f64) -> [f64; 2] {
-    disk_moments(mag, m, theta)
-        .iter()
-        .fold([0.0, 0.0], |a, d| [a[0] + d[0], a[1] + d[1]])
+    let (s, c) = theta.sin_cos();
+    net_moment_sc(mag, m, s, c)
+}
+
+/// [`net_moment`] from the sine and cosine of the tilt.
+pub fn net_moment_sc(mag: &Magnetisation, m: f64, s: f64, c: f64) -> [f64; 2] {
+    let [sc, ss, sgc, sgs] = mag.sums;
+    [m * (c * sc - s * sgs), m * (c * ss + s * sgc)]
 }
 
 /// Generalised force Q on θa (N m) from an in-plane body-frame field (T):
 /// Q = Σ s_i (m_i × B)_z.
 pub fn generalised_force(mag: &Magnetisation, m: f64, theta: f64, b: [f64; 2]) -> f64 {
-    disk_moments(mag, m, theta)
-        .iter()
-        .zip(SIGNS)
-        .map(|(d, s)| s * (d[0] * b[1] - d[1] * b[0]))
-        .sum()
+    let (s, c) = theta.sin_cos();
+    generalised_force_sc(mag, m, s, c, b)
+}
+
+/// [`generalised_force`] from the sine and cosine of the tilt: with
+/// s_i² = 1, Σ s_i (m_i × B)_z = m [cos θ (Σ s_i cos φ_i0 B_y − Σ s_i sin φ_i0
+/// B_x) − sin θ (Σ sin φ_i0 B_y + Σ cos φ_i0 B_x)].
+pub fn generalised_force_sc(mag: &Magnetisation, m: f64, s: f64, c: f64, b: [f64; 2]) -> f64 {
+    let [sc, ss, sgc, sgs] = mag.sums;
+    m * (c * (sgc * b[1] - sgs * b[0]) - s * (ss * b[1] + sc * b[0]))
 }
 
 /// dQ/dθa (N m/rad). Since dφ_i/dθa = s_i and s_i² = 1, this is −m_net · B.

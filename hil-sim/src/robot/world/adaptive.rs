@@ -29,7 +29,8 @@
 //! half as long for the same error, BENCHMARKS.md).
 
 use crate::integrate::axpy;
-use crate::robot::unit::dynamics::{acceleration, acceleration_jacobian};
+use crate::robot::unit::dynamics::{acceleration_jacobian, acceleration_with};
+use crate::robot::unit::energy::Stiffness;
 use crate::robot::unit::UnitState;
 use crate::scene::Fidelity;
 
@@ -132,6 +133,7 @@ impl Stepper {
         for (i, m) in world.modules.iter_mut().enumerate() {
             let ode = ModuleOde {
                 m,
+                stiffness: Stiffness::of(&m.unit.params),
                 friction,
                 drag,
                 inertia,
@@ -268,6 +270,8 @@ fn mul(u: &[[f64; 3]; 3], i: [f64; 3]) -> [f64; 3] {
 /// One module's ODE in `[θa, ω, x, y, ψ, u]`.
 struct ModuleOde<'a, 'f> {
     m: &'a Module,
+    /// The energy's constants of the module's unit, taken once per call.
+    stiffness: Stiffness,
     friction: Option<Friction>,
     drag: f64,
     /// The body has in-plane inertia (and friction): `u` is a state.
@@ -367,7 +371,7 @@ impl ModuleOde<'_, '_> {
             // is not given NaN.
             return [f64::NAN; 6];
         }
-        let acc = acceleration(&m.unit, s, [b[0], b[1]], 0.0);
+        let acc = acceleration_with(&m.unit, &self.stiffness, s, [b[0], b[1]], 0.0);
         if m.pinned {
             return [y[1], acc, 0.0, 0.0, 0.0, 0.0];
         }

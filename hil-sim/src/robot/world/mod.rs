@@ -197,9 +197,14 @@ impl Module {
 
     /// Body-frame torque `m_net × B` (N m) for a body-frame field `b` (T).
     pub fn torque(&self, b: [f64; 3]) -> [f64; 3] {
-        let m = self.unit.net_moment(self.tilt.theta_a);
-        [m[1] * b[2], -m[0] * b[2], m[0] * b[1] - m[1] * b[0]]
+        torque_of(self.unit.net_moment(self.tilt.theta_a), b)
     }
+}
+
+/// Body-frame torque `m_net × B` (N m) of a net moment `mn` (A m²) in a
+/// body-frame field `b` (T).
+fn torque_of(mn: [f64; 2], b: [f64; 3]) -> [f64; 3] {
+    [mn[1] * b[2], -mn[0] * b[2], mn[0] * b[1] - mn[1] * b[0]]
 }
 
 /// The unit parameters of a module: the unit model's defaults with the
@@ -437,7 +442,11 @@ impl World {
             self.field_centre = b;
         }
         for i in 0..self.modules.len() {
-            let at = self.modules[i].pose.point([0.0, 0.0]);
+            // The centre, without the rotation `Pose::point` would take.
+            let at = {
+                let p = &self.modules[i].pose;
+                [p.x, p.y, 0.0]
+            };
             let b = field(at);
             if !b.iter().all(|v| v.is_finite()) {
                 return Err(StepError::NonFiniteField { at, b });
@@ -528,6 +537,7 @@ impl World {
                 unit: &m.unit,
                 b_body: [b[0], b[1]],
                 wall: in_channel.as_ref(),
+                stiffness: crate::robot::unit::energy::Stiffness::of(&m.unit.params),
             };
             let snaps = match self.fidelity {
                 Fidelity::Dynamic => {
@@ -549,8 +559,10 @@ impl World {
             return Ok(());
         }
 
-        // Translation.
-        let tau = m.torque(b);
+        // Translation. The net moment is that of the new tilt throughout:
+        // taken once.
+        let mn = m.unit.net_moment(m.tilt.theta_a);
+        let tau = torque_of(mn, b);
         let mut yaw_hold = 0.0;
         if let Some(d) = push_shift {
             m.pose.translate_body([0.0, d]);
@@ -576,7 +588,7 @@ impl World {
             // rate; it is taken implicitly in its linearisation, so the
             // step stays stable however fast the field swings the body.
             let inertia = m.yaw_inertia();
-            let tau = m.torque(b)[2] + torque;
+            let tau = tau[2] + torque;
             let k = w.yaw_drag_coefficient(m.unit.params.lx_m);
             let r1 = (omega + h * (tau + k * omega * omega.abs()) / inertia)
                 / (1.0 + 2.0 * h * k * omega.abs() / inertia);
@@ -624,10 +636,10 @@ impl World {
         // Rotation: overdamped, midpoint rule.
         let drag = self.rotation_drag;
         let psi0 = m.pose.psi;
-        let r1 = yaw_rate(m, b, drag, 0.0, yaw_hold);
+        let r1 = yaw_rate(mn, b, drag, 0.0, yaw_hold);
         m.pose.psi = psi0 + 0.5 * h * r1;
         let b_mid = m.pose.to_body(b_global);
-        let r2 = yaw_rate(m, b_mid, drag, 0.0, yaw_hold);
+        let r2 = yaw_rate(mn, b_mid, drag, 0.0, yaw_hold);
         m.pose.psi = psi0 + h * r2;
         Ok(())
     }
@@ -671,10 +683,11 @@ impl World {
     }
 }
 
-/// The turn rate (rad/s) of an overdamped module: the in-plane magnetic
-/// torque plus `extra`, less a Coulomb holding torque `hold`, over the drag.
-fn yaw_rate(m: &Module, b_body: [f64; 3], drag: f64, extra: f64, hold: f64) -> f64 {
-    let tau = m.torque(b_body)[2] + extra;
+/// The turn rate (rad/s) of an overdamped module of net moment `mn`: the
+/// in-plane magnetic torque plus `extra`, less a Coulomb holding torque
+/// `hold`, over the drag.
+fn yaw_rate(mn: [f64; 2], b_body: [f64; 3], drag: f64, extra: f64, hold: f64) -> f64 {
+    let tau = torque_of(mn, b_body)[2] + extra;
     let net = (tau.abs() - hold).max(0.0);
     tau.signum() * net / drag
 }

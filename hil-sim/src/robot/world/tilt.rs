@@ -4,7 +4,10 @@
 //! relaxed to the local energy minimum.
 
 use crate::integrate::{advance, Error, Integrator, Method, Rk4, System};
-use crate::robot::unit::dynamics::{acceleration, acceleration_jacobian, stop_torque};
+use crate::robot::unit::dynamics::{
+    acceleration_and_jacobian, acceleration_jacobian, acceleration_with, stop_torque,
+};
+use crate::robot::unit::energy::Stiffness;
 use crate::robot::unit::{PhaseTracker, Snap, Unit, UnitState};
 
 use super::wall::Wall;
@@ -18,6 +21,9 @@ pub struct TiltOde<'a> {
     pub b_body: [f64; 2],
     /// The wall pressing on the side beams, if any.
     pub wall: Option<&'a Wall>,
+    /// The energy's constants of `unit` ([`Stiffness::of`]), taken once per
+    /// step rather than per stage.
+    pub stiffness: Stiffness,
 }
 
 impl TiltOde<'_> {
@@ -42,7 +48,13 @@ impl System<2> for TiltOde<'_> {
         let s = UnitState::from_array(*x);
         [
             s.omega,
-            acceleration(self.unit, s, self.b_body, self.q_ext(s.theta_a)),
+            acceleration_with(
+                self.unit,
+                &self.stiffness,
+                s,
+                self.b_body,
+                self.q_ext(s.theta_a),
+            ),
         ]
     }
 
@@ -57,6 +69,15 @@ impl System<2> for TiltOde<'_> {
             row[0] += dq / self.unit.params.inertia;
         }
         [[0.0, 1.0], row]
+    }
+
+    fn derivative_and_jacobian(&self, t: f64, x: &[f64; 2]) -> ([f64; 2], [[f64; 2]; 2]) {
+        if self.wall.is_some() {
+            return (self.derivative(t, x), self.jacobian(t, x));
+        }
+        let s = UnitState::from_array(*x);
+        let (acc, row) = acceleration_and_jacobian(self.unit, &self.stiffness, s, self.b_body, 0.0);
+        ([s.omega, acc], [[0.0, 1.0], row])
     }
 }
 
