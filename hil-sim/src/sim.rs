@@ -216,6 +216,40 @@ impl Simulator {
         self.current_log.get_or_insert_with(Vec::new);
     }
 
+    /// [`Simulator::log_currents`] with room for `ticks` entries taken at
+    /// once, so that a long log is not copied as it grows.
+    pub fn log_currents_for(&mut self, ticks: usize) {
+        self.current_log.get_or_insert_with(Vec::new).reserve(ticks);
+    }
+
+    /// Ticks the firmware core alone, as [`Simulator::drive`] does (its
+    /// heartbeats, every frame read and dropped) but with the coil currents
+    /// it measures taken from `currents` (one entry per tick, from the
+    /// current tick on) instead of the plants: the plants, the world and
+    /// the records are left as they are. For the benchmark, which times
+    /// the device beside the path it is part of.
+    pub fn tick_device_alone(&mut self, currents: &[[f64; 3]]) {
+        use helmsman_protocol::{frame, HostMessage};
+        let mut wire = [0u8; MAX_FRAME_LEN];
+        let mut measured = [0.0f32; 3];
+        for c in currents {
+            if self.tick == self.next_heartbeat {
+                self.heartbeat_seq = self.heartbeat_seq.wrapping_add(1);
+                if let Ok(n) = frame::encode(self.heartbeat_seq, &HostMessage::Heartbeat, &mut wire)
+                {
+                    self.receive(&wire[..n]);
+                }
+            }
+            std::hint::black_box(self.device.tick(self.tick, measured));
+            measured = c.map(|x| sensed(x as f32));
+            while self.pop_tx(&mut wire).is_some() {}
+            self.tick += 1;
+            if self.tick > self.next_heartbeat {
+                self.next_heartbeat += self.heartbeat_every;
+            }
+        }
+    }
+
     /// The currents kept since [`Simulator::log_currents`] (index: tick
     /// counted from then); logging goes on with an empty log.
     pub fn take_current_log(&mut self) -> Vec<[f64; 3]> {

@@ -31,6 +31,10 @@ pub struct CoilLog {
     pub cpu_s: f64,
     /// Whether the device faulted.
     pub faulted: bool,
+    /// CPU time (s) of the firmware core alone over the same ticks, fed
+    /// the recorded currents as its measurements
+    /// ([`Simulator::tick_device_alone`]).
+    pub device_cpu_s: f64,
 }
 
 impl CoilLog {
@@ -88,7 +92,7 @@ pub fn record(
     let scene = crate::scenes::load("coil-only").map_err(|e| RecordError::Scene(e.to_string()))?;
     let started = Stopwatch::start();
     let mut sim = Simulator::new(&scene)?;
-    sim.log_currents();
+    sim.log_currents_for((max_ticks + settle_ticks).min(1 << 24) as usize);
     sim.start_program(segments)?;
     let upload_ticks = sim.tick();
     if !sim.run_until_idle(max_ticks) {
@@ -96,13 +100,24 @@ pub fn record(
     }
     sim.drive(settle_ticks);
     let took = started.elapsed();
+    let currents = sim.take_current_log();
+    // The device alone over the same program, measuring what the plants
+    // carried: what the firmware path costs without the plants and the log.
+    let mut alone = Simulator::new(&scene)?;
+    alone.start_program(segments)?;
+    let from = (alone.tick() as usize).min(currents.len());
+    let device = Stopwatch::start();
+    alone.tick_device_alone(&currents[from..]);
+    let device_cpu_s =
+        device.elapsed().cpu_s * currents.len() as f64 / (currents.len() - from).max(1) as f64;
     Ok(CoilLog {
         tick_hz: sim.tick_hz(),
         upload_ticks,
         wall_s: took.wall_s,
         cpu_s: took.cpu_s,
         faulted: sim.device().fault().is_some(),
-        currents: sim.take_current_log(),
+        currents,
+        device_cpu_s,
     })
 }
 

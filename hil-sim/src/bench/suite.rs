@@ -118,6 +118,12 @@ pub struct Firmware {
     /// Real-time factor of the firmware path alone on one core, sim_s /
     /// cpu_s.
     pub rtf: f64,
+    /// CPU time per control tick of the firmware path (ns).
+    pub ns_per_tick: f64,
+    /// CPU time per control tick of the firmware core alone, `Device::tick`
+    /// over the same ticks fed the recorded currents (ns), timed in the
+    /// same run.
+    pub device_ns_per_tick: f64,
 }
 
 /// The slope of error against step of one integrator in one scene.
@@ -332,11 +338,12 @@ fn best_of<T: Timed, E>(mut run: impl FnMut() -> Result<T, E>) -> Result<T, E> {
             break;
         }
         let mut again = run()?;
-        let (cpu, wall) = again.times();
-        spent += *cpu;
-        let (best_cpu, best_wall) = best.times();
-        if *cpu < *best_cpu {
-            (*best_cpu, *best_wall) = (*cpu, *wall);
+        let cpu = *again.times().0;
+        spent += cpu;
+        // The runs are alike but for their timings: the fastest is kept
+        // whole (with every timing it made).
+        if cpu < *best.times().0 {
+            best = again;
         }
     }
     Ok(best)
@@ -356,6 +363,8 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
         } else {
             0.0
         },
+        ns_per_tick: log.cpu_s / log.currents.len().max(1) as f64 * 1e9,
+        device_ns_per_tick: log.device_cpu_s / log.currents.len().max(1) as f64 * 1e9,
     };
     let firmware_s_per_s = log.cpu_s / log.duration_s();
 

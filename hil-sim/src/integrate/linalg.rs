@@ -121,7 +121,7 @@ fn gelfand_upper_2x2(a: [[f64; 2]; 2]) -> Option<f64> {
         let m = ((alpha - p) * (alpha - p) + b * b).sqrt();
         ((alpha * alpha + b * b).sqrt(), 2.0 * b, m, m)
     };
-    if !(gap > 1e-6 * rho) || !rho.is_finite() {
+    if gap.is_nan() || gap <= 1e-6 * rho || !rho.is_finite() {
         return None;
     }
     // ‖V‖∞ ‖V⁻¹‖∞ for V = [[q, q], [λ1 - p, λ2 - p]], det V = q (λ2 - λ1).
@@ -139,7 +139,7 @@ fn gelfand_upper_2x2(a: [[f64; 2]; 2]) -> Option<f64> {
 /// `x`; `None` otherwise.
 fn split(x: f64) -> Option<(f64, i64)> {
     let biased = ((x.to_bits() >> 52) & 0x7ff) as i64;
-    if !(x > 0.0) || biased == 0 || biased == 0x7ff {
+    if x.is_nan() || x <= 0.0 || biased == 0 || biased == 0x7ff {
         return None;
     }
     let f = f64::from_bits((x.to_bits() & ((1u64 << 52) - 1)) | (1023u64 << 52));
