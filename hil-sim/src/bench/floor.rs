@@ -1,7 +1,7 @@
 //! The floor of the world path's cost: the equations of a scene of free
 //! units (no friction, water, wall or cylinder) in the uniform field,
 //! stepped by classical RK4 in one plain loop, every constant taken once,
-//! no trait, closure or allocation per step.
+//! no trait object, dynamic call or allocation per step.
 //!
 //! It is what the world path computes, written out by hand: per step the
 //! currents at the step's midpoint (straight between ticks), the uniform
