@@ -202,6 +202,7 @@ impl<const N: usize> Device<N> {
             protocol_version: PROTOCOL_VERSION,
             limits_mt: self.config.limits_mt,
             slew_mt_per_s: self.config.slew_mt_per_s,
+            field_per_current_mt_per_a: self.config.coils.map(|c| c.mt_per_a),
             magnitude_limit_mt: self.config.magnitude_limit_mt,
             tick_hz: self.config.tick_hz,
             program_capacity: self.programs.capacity(),

@@ -4,7 +4,7 @@
 mod common;
 
 use common::Rig;
-use helmsman_firmware::Config;
+use helmsman_firmware::{CoilParams, Config};
 use helmsman_protocol::frame::{self, encode_versioned, CRC_LEN, HEADER_LEN};
 use helmsman_protocol::segment::{program_checksum, CRC32};
 use helmsman_protocol::{
@@ -52,6 +52,27 @@ fn power_on_is_idle_with_zero_output() {
     }
 }
 
+/// `Info` reports each axis's configured coil constant, after the
+/// configuration is sanitized (a constant out of range is replaced by the
+/// reference one, and the device must report the value it uses).
+#[test]
+fn info_reports_the_coil_constants_in_force() {
+    let mut config = Config::default();
+    config.coils[0].mt_per_a = 1.5;
+    config.coils[1].mt_per_a = 0.75;
+    config.coils[2].mt_per_a = f32::NAN;
+    let mut rig = Rig::new(config);
+    match rig.ask(&H::Hello {
+        version: PROTOCOL_VERSION,
+    }) {
+        D::Info(info) => assert_eq!(
+            info.field_per_current_mt_per_a,
+            [1.5, 0.75, CoilParams::REFERENCE.mt_per_a]
+        ),
+        other => panic!("{other:?}"),
+    }
+}
+
 #[test]
 fn hello_answers_info_and_versions_are_checked() {
     let mut rig = Rig::new(Config::default());
@@ -64,6 +85,7 @@ fn hello_answers_info_and_versions_are_checked() {
             assert_eq!(info.program_capacity, 64);
             assert_eq!(info.limits_mt, [30.0, 25.0, 15.0]);
             assert_eq!(info.watchdog_ms, 500);
+            assert_eq!(info.field_per_current_mt_per_a, [2.0; 3]);
         }
         other => panic!("{other:?}"),
     }

@@ -68,5 +68,8 @@ pub use waveform::{Shape, Waveform};
 /// to [`Status`]. Version 3 answers a malformed payload of a known kind with
 /// [`NackReason::MalformedMessage`] (version 2 said `UnknownMessage`) and
 /// watches held all-zero waveforms with the link watchdog (version 2 let a
-/// device hold them, drivers on, under a silent link for ever).
-pub const PROTOCOL_VERSION: u8 = 3;
+/// device hold them, drivers on, under a silent link for ever). Version 4
+/// added the coil constant of each axis to [`Info`]
+/// (`field_per_current_mt_per_a`), so that a host can turn currents into
+/// fields.
+pub const PROTOCOL_VERSION: u8 = 4;

@@ -244,6 +244,11 @@ pub struct Info {
     pub limits_mt: [f32; 3],
     /// Slew limit per axis in mT/s.
     pub slew_mt_per_s: [f32; 3],
+    /// The coil constant of each axis, mT per A: the field at the centre
+    /// per ampere of coil current, as the device is configured. With it a
+    /// host turns the telemetry's currents into the field they make
+    /// (measured where [`Info::CAP_CURRENT_SENSE`] is set).
+    pub field_per_current_mt_per_a: [f32; 3],
     /// Limit on |B| in mT, if the device enforces one.
     pub magnitude_limit_mt: Option<f32>,
     /// Control ticks per second.

@@ -64,6 +64,10 @@ fn name16(s: &str) -> heapless::String<16> {
     heapless::String::try_from(s).unwrap()
 }
 
+/// The coil constants of the simulator's default rig, mT/A (`hil-sim coil`
+/// prints them): the `info` example is what the simulator answers.
+const SIM_MT_PER_A: [f32; 3] = [1.037_511_1, 1.305_470_7, 0.677_840_6];
+
 /// Every message variant at least once, in wire order.
 fn examples() -> Vec<(&'static str, Example)> {
     use Example::{Device as D, Host as H};
@@ -202,6 +206,7 @@ fn examples() -> Vec<(&'static str, Example)> {
                     protocol_version: PROTOCOL_VERSION,
                     limits_mt: limits::FIELD_LIMIT_MT,
                     slew_mt_per_s: [500.0; 3],
+                    field_per_current_mt_per_a: SIM_MT_PER_A,
                     magnitude_limit_mt: None,
                     tick_hz: 10_000,
                     program_capacity: 1024,

@@ -161,16 +161,18 @@ fn device_message() -> impl Strategy<Value = DeviceMessage> {
         any::<u8>(),
         [f(), f(), f()],
         [f(), f(), f()],
+        [f(), f(), f()],
         prop::option::of(f()),
         (any::<u32>(), any::<u16>(), any::<u32>(), any::<u32>()),
     )
         .prop_map(
-            |(firmware, firmware_version, protocol_version, limits_mt, slew, mag, rest)| Info {
+            |(firmware, firmware_version, protocol_version, limits_mt, slew, k, mag, rest)| Info {
                 firmware,
                 firmware_version,
                 protocol_version,
                 limits_mt,
                 slew_mt_per_s: slew,
+                field_per_current_mt_per_a: k,
                 magnitude_limit_mt: mag,
                 tick_hz: rest.0,
                 program_capacity: rest.1,

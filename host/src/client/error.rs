@@ -58,6 +58,18 @@ pub enum Error {
         /// This host's version.
         host: u8,
     },
+    /// The device's `Info` carries a value no device can have; the host
+    /// would compute nonsense from it (a coil constant of zero or NaN turns
+    /// every current into an infinite or NaN field), so it does not connect.
+    #[error("the device's Info is invalid: {field} is {value}, {expected}")]
+    InvalidInfo {
+        /// The field and element, e.g. `field_per_current_mt_per_a[y]`.
+        field: String,
+        /// The value the device sent.
+        value: f32,
+        /// What a valid value is, e.g. `it must be finite and positive (mT/A)`.
+        expected: &'static str,
+    },
     /// The device answered with a message that does not answer the request.
     #[error("unexpected reply to {request}: {reply:?}")]
     Unexpected {

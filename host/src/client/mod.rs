@@ -27,8 +27,8 @@ use std::time::{Duration, Instant};
 
 use helmsman_protocol::frame::{self, Decoder, FrameError};
 use helmsman_protocol::{
-    DeviceMessage, FaultRecord, HostMessage, Info, NackReason, Segment, Start, Status, Telemetry,
-    Waveform, MAX_FRAME_LEN, PROTOCOL_VERSION,
+    Axis, DeviceMessage, FaultRecord, HostMessage, Info, NackReason, Segment, Start, Status,
+    Telemetry, Waveform, MAX_FRAME_LEN, PROTOCOL_VERSION,
 };
 use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
 use tokio::sync::{broadcast, oneshot, watch};
@@ -224,6 +224,7 @@ impl Client {
                 host: PROTOCOL_VERSION,
             });
         }
+        validate_info(&client.info)?;
         let period = client.shared.options.heartbeat.unwrap_or_else(|| {
             Duration::from_millis((client.info.watchdog_ms / 3).clamp(20, 500) as u64)
         });
@@ -415,6 +416,25 @@ impl Client {
     }
 }
 
+/// Checks the values of a device's `Info` that the host computes with:
+/// the coil constants, which turn currents into fields. A device must not
+/// make the host divide by zero or plot NaN, so a bad one is an error that
+/// names the field and axis.
+pub fn validate_info(info: &Info) -> Result<(), Error> {
+    for (axis, &k) in Axis::ALL.iter().zip(&info.field_per_current_mt_per_a) {
+        if !(k.is_finite() && k > 0.0) {
+            return Err(Error::InvalidInfo {
+                field: format!("field_per_current_mt_per_a[{}]", axis.name()),
+                value: k,
+                expected: "it must be finite and positive (mT per A)",
+            });
+        }
+    }
+    Ok(())
+}
+
+/// What `Client::info` holds until the device has answered `Hello`; never
+/// seen by a caller, since `connect` returns only after the answer.
 fn placeholder_info() -> Info {
     Info {
         firmware: heapless::String::new(),
@@ -422,6 +442,7 @@ fn placeholder_info() -> Info {
         protocol_version: PROTOCOL_VERSION,
         limits_mt: helmsman_protocol::limits::FIELD_LIMIT_MT,
         slew_mt_per_s: [0.0; 3],
+        field_per_current_mt_per_a: [1.0; 3],
         magnitude_limit_mt: None,
         tick_hz: 0,
         program_capacity: 0,
