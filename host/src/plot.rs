@@ -223,6 +223,21 @@ pub fn boundaries(program: &crate::gait::Program) -> Vec<Boundary> {
     out
 }
 
+/// The legend entry of the field the measured currents make.
+pub const MEASURED_LABEL: &str = "measured (I × k)";
+
+/// The field at the centre that the coil currents `current_a` make, with
+/// the coil constants `mt_per_a` (`Info::field_per_current_mt_per_a`), mT
+/// per axis: `I × k`. From sensed currents it is the measured field as far
+/// as the coil constants are right; it is not a magnetometer's reading.
+pub fn field_of_currents(current_a: [f32; 3], mt_per_a: [f32; 3]) -> [f32; 3] {
+    [
+        current_a[0] * mt_per_a[0],
+        current_a[1] * mt_per_a[1],
+        current_a[2] * mt_per_a[2],
+    ]
+}
+
 /// What a plot shows besides the field setpoints.
 #[derive(Debug, Clone, Default)]
 pub struct Extras<'a> {
@@ -230,6 +245,14 @@ pub struct Extras<'a> {
     pub boundaries: &'a [Boundary],
     /// Coil currents per axis (A), drawn in a panel of their own.
     pub currents: Option<&'a Envelope>,
+    /// The currents are the setpoint's, not measured (a device without
+    /// current sensing): the currents' legend says so, so that nobody
+    /// reads them as a measurement.
+    pub currents_commanded: bool,
+    /// The field the measured currents make, per axis (mT, see
+    /// [`field_of_currents`]), drawn solid under each axis's setpoint,
+    /// which is then dashed, with a legend ([`MEASURED_LABEL`]).
+    pub measured: Option<&'a Envelope>,
     /// One field scale per axis instead of one shared by the three.
     pub own_scales: bool,
 }
@@ -350,9 +373,18 @@ fn draw<DB: DrawingBackend>(
         RGBColor(40, 70, 200),
     ];
     let series: Vec<Vec<(f64, f64)>> = (0..3).map(|a| points.series(a)).collect();
-    let peaks: Vec<f64> = series
-        .iter()
-        .map(|s| s.iter().fold(0.0f64, |m, p| m.max(p.1.abs())))
+    let measured: Option<Vec<Vec<(f64, f64)>>> = extras
+        .measured
+        .map(|m| (0..3).map(|a| m.series(a)).collect());
+    // The scale holds the measured field too: an overshoot must not be
+    // drawn off the panel.
+    let peaks: Vec<f64> = (0..3)
+        .map(|a| {
+            series[a]
+                .iter()
+                .chain(measured.iter().flat_map(|m| &m[a]))
+                .fold(0.0f64, |m, p| m.max(p.1.abs()))
+        })
         .collect();
     let spans = spans([peaks[0], peaks[1], peaks[2]], extras.own_scales);
     let label_font = ("sans-serif", 13).into_font().color(&BLACK.mix(0.7));
@@ -372,7 +404,11 @@ fn draw<DB: DrawingBackend>(
             } else {
                 ""
             })
-            .y_desc(format!("B{} setpoint (mT)", ["x", "y", "z"][axis]))
+            .y_desc(if measured.is_some() {
+                format!("B{} (mT)", ["x", "y", "z"][axis])
+            } else {
+                format!("B{} setpoint (mT)", ["x", "y", "z"][axis])
+            })
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(e)?;
@@ -406,12 +442,51 @@ fn draw<DB: DrawingBackend>(
                 ))
                 .map_err(e)?;
         }
-        chart
-            .draw_series(LineSeries::new(
-                series[axis].iter().copied(),
-                colours[axis].stroke_width(2),
-            ))
-            .map_err(e)?;
+        let colour = colours[axis];
+        match &measured {
+            None => {
+                chart
+                    .draw_series(LineSeries::new(
+                        series[axis].iter().copied(),
+                        colour.stroke_width(2),
+                    ))
+                    .map_err(e)?;
+            }
+            Some(m) => {
+                // The measured field solid and lighter, the setpoint dashed
+                // and thin on top of it, so both show where they agree.
+                let light = colour.mix(0.45);
+                chart
+                    .draw_series(LineSeries::new(
+                        m[axis].iter().copied(),
+                        light.stroke_width(3),
+                    ))
+                    .map_err(e)?
+                    .label(MEASURED_LABEL)
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 16, y)], light.stroke_width(3))
+                    });
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        series[axis].iter().copied(),
+                        5,
+                        3,
+                        colour.stroke_width(1),
+                    ))
+                    .map_err(e)?
+                    .label("setpoint")
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(1))
+                    });
+                chart
+                    .configure_series_labels()
+                    .position(SeriesLabelPosition::UpperRight)
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK.mix(0.3))
+                    .draw()
+                    .map_err(e)?;
+            }
+        }
     }
     if let (Some(currents), Some(panel)) = (extras.currents, panels.get(3)) {
         let lines: Vec<Vec<(f64, f64)>> = (0..3).map(|a| currents.series(a)).collect();
@@ -435,7 +510,11 @@ fn draw<DB: DrawingBackend>(
             chart
                 .draw_series(LineSeries::new(line, colours[axis].stroke_width(2)))
                 .map_err(e)?
-                .label(format!("I{}", ["x", "y", "z"][axis]))
+                .label(if extras.currents_commanded {
+                    format!("I{} (setpoint current, not sensed)", ["x", "y", "z"][axis])
+                } else {
+                    format!("I{}", ["x", "y", "z"][axis])
+                })
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 16, y)], colours[axis].stroke_width(2))
                 });
@@ -581,6 +660,7 @@ mod tests {
             boundaries: &marks,
             currents: Some(&currents),
             own_scales: false,
+            ..Extras::default()
         };
         fields_with(&path, "t", &fields, [30.0, 25.0, 15.0], &extras).unwrap();
         let svg = std::fs::read_to_string(&path).unwrap();
@@ -597,6 +677,54 @@ mod tests {
             svg.matches("<polyline").count()
         );
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_measured_field_is_drawn_with_its_legend_only_when_given() {
+        let rows: Vec<(f64, [f32; 3])> = (0..200)
+            .map(|i| (i as f64 * 0.01, [10.0, -5.0, 0.0]))
+            .collect();
+        let k = [2.0, 1.25, 0.5];
+        let fields: Envelope = rows.iter().copied().collect();
+        let currents: Envelope = rows
+            .iter()
+            .map(|&(t, b)| (t, [b[0] / k[0], b[1] / k[1], b[2] / k[2]]))
+            .collect();
+        let measured: Envelope = rows
+            .iter()
+            .map(|&(t, b)| (t, field_of_currents([b[0] / k[0], b[1] / k[1], 0.0], k)))
+            .collect();
+        let dir = std::env::temp_dir().join(format!("helmsman-plot-m-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("m.svg");
+        let draw = |extras: &Extras<'_>| {
+            fields_with(&path, "t", &fields, [30.0, 25.0, 15.0], extras).unwrap();
+            std::fs::read_to_string(&path).unwrap()
+        };
+        let with = draw(&Extras {
+            currents: Some(&currents),
+            measured: Some(&measured),
+            ..Extras::default()
+        });
+        // One legend per field panel.
+        assert_eq!(with.matches(MEASURED_LABEL).count(), 3, "{with}");
+        assert_eq!(with.matches(">\nsetpoint\n</text>").count(), 3);
+        let without = draw(&Extras {
+            currents: Some(&currents),
+            currents_commanded: true,
+            ..Extras::default()
+        });
+        assert!(!without.contains(MEASURED_LABEL));
+        assert!(without.contains("Ix (setpoint current, not sensed)"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_field_of_currents_is_current_times_constant_per_axis() {
+        assert_eq!(
+            field_of_currents([5.0, -2.0, 0.5], [2.0, 1.5, 4.0]),
+            [10.0, -3.0, 2.0]
+        );
     }
 
     #[test]

@@ -298,6 +298,10 @@ pub struct RecordingHeader {
     pub firmware: String,
     /// The device's protocol version.
     pub protocol_version: u8,
+    /// The device's coil constant per axis, mT/A
+    /// (`Info::field_per_current_mt_per_a`): what turns the recorded
+    /// currents into the field they make.
+    pub mt_per_a: [f32; 3],
     /// When the recording started, UTC, ISO 8601.
     pub started_utc: String,
 }
@@ -315,6 +319,7 @@ impl RecordingHeader {
             ))
             .into_owned(),
             protocol_version: info.protocol_version,
+            mt_per_a: info.field_per_current_mt_per_a,
             started_utc: utc(std::time::SystemTime::now()),
         }
     }
@@ -326,6 +331,8 @@ impl RecordingHeader {
         writeln!(out, "# checksum: 0x{:08x}", self.checksum)?;
         writeln!(out, "# firmware: {}", self.firmware)?;
         writeln!(out, "# protocol: {}", self.protocol_version)?;
+        let [kx, ky, kz] = self.mt_per_a;
+        writeln!(out, "# coil constants: {kx},{ky},{kz} mT/A (x,y,z)")?;
         writeln!(out, "# started: {}", self.started_utc)?;
         writeln!(out, "{TELEMETRY_CSV_HEADER}")
     }

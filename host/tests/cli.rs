@@ -170,7 +170,9 @@ fn run_over_a_pty_records_the_previewed_setpoints() {
         comments[4],
         format!("# protocol: {}", helmsman_protocol::PROTOCOL_VERSION)
     );
-    let started = comments[5].strip_prefix("# started: ").unwrap();
+    // The test device's coils are the reference pair, 2 mT/A on each axis.
+    assert_eq!(comments[5], "# coil constants: 2,2,2 mT/A (x,y,z)");
+    let started = comments[6].strip_prefix("# started: ").unwrap();
     assert!(
         started.len() == 20 && started.ends_with('Z') && &started[10..11] == "T",
         "{started}"

@@ -252,6 +252,50 @@ async fn a_device_of_another_protocol_version_is_named() {
     }
 }
 
+/// A device whose `Info` carries a coil constant that is not finite and
+/// positive is refused with an error naming the field and the axis, for
+/// each kind of bad value; the host neither panics nor connects.
+#[tokio::test]
+async fn a_bad_coil_constant_in_info_is_refused_by_name() {
+    for (axis, bad) in [(0, f32::NAN), (1, 0.0), (2, -2.0), (1, f32::INFINITY)] {
+        let (near, far) = tokio::io::duplex(4096);
+        tokio::spawn(async move {
+            let (mut rd, mut wr) = tokio::io::split(far);
+            let mut d = frame::Decoder::new();
+            let mut buf = [0u8; 256];
+            while let Ok(n @ 1..) = rd.read(&mut buf).await {
+                for &b in &buf[..n] {
+                    if let Some(Ok(f)) = d.push::<HostMessage>(b) {
+                        let mut info = helmsman_firmware::Device::<4>::new(
+                            support::config(),
+                            helmsman_firmware::Identity {
+                                firmware: "x",
+                                version: "0",
+                                capabilities: 0,
+                            },
+                        )
+                        .info();
+                        info.field_per_current_mt_per_a[axis] = bad;
+                        let mut wire = [0u8; MAX_FRAME_LEN];
+                        let n =
+                            frame::encode(f.seq, &DeviceMessage::Info(info), &mut wire).unwrap();
+                        wr.write_all(&wire[..n]).await.unwrap();
+                    }
+                }
+            }
+        });
+        let name = format!("field_per_current_mt_per_a[{}]", ["x", "y", "z"][axis]);
+        match Client::connect(near, fast()).await {
+            Err(e @ Error::InvalidInfo { .. }) => {
+                let text = e.to_string();
+                assert!(text.contains(&name), "{text}");
+                assert!(text.contains("finite and positive"), "{text}");
+            }
+            other => panic!("{bad} on {axis}: {:?}", other.map(|_| ())),
+        }
+    }
+}
+
 #[tokio::test]
 async fn no_answer_at_all_is_a_timeout_after_retries() {
     let (near, _far) = tokio::io::duplex(4096);

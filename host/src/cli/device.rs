@@ -844,18 +844,37 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
             .collect();
         let marks = plot::boundaries(program);
         let sensed = client.info().capabilities & Info::CAP_CURRENT_SENSE != 0;
+        // The field of the currents only where they are measured: from the
+        // setpoint's currents it would be the setpoint again, drawn as if
+        // it were a measurement.
+        let k = client.info().field_per_current_mt_per_a;
+        let measured: Option<plot::Envelope> = sensed.then(|| {
+            recorder
+                .samples
+                .iter()
+                .map(|s| (s.t_s, plot::field_of_currents(s.telemetry.current_a, k)))
+                .collect()
+        });
         match plot::fields_with(
             path,
-            &format!(
-                "{}: recorded field setpoints and {} currents",
-                program.name,
-                if sensed { "measured" } else { "commanded" }
-            ),
+            &if sensed {
+                format!(
+                    "{}: recorded field setpoints, the field of the measured currents and the currents",
+                    program.name
+                )
+            } else {
+                format!(
+                    "{}: recorded field setpoints and commanded currents",
+                    program.name
+                )
+            },
             &points,
             client.info().limits_mt,
             &plot::Extras {
                 boundaries: &marks,
                 currents: Some(&currents),
+                currents_commanded: !sensed,
+                measured: measured.as_ref(),
                 own_scales: false,
             },
         ) {
