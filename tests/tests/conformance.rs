@@ -109,6 +109,11 @@ macro_rules! suite {
             fn an_all_zero_hold_is_watched_by_the_link_watchdog() {
                 run::<$backend>(super::an_all_zero_hold_is_watched_by_the_link_watchdog);
             }
+
+            #[test]
+            fn a_held_field_is_its_current_times_the_coil_constant() {
+                run::<$backend>(super::a_held_field_is_its_current_times_the_coil_constant);
+            }
         }
     };
 }
@@ -150,6 +155,11 @@ fn handshake_and_version_check(s: &mut Session) -> Result<()> {
         ensure!(
             info.slew_mt_per_s[axis.index()] > 0.0,
             "axis {axis} has no slew limit"
+        );
+        let k = info.field_per_current_mt_per_a[axis.index()];
+        ensure!(
+            k.is_finite() && k > 0.0,
+            "axis {axis} coil constant {k} mT/A is not finite and positive"
         );
     }
 
@@ -1037,6 +1047,30 @@ fn burst_of_requests_is_answered_in_full(s: &mut Session) -> Result<()> {
 }
 
 // --------------------------------------------------------------- helpers
+
+fn a_held_field_is_its_current_times_the_coil_constant(s: &mut Session) -> Result<()> {
+    // Constant fields of both signs, within every axis's limit; once the
+    // slew has reached them and the current loop has settled, each axis's
+    // current times its constant from `Info` is the setpoint, to within the
+    // loop's steady-state error. A constant that is not the one the device
+    // controls with (a wrong axis, a reciprocal) fails by far more.
+    let target = [10.0f32, -8.0, 5.0];
+    let k = s.info.field_per_current_mt_per_a;
+    s.client.command(&HostMessage::SetWaveforms {
+        axes: target.map(Waveform::constant),
+    })?;
+    let field = |st: &Status| -> [f32; 3] { std::array::from_fn(|i| st.current_a[i] * k[i]) };
+    // 2 % of the field, or 0.05 mT near zero.
+    let tolerance = |b: f32| 0.02 * b.abs() + 0.05;
+    let settled = wait_for(s, "the held field to settle", |st| {
+        st.state == State::Holding
+            && close(st.setpoint_mt, target, 1e-4)
+            && (0..3).all(|i| (field(st)[i] - target[i]).abs() <= tolerance(target[i]))
+    });
+    s.client.command(&HostMessage::Stop)?;
+    settled.map_err(|e| anyhow::anyhow!("coil constants {k:?} mT/A: {e}"))?;
+    Ok(())
+}
 
 /// Polls the status until `done` holds; fails after a generous deadline.
 fn wait_for(s: &mut Session, what: &str, done: impl Fn(&Status) -> bool) -> Result<Status> {
