@@ -30,6 +30,9 @@ fn run_plot_draws_the_measured_field_from_the_recorded_constants() {
         plot.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", text(&o));
+    let info = helmsman(&["info", "--port", &sim.port, "--json"]);
+    assert!(info.status.success(), "{}", text(&info));
+    let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
     sim.finish();
 
     // The simulator senses its currents, so each field panel has the
@@ -58,6 +61,8 @@ fn run_plot_draws_the_measured_field_from_the_recorded_constants() {
     for (i, &ki) in k.iter().enumerate() {
         let want = rig["axes"][i]["mt_per_a"].as_f64().unwrap() as f32;
         assert_eq!(ki, want, "axis {i}: {line}");
+        let shown = info["coil_constant_mt_per_a"][["x", "y", "z"][i]].as_f64();
+        assert_eq!(shown.map(|v| v as f32), Some(want), "{info:#}");
     }
 
     // The measured series, I × k from the recording, follows the held

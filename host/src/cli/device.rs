@@ -190,6 +190,11 @@ pub async fn info(args: &PortArgs, json: bool) -> Result<Code, Failure> {
             "firmware_version": i.firmware_version.as_str(),
             "limits_mt": { "x": i.limits_mt[0], "y": i.limits_mt[1], "z": i.limits_mt[2] },
             "slew_mt_per_s": { "x": i.slew_mt_per_s[0], "y": i.slew_mt_per_s[1], "z": i.slew_mt_per_s[2] },
+            "coil_constant_mt_per_a": {
+                "x": i.field_per_current_mt_per_a[0],
+                "y": i.field_per_current_mt_per_a[1],
+                "z": i.field_per_current_mt_per_a[2],
+            },
             "magnitude_limit_mt": i.magnitude_limit_mt,
             "tick_hz": i.tick_hz,
             "program_capacity": i.program_capacity,
@@ -212,6 +217,12 @@ pub async fn info(args: &PortArgs, json: bool) -> Result<Code, Failure> {
             i.slew_mt_per_s[0],
             i.slew_mt_per_s[1],
             i.slew_mt_per_s[2]
+        );
+        say!(
+            "coil constants    x {} mT/A, y {} mT/A, z {} mT/A",
+            i.field_per_current_mt_per_a[0],
+            i.field_per_current_mt_per_a[1],
+            i.field_per_current_mt_per_a[2]
         );
         if let Some(m) = i.magnitude_limit_mt {
             say!("|B| limit         {m} mT");
