@@ -306,12 +306,13 @@ mod tests {
     #[test]
     fn a_whole_frame_without_its_delimiter_is_decoded_by_a_flushing_zero() {
         // Found by cargo-fuzz (frame_decoder): junk, a delimiter, then the
-        // protocol document's GetStatus example without its delimiter. The lone
+        // protocol document's GetStatus example (of the current version)
+        // without its delimiter. The lone
         // 0x00 a host sends to flush a partial frame completes that one: it
         // is intact, so it is decoded, and the next frame after it too.
         let input = [
-            0x0b, 0x60, 0x3e, 0xc2, 0x0b, 0x00, 0x03, 0x03, 0x0c, 0x06, 0x0a, 0x88, 0x60, 0x3e,
-            0xda,
+            0x0b, 0x60, 0x3e, 0xc2, 0x0b, 0x00, 0x03, 0x04, 0x0c, 0x06, 0x0a, 0x31, 0x58, 0xe9,
+            0x47,
         ];
         let mut wire = [0u8; MAX_FRAME_LEN + 1];
         let n = encode(7, &HostMessage::Ping, &mut wire[1..]).unwrap();
