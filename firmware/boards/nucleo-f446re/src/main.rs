@@ -212,6 +212,9 @@ fn make_device() -> &'static mut Device<PROGRAM_CAPACITY> {
         // (1 ms late) are harmless to coils whose time constants are tens
         // of ms, and a stalled timer still ends in the 20 ms watchdog.
         max_tick_backlog: 10,
+        // The coils are the reference pair (2 mT/A on each axis); `Info`
+        // reports these constants, so a host's `I × k` uses the same ones
+        // the current loop does. A rig with other coils sets `coils` here.
         ..Config::default()
     };
     let identity = Identity {

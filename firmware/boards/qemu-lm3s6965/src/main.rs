@@ -185,6 +185,9 @@ fn make_device() -> &'static mut Device<PROGRAM_CAPACITY> {
     let config = Config {
         tick_hz: tick::TICK_HZ,
         max_tick_backlog: MAX_TICK_BACKLOG,
+        // The coils are the reference pair (2 mT/A on each axis); `Info`
+        // reports these constants, so a host's `I × k` uses the same ones
+        // the current loop does. A rig with other coils sets `coils` here.
         ..Config::default()
     };
     let identity = Identity {
