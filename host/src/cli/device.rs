@@ -190,6 +190,11 @@ pub async fn info(args: &PortArgs, json: bool) -> Result<Code, Failure> {
             "firmware_version": i.firmware_version.as_str(),
             "limits_mt": { "x": i.limits_mt[0], "y": i.limits_mt[1], "z": i.limits_mt[2] },
             "slew_mt_per_s": { "x": i.slew_mt_per_s[0], "y": i.slew_mt_per_s[1], "z": i.slew_mt_per_s[2] },
+            "coil_constant_mt_per_a": {
+                "x": i.field_per_current_mt_per_a[0],
+                "y": i.field_per_current_mt_per_a[1],
+                "z": i.field_per_current_mt_per_a[2],
+            },
             "magnitude_limit_mt": i.magnitude_limit_mt,
             "tick_hz": i.tick_hz,
             "program_capacity": i.program_capacity,
@@ -212,6 +217,12 @@ pub async fn info(args: &PortArgs, json: bool) -> Result<Code, Failure> {
             i.slew_mt_per_s[0],
             i.slew_mt_per_s[1],
             i.slew_mt_per_s[2]
+        );
+        say!(
+            "coil constants    x {} mT/A, y {} mT/A, z {} mT/A",
+            i.field_per_current_mt_per_a[0],
+            i.field_per_current_mt_per_a[1],
+            i.field_per_current_mt_per_a[2]
         );
         if let Some(m) = i.magnitude_limit_mt {
             say!("|B| limit         {m} mT");
@@ -844,18 +855,37 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
             .collect();
         let marks = plot::boundaries(program);
         let sensed = client.info().capabilities & Info::CAP_CURRENT_SENSE != 0;
+        // The field of the currents only where they are measured: from the
+        // setpoint's currents it would be the setpoint again, drawn as if
+        // it were a measurement.
+        let k = client.info().field_per_current_mt_per_a;
+        let measured: Option<plot::Envelope> = sensed.then(|| {
+            recorder
+                .samples
+                .iter()
+                .map(|s| (s.t_s, plot::field_of_currents(s.telemetry.current_a, k)))
+                .collect()
+        });
         match plot::fields_with(
             path,
-            &format!(
-                "{}: recorded field setpoints and {} currents",
-                program.name,
-                if sensed { "measured" } else { "commanded" }
-            ),
+            &if sensed {
+                format!(
+                    "{}: recorded field setpoints, the field of the measured currents and the currents",
+                    program.name
+                )
+            } else {
+                format!(
+                    "{}: recorded field setpoints and commanded currents",
+                    program.name
+                )
+            },
             &points,
             client.info().limits_mt,
             &plot::Extras {
                 boundaries: &marks,
                 currents: Some(&currents),
+                currents_commanded: !sensed,
+                measured: measured.as_ref(),
                 own_scales: false,
             },
         ) {
