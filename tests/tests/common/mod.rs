@@ -203,3 +203,49 @@ impl Csv {
             .collect()
     }
 }
+
+/// A program far longer than any test waits for.
+pub const LONG: &str = "[[step]]\nlabel = \"hold\"\nduration = \"30 s\"\ny = \"5 mT\"\n";
+
+pub fn spawn(args: &[&str]) -> Child {
+    Command::new(binary("helmsman"))
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start helmsman")
+}
+
+/// Waits for `child` with a time limit (a command that hangs is a failure).
+pub fn finish(child: Child, limit: Duration) -> Output {
+    let pid = child.id();
+    let (tx, rx) = std::sync::mpsc::channel::<()>();
+    let guard = std::thread::spawn(move || {
+        if rx.recv_timeout(limit).is_err() {
+            let _ = Command::new("kill").arg("-9").arg(pid.to_string()).status();
+            return true;
+        }
+        false
+    });
+    let out = child.wait_with_output().expect("helmsman output");
+    let _ = tx.send(());
+    assert!(
+        !guard.join().unwrap_or(false),
+        "helmsman did not end within {limit:?}"
+    );
+    out
+}
+
+/// Waits until `path` exists: the recording is created at the first sample.
+pub fn wait_for(path: &Path) {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !path.exists() {
+        assert!(
+            Instant::now() < deadline,
+            "{} never appeared",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
