@@ -188,10 +188,24 @@ impl Gdb {
     }
 
     /// Lets the guest run on and ends the session.
+    ///
+    /// The stub lets the guest go as it takes the `D`, so a guest that
+    /// ends QEMU at once (a fault that stops the machine, as the tests
+    /// provoke) may close the connection before the reply or before its
+    /// acknowledgement. The connection closing after the `D` is therefore
+    /// no failure here: whoever detaches checks what the guest did next.
     pub fn detach(mut self) -> Result<()> {
-        let reply = self.exchange("D")?;
+        self.send_packet("D")?;
+        let reply = match self.packet() {
+            Ok(reply) => reply,
+            Err(e) if closed(&e) => return Ok(()),
+            Err(e) => return Err(e),
+        };
         ensure!(reply == "OK", "detaching: {reply:?}");
-        Ok(())
+        match self.stream.write_all(b"+") {
+            Err(e) if !is_closed(e.kind()) => Err(e).context("acknowledging the detach"),
+            _ => Ok(()),
+        }
     }
 
     /// Every register of a `g` packet, as raw bytes.
@@ -272,6 +286,20 @@ impl Gdb {
         ensure!(expected == actual, "GDB packet with a bad checksum");
         Ok(String::from_utf8(payload)?)
     }
+}
+
+/// Whether `e` is the stub's connection closing.
+fn closed(e: &anyhow::Error) -> bool {
+    e.chain()
+        .filter_map(|c| c.downcast_ref::<std::io::Error>())
+        .any(|io| is_closed(io.kind()))
+}
+
+fn is_closed(kind: ErrorKind) -> bool {
+    matches!(
+        kind,
+        ErrorKind::UnexpectedEof | ErrorKind::BrokenPipe | ErrorKind::ConnectionReset
+    )
 }
 
 fn hex(bytes: &[u8]) -> String {
