@@ -218,12 +218,7 @@ pub fn run(scene: &Scene, log: &CoilLog, dt: f64) -> Option<Outcome> {
     let (tick_s, n) = (log.tick_s(), log.currents.len());
     let currents = &log.currents;
     let total = log.duration_s();
-    let ratio = total / dt;
-    let steps = if (ratio - ratio.round()).abs() < 1e-6 {
-        ratio.round() as u64
-    } else {
-        ratio.ceil() as u64
-    };
+    let steps = super::replay::fixed_steps(total, dt);
     let started = Stopwatch::start();
     let mut t = 0.0;
     for i in 0..steps {

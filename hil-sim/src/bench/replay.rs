@@ -164,12 +164,7 @@ fn run(
     let model = fidelity.field_model.into();
     let dt = fidelity.dt_s;
     let total = log.duration_s();
-    let ratio = total / dt;
-    let steps = if (ratio - ratio.round()).abs() < 1e-6 {
-        ratio.round() as u64
-    } else {
-        ratio.ceil() as u64
-    };
+    let steps = fixed_steps(total, dt);
     let currents = log.between();
     let keep_balance =
         balance && fidelity.fidelity == scene::Fidelity::Dynamic && world.cylinder.is_none();
@@ -333,6 +328,17 @@ pub fn hermite_square_integral(w0: f64, a0: f64, w1: f64, a1: f64, h: f64) -> f6
         .sum::<f64>()
         * 0.5
         * h
+}
+
+/// How many fixed steps of `dt` cover `total`: a whole number of them when
+/// `total` is one to round-off, else one more, whose last step is shorter.
+pub(super) fn fixed_steps(total: f64, dt: f64) -> u64 {
+    let ratio = total / dt;
+    if (ratio - ratio.round()).abs() < 1e-6 {
+        ratio.round() as u64
+    } else {
+        ratio.ceil() as u64
+    }
 }
 
 #[cfg(test)]
