@@ -8,39 +8,15 @@
 mod common;
 
 use std::io::{BufRead, BufReader};
-use std::path::Path;
-use std::process::{Child, Output};
+use std::process::Output;
 use std::time::Duration;
 
-use common::{finish, helmsman, out_dir, spawn, text, wait_for, Csv, Sim, LONG};
+use common::{finish, helmsman, long_run, out_dir, spawn, text, Csv, Sim};
 
 /// A command's one JSON document, after checking it succeeded.
 fn json(o: &Output) -> serde_json::Value {
     assert!(o.status.success(), "{}", text(o));
     serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {}", text(o)))
-}
-
-/// Starts a long `run` with a recording and a plot, and waits until it
-/// plays.
-fn long_run(dir: &Path, name: &str, port: &str) -> (Child, std::path::PathBuf, std::path::PathBuf) {
-    let script = dir.join("long.toml");
-    std::fs::write(&script, LONG).unwrap();
-    let record = dir.join(format!("{name}.csv"));
-    let plot = dir.join(format!("{name}.svg"));
-    let child = spawn(&[
-        "run",
-        script.to_str().unwrap(),
-        "--port",
-        port,
-        "--record",
-        record.to_str().unwrap(),
-        "--plot",
-        plot.to_str().unwrap(),
-    ]);
-    wait_for(&record);
-    // Into the program, past its start.
-    std::thread::sleep(Duration::from_millis(800));
-    (child, record, plot)
 }
 
 /// The recording held the program playing.

@@ -12,7 +12,7 @@ use std::path::Path;
 use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
-use common::{finish, helmsman, out_dir, spawn, text, wait_for, Csv, Sim, LONG};
+use common::{finish, helmsman, long_run, out_dir, spawn, text, wait_for, Csv, Sim, LONG};
 
 /// Sends `signal` (`TERM`, `HUP`, `INT`) the way a user does.
 fn kill(child: &Child, signal: &str) {
@@ -55,30 +55,14 @@ fn recorded_a_ramp_down(path: &Path) -> usize {
 #[test]
 fn stop_signals_during_a_run_ramp_down_and_keep_the_recording_and_the_plot() {
     let dir = out_dir("endings-signals");
-    let script = dir.join("long.toml");
-    std::fs::write(&script, LONG).unwrap();
     let sim = Sim::serve(&[]);
     for (signal, code, name) in [
         ("TERM", 143, "SIGTERM"),
         ("HUP", 129, "SIGHUP"),
         ("INT", 130, "SIGINT"),
     ] {
-        let record = dir.join(format!("{signal}.csv"));
-        let plot = dir.join(format!("{signal}.svg"));
         let t0 = Instant::now();
-        let child = spawn(&[
-            "run",
-            script.to_str().unwrap(),
-            "--port",
-            &sim.port,
-            "--record",
-            record.to_str().unwrap(),
-            "--plot",
-            plot.to_str().unwrap(),
-        ]);
-        wait_for(&record);
-        // Into the program, past its start.
-        std::thread::sleep(Duration::from_millis(800));
+        let (child, record, plot) = long_run(&dir, signal, &sim.port);
         kill(&child, signal);
         let o = finish(child, Duration::from_secs(30));
         assert!(t0.elapsed() < Duration::from_secs(25), "{signal}: ran on");

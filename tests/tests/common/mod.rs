@@ -249,3 +249,26 @@ pub fn wait_for(path: &Path) {
         std::thread::sleep(Duration::from_millis(20));
     }
 }
+
+/// Starts a long `run` with a recording and a plot, and waits until it
+/// plays.
+pub fn long_run(dir: &Path, name: &str, port: &str) -> (Child, PathBuf, PathBuf) {
+    let script = dir.join("long.toml");
+    std::fs::write(&script, LONG).unwrap();
+    let record = dir.join(format!("{name}.csv"));
+    let plot = dir.join(format!("{name}.svg"));
+    let child = spawn(&[
+        "run",
+        script.to_str().unwrap(),
+        "--port",
+        port,
+        "--record",
+        record.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    wait_for(&record);
+    // Into the program, past its start.
+    std::thread::sleep(Duration::from_millis(800));
+    (child, record, plot)
+}
