@@ -384,6 +384,10 @@ pub struct Scene {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AdaptiveSpec {
+    /// The method: `ros23` (the default) or `ros34pw2` (see
+    /// [`crate::robot::world::adaptive::Pair`]).
+    #[serde(default)]
+    pub method: crate::robot::world::adaptive::Pair,
     /// Allowed local error per step, relative to each state's scale (see
     /// [`crate::robot::world::adaptive::Tolerance::tol`]).
     pub tol: f64,
@@ -662,9 +666,15 @@ mod tests {
         assert_eq!(
             s.adaptive,
             Some(AdaptiveSpec {
+                method: crate::robot::world::adaptive::Pair::Ros23,
                 tol: 1e-4,
                 max_step_s: 1e-2
             })
+        );
+        let s = with("adaptive = { method = \"ros34pw2\", tol = 1e-8 }").unwrap();
+        assert_eq!(
+            s.adaptive.map(|a| a.method),
+            Some(crate::robot::world::adaptive::Pair::Ros34pw2)
         );
         for (extra, says) in [
             ("adaptive = { tol = 0.0 }", "adaptive.tol"),
@@ -672,6 +682,10 @@ mod tests {
             (
                 "adaptive = { tol = 1e-4, max_step_s = 2.0 }",
                 "adaptive.max_step_s",
+            ),
+            (
+                "adaptive = { method = \"rk45\", tol = 1e-4 }",
+                "unknown variant `rk45`",
             ),
             (
                 "adaptive = { tol = 1e-4 }\nfidelity = \"quasi-static\"",

@@ -376,10 +376,13 @@ fn a_million_seconds_of_the_coil_plant_do_not_drift() {
 
 #[test]
 fn adaptive_stepping_at_every_field_limit_and_tolerance_extreme_stays_finite() {
-    use helmsman_sim::robot::world::adaptive::{Stepper, Tolerance};
+    use helmsman_sim::robot::world::adaptive::{Pair, Stepper, Tolerance};
     let rig = Rig::default();
     let per_amp = |p: [f64; 3]| rig.per_amp(p, FieldModel::Exact);
-    for tol in [1e-9, 1e-4, 0.5] {
+    for (pair, tol) in [Pair::Ros23, Pair::Ros34pw2]
+        .into_iter()
+        .flat_map(|p| [(p, 1e-10), (p, 1e-4), (p, 0.5)])
+    {
         for state in ["0", "1"] {
             for mt in limit_combinations() {
                 let on = rig.currents_for_mt(mt);
@@ -387,10 +390,11 @@ fn adaptive_stepping_at_every_field_limit_and_tolerance_extreme_stays_finite() {
                 let currents = |t: f64| if t < 0.01 { [0.0; 3] } else { on };
                 let mut world = World::from_scene(&crawl_scene(state)).unwrap();
                 let t = Tolerance {
+                    pair,
                     tol,
                     ..Tolerance::default()
                 };
-                let what = format!("tol {tol}, {mt:?} from [{state}]");
+                let what = format!("{} tol {tol}, {mt:?} from [{state}]", pair.name());
                 Stepper::default()
                     .advance(&mut world, 0.05, &currents, &per_amp, &t)
                     .unwrap_or_else(|e| panic!("{what}: {e}"));
@@ -402,7 +406,7 @@ fn adaptive_stepping_at_every_field_limit_and_tolerance_extreme_stays_finite() {
 
 #[test]
 fn adaptive_stepping_over_an_hour_of_crawling_stays_bounded() {
-    use helmsman_sim::robot::world::adaptive::{Stepper, Tolerance};
+    use helmsman_sim::robot::world::adaptive::Pair;
     let rig = Rig::default();
     let per_amp = |p: [f64; 3]| rig.per_amp(p, FieldModel::Uniform);
     // By and Bz at 10 mT, 2 Hz, in antiphase: the crawl gait, for an hour.
@@ -411,9 +415,21 @@ fn adaptive_stepping_over_an_hour_of_crawling_stays_bounded() {
         let s = if (2.0 * t).fract() < 0.5 { 1.0 } else { -1.0 };
         [0.0, s * amps[1], -s * amps[2]]
     };
+    for pair in [Pair::Ros23, Pair::Ros34pw2] {
+        an_hour_of_crawling(pair, &currents, &per_amp);
+    }
+}
+
+fn an_hour_of_crawling(
+    pair: helmsman_sim::robot::world::adaptive::Pair,
+    currents: &dyn Fn(f64) -> [f64; 3],
+    per_amp: &dyn Fn([f64; 3]) -> [[f64; 3]; 3],
+) {
+    use helmsman_sim::robot::world::adaptive::{Stepper, Tolerance};
     let mut world = World::from_scene(&crawl_scene("0")).unwrap();
     let mut stepper = Stepper::default();
     let tol = Tolerance {
+        pair,
         tol: 1e-3,
         ..Tolerance::default()
     };
@@ -422,19 +438,23 @@ fn adaptive_stepping_over_an_hour_of_crawling_stays_bounded() {
             .advance(
                 &mut world,
                 60.0 * f64::from(minute),
-                &currents,
-                &per_amp,
+                currents,
+                per_amp,
                 &tol,
             )
-            .unwrap_or_else(|e| panic!("minute {minute}: {e}"));
-        assert_sane(&world, &format!("minute {minute}"));
+            .unwrap_or_else(|e| panic!("{}, minute {minute}: {e}", pair.name()));
+        assert_sane(&world, &format!("{}, minute {minute}", pair.name()));
     }
     // It went somewhere, at a bounded speed (the gait's own stride bounds
     // it: two strides of at most the unit's full extension per period).
     let m = &world.modules[0];
     let travelled = (m.pose.x - 0.02).hypot(m.pose.y - 0.01);
     let bound = 3600.0 * 2.0 * 2.0 * 2.0 * m.unit.params.lx_m;
-    assert!(travelled > 0.0 && travelled < bound, "{travelled} m");
+    assert!(
+        travelled > 0.0 && travelled < bound,
+        "{}: {travelled} m",
+        pair.name()
+    );
 }
 
 /// The stent's scene with the robot already in the channel.

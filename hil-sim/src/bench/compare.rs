@@ -164,7 +164,7 @@ impl Row {
             } else {
                 fid.dt_s
             },
-            tol: fid.adaptive,
+            tol: fid.adaptive.map(|(_, tol)| tol),
             path: "world",
             tick_hz: crate::scene::BOARD_TICK_HZ,
             sim_s: run.sim_s,
@@ -196,7 +196,7 @@ impl Row {
             integrator: fid.integrator_name(),
             field_model: fid.field_name(),
             dt_s: fid.dt_s,
-            tol: fid.adaptive,
+            tol: fid.adaptive.map(|(_, tol)| tol),
             path: "world",
             tick_hz: crate::scene::BOARD_TICK_HZ,
             sim_s: 0.0,

@@ -9,7 +9,7 @@ use crate::coil::Rig;
 use crate::integrate::Integrator;
 use crate::robot::unit::dynamics::{acceleration, mechanical_energy};
 use crate::robot::unit::{Snap, UnitState};
-use crate::robot::world::adaptive::{Stepper, Tolerance};
+use crate::robot::world::adaptive::{Pair, Stepper, Tolerance};
 use crate::robot::world::{Pose, Sample, StepError, World};
 use crate::scene::{self, Scene};
 
@@ -26,9 +26,9 @@ pub struct Fidelity {
     pub dt_s: f64,
     /// Field model at the robot.
     pub field_model: scene::FieldModel,
-    /// Error-controlled stepping at this tolerance instead of `integrator`
-    /// at `dt_s` (see [`crate::robot::world::adaptive`]).
-    pub adaptive: Option<f64>,
+    /// Error-controlled stepping by this method at this tolerance instead
+    /// of `integrator` at `dt_s` (see [`crate::robot::world::adaptive`]).
+    pub adaptive: Option<(Pair, f64)>,
 }
 
 impl Fidelity {
@@ -39,7 +39,7 @@ impl Fidelity {
             integrator: scene.integrator,
             dt_s: scene.dt_s,
             field_model: scene.field_model,
-            adaptive: scene.adaptive.map(|a| a.tol),
+            adaptive: scene.adaptive.map(|a| (a.method, a.tol)),
         }
     }
 
@@ -50,7 +50,8 @@ impl Fidelity {
         s.integrator = self.integrator;
         s.dt_s = self.dt_s;
         s.field_model = self.field_model;
-        s.adaptive = self.adaptive.map(|tol| scene::AdaptiveSpec {
+        s.adaptive = self.adaptive.map(|(method, tol)| scene::AdaptiveSpec {
+            method,
             tol,
             max_step_s: scene
                 .adaptive
@@ -71,7 +72,9 @@ impl Fidelity {
     pub fn integrator_name(&self) -> &'static str {
         use crate::integrate::Method as _;
         match self.fidelity {
-            scene::Fidelity::Dynamic if self.adaptive.is_some() => "ros23",
+            scene::Fidelity::Dynamic if self.adaptive.is_some() => {
+                self.adaptive.map_or("", |(pair, _)| pair.name())
+            }
             scene::Fidelity::Dynamic => self.integrator.name(),
             scene::Fidelity::QuasiStatic => "-",
         }

@@ -6,6 +6,7 @@
 use serde::Serialize;
 
 use crate::integrate::{Integrator, Sdirk2};
+use crate::robot::world::adaptive::Pair;
 use crate::scene::{self, Scene};
 use crate::sim::Simulator;
 
@@ -48,8 +49,9 @@ pub struct Plan {
     pub order_dts: Vec<f64>,
     /// Reference step of the order measurement (s).
     pub order_reference_dt: f64,
-    /// Tolerances of the adaptive stepping rows (scenes it covers).
-    pub tolerances: Vec<f64>,
+    /// Methods and tolerances of the adaptive stepping rows (scenes it
+    /// covers).
+    pub tolerances: Vec<(Pair, f64)>,
     /// Control ticks (Hz) of the simulator rows, beside the scene's own.
     pub tick_rates: Vec<u32>,
 }
@@ -63,7 +65,11 @@ impl Plan {
             reference_divisor: 8,
             order_dts: vec![1.6e-3, 8e-4, 4e-4, 2e-4],
             order_reference_dt: 1e-5,
-            tolerances: vec![1e-3, 1e-4, 1e-5, 1e-6],
+            tolerances: [1e-3, 1e-4, 1e-5, 1e-6]
+                .map(|tol| (Pair::Ros23, tol))
+                .into_iter()
+                .chain([1e-5, 1e-6, 1e-7, 1e-8, 1e-9].map(|tol| (Pair::Ros34pw2, tol)))
+                .collect(),
             tick_rates: vec![10_000, 5_000, 2_000, 1_000],
         }
     }
@@ -77,7 +83,7 @@ impl Plan {
             reference_divisor: 2,
             order_dts: vec![1.6e-3, 8e-4, 4e-4],
             order_reference_dt: 5e-5,
-            tolerances: vec![1e-4],
+            tolerances: vec![(Pair::Ros23, 1e-4), (Pair::Ros34pw2, 1e-6)],
             tick_rates: Vec::new(),
         }
     }
@@ -426,13 +432,13 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
         }
         // Error-controlled stepping, where the scene's models allow it.
         if !scene::NOT_STEPPED_ADAPTIVELY.iter().any(|m| scene.has(*m)) {
-            for &tol in &plan.tolerances {
+            for &(pair, tol) in &plan.tolerances {
                 fids.push(Fidelity {
                     fidelity: scene::Fidelity::Dynamic,
                     integrator: Integrator::default(),
                     dt_s: scene.dt_s,
                     field_model,
-                    adaptive: Some(tol),
+                    adaptive: Some((pair, tol)),
                 });
             }
         }

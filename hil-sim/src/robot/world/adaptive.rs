@@ -44,9 +44,37 @@ pub type Currents<'a> = &'a dyn Fn(f64) -> [f64; 3];
 /// position (m).
 pub type PerAmp<'a> = &'a dyn Fn([f64; 3]) -> [[f64; 3]; 3];
 
+/// The error-controlled method.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Pair {
+    /// Shampine and Reichelt's ode23s: two stages, second order, with a
+    /// third-order error estimate; cheap per step, for loose tolerances.
+    #[default]
+    Ros23,
+    /// Rang and Angermann's ROS34PW2: a Rosenbrock–W method of four stages,
+    /// third order with an embedded second-order solution, L-stable and
+    /// stiffly accurate. A W-method keeps its order with the approximate
+    /// Jacobian used here (the weak couplings left out), so it stays third
+    /// order on the crawl; for tight tolerances.
+    Ros34pw2,
+}
+
+impl Pair {
+    /// The method's name, as scenes and the bench tables spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Pair::Ros23 => "ros23",
+            Pair::Ros34pw2 => "ros34pw2",
+        }
+    }
+}
+
 /// Settings of the error control.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerance {
+    /// The method.
+    pub pair: Pair,
     /// Allowed local error per step, relative to each component's scale:
     /// 1 rad for θa and ψ, the facet side for the position, and 1 rad times
     /// the rate at which damping removes ω for ω.
@@ -59,6 +87,7 @@ pub struct Tolerance {
 impl Default for Tolerance {
     fn default() -> Self {
         Tolerance {
+            pair: Pair::default(),
             tol: 1e-6,
             max_step_s: 1e-2,
         }
@@ -171,7 +200,10 @@ impl Stepper {
                     });
                 }
                 let f0 = *f_here.get_or_insert_with(|| ode.derivative(t, &y, &units));
-                let (y1, err, f1) = ode.ros23(t, &y, f0, h_try, &units);
+                let (y1, err, f1) = match tol.pair {
+                    Pair::Ros23 => ode.ros23(t, &y, f0, h_try, &units),
+                    Pair::Ros34pw2 => ode.ros34pw2(t, &y, f0, h_try, &units),
+                };
                 if !y1.iter().all(|v| v.is_finite()) {
                     if h_try <= floor {
                         return Err(StepError::NonFinite(i));
@@ -195,11 +227,10 @@ impl Stepper {
                     stats.rejected += 1;
                     continue;
                 }
-                // A snap: its time by linear interpolation of θa in the step.
+                // A snap: where the step's dense output crosses the level.
                 let level = tracker.level();
                 if let Some(snap) = tracker.update(y1[0]) {
-                    let f = ((level - y[0]) / (y1[0] - y[0])).clamp(0.0, 1.0);
-                    snaps.push((t + f * h_try, snap));
+                    snaps.push((t + h_try * crossing(level, &y, &y1, h_try), snap));
                 }
                 y = y1;
                 t += h_try;
@@ -254,6 +285,109 @@ impl Stepper {
         self.total.rejected += stats.rejected;
         Ok(stats)
     }
+}
+
+/// Where in a step of `h` from `y` to `y1` θa crosses `level`, as a
+/// fraction of the step: the root of the cubic Hermite interpolant of θa
+/// from its values and rates (θa' = ω, exact at both ends), which is
+/// accurate to fourth order in `h` where a straight line between the ends
+/// is only second order. The ends lie on either side of the level (the
+/// tracker saw the crossing); bisection keeps the root inside.
+fn crossing(level: f64, y: &[f64; 6], y1: &[f64; 6], h: f64) -> f64 {
+    let (p0, p1, m0, m1) = (y[0] - level, y1[0] - level, h * y[1], h * y1[1]);
+    let at = |s: f64| {
+        let (s2, s3) = (s * s, s * s * s);
+        (2.0 * s3 - 3.0 * s2 + 1.0) * p0
+            + (s3 - 2.0 * s2 + s) * m0
+            + (3.0 * s2 - 2.0 * s3) * p1
+            + (s3 - s2) * m1
+    };
+    let (mut lo, mut hi) = (0.0, 1.0);
+    if p0 * p1 > 0.0 || (p0 * p1).is_nan() {
+        // Not bracketed (NaN): the straight line's fraction.
+        return (-p0 / (p1 - p0)).clamp(0.0, 1.0);
+    }
+    // 2^-52 of the step: below the rounding of t itself.
+    for _ in 0..52 {
+        let mid = 0.5 * (lo + hi);
+        if (at(mid) <= 0.0) == (p0 <= 0.0) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The diagonal blocks of a W-method's Jacobian kept for a module's ODE
+/// ([`ModuleOde::jacobian`]): the tilt block ∂(θa', ω')/∂(θa, ω) with
+/// θa' = ω, ∂ψ'/∂ψ and ∂u'/∂u; zero for x and y.
+struct Blocks {
+    /// ∂ω'/∂θa and ∂ω'/∂ω.
+    tilt: [f64; 2],
+    psi: f64,
+    u: f64,
+}
+
+impl Blocks {
+    /// J v.
+    fn apply(&self, v: &[f64; 6]) -> [f64; 6] {
+        [
+            v[1],
+            self.tilt[0] * v[0] + self.tilt[1] * v[1],
+            0.0,
+            0.0,
+            self.psi * v[4],
+            self.u * v[5],
+        ]
+    }
+
+    /// The solver of (I − g J) k = r, block by block.
+    fn inverse(&self, g: f64) -> impl Fn([f64; 6]) -> [f64; 6] {
+        let (a, b, c, d) = (1.0, -g, -g * self.tilt[0], 1.0 - g * self.tilt[1]);
+        let det = a * d - b * c;
+        let (wpsi, wu) = (1.0 - g * self.psi, 1.0 - g * self.u);
+        move |r: [f64; 6]| {
+            [
+                (d * r[0] - b * r[1]) / det,
+                (a * r[1] - c * r[0]) / det,
+                r[2],
+                r[3],
+                r[4] / wpsi,
+                r[5] / wu,
+            ]
+        }
+    }
+}
+
+/// ROS34PW2's coefficients (J. Rang and L. Angermann, BIT Numer. Math. 45,
+/// 2005): stage i evaluates f at y + h Σ α_ij k_j and adds
+/// h J Σ γ_ij k_j; γ is the diagonal.
+mod ros34pw2 {
+    pub const GAMMA: f64 = 4.358_665_215_084_59e-1;
+    pub const A21: f64 = 8.717_330_430_169_18e-1;
+    pub const A31: f64 = 8.445_706_001_536_942e-1;
+    pub const A32: f64 = -1.129_906_423_648_418e-1;
+    pub const G21: f64 = -8.717_330_430_169_18e-1;
+    pub const G31: f64 = -9.033_805_701_304_408e-1;
+    pub const G32: f64 = 5.418_067_238_809_533e-2;
+    pub const G41: f64 = 2.421_238_070_609_535e-1;
+    pub const G42: f64 = -1.223_250_583_904_515;
+    pub const G43: f64 = 5.452_602_553_351_021e-1;
+    /// The third-order weights.
+    pub const B: [f64; 4] = [
+        2.421_238_070_609_535e-1,
+        -1.223_250_583_904_515,
+        1.545_260_255_335_102,
+        4.358_665_215_084_59e-1,
+    ];
+    /// The embedded second-order weights.
+    pub const B_HAT: [f64; 4] = [
+        3.781_090_314_581_937e-1,
+        -9.604_229_221_242_318e-2,
+        0.5,
+        2.179_332_607_542_295e-1,
+    ];
 }
 
 /// Σ_a I_a u_a: the field of currents `i` from fields per ampere `u`.
@@ -513,6 +647,73 @@ impl ModuleOde<'_, '_> {
         (y1, err, f2)
     }
 
+    /// One ROS34PW2 step of `h` from `(t, y)`, where the derivative is
+    /// `f0`: the new state, the error estimate (third- less second-order
+    /// solution) and the derivative at the new state, as [`Self::ros23`]
+    /// gives them. The time derivative of the right-hand side is the same
+    /// secant over the step; a W-method keeps its order with it.
+    fn ros34pw2(
+        &self,
+        t: f64,
+        y: &[f64; 6],
+        f0: [f64; 6],
+        h: f64,
+        units: &[[f64; 3]; 3],
+    ) -> ([f64; 6], [f64; 6], [f64; 6]) {
+        use ros34pw2::*;
+        let (jt, psi, u) = self.jacobian(t, y, units);
+        let jac = Blocks { tilt: jt, psi, u };
+        let solve = jac.inverse(h * GAMMA);
+        let ft = self.derivative_later(t + h, y, units, &f0);
+        // h ∂f/∂t and the stages' time weights γ_i = Σ_j γ_ij (γ_4 = 0).
+        let mut hft = [0.0; 6];
+        for i in 0..6 {
+            hft[i] = ft[i] - f0[i];
+        }
+        let (g2, g3) = (GAMMA + G21, GAMMA + G31 + G32);
+        // One stage: W k = f(t + c h, y + h Σ α k) + h J Σ γ k + γ_i h f_t.
+        let stage = |c: f64, alpha: [f64; 6], gamma: [f64; 6], gi: f64| {
+            let f = self.derivative(t + c * h, &axpy(y, &alpha, h), units);
+            let jg = jac.apply(&gamma);
+            let mut r = [0.0; 6];
+            for i in 0..6 {
+                r[i] = f[i] + h * jg[i] + gi * hft[i];
+            }
+            solve(r)
+        };
+        let mut r = [0.0; 6];
+        for i in 0..6 {
+            r[i] = f0[i] + GAMMA * hft[i];
+        }
+        let k1 = solve(r);
+        let k2 = stage(A21, k1.map(|v| A21 * v), k1.map(|v| G21 * v), g2);
+        let mut a3 = [0.0; 6];
+        let mut c3 = [0.0; 6];
+        for i in 0..6 {
+            a3[i] = A31 * k1[i] + A32 * k2[i];
+            c3[i] = G31 * k1[i] + G32 * k2[i];
+        }
+        let k3 = stage(A31 + A32, a3, c3, g3);
+        let mut c4 = [0.0; 6];
+        for i in 0..6 {
+            c4[i] = G41 * k1[i] + G42 * k2[i] + G43 * k3[i];
+        }
+        let k4 = stage(1.0, k3, c4, 0.0);
+        let (mut y1, mut err) = (*y, [0.0; 6]);
+        for i in 0..6 {
+            let k = [k1[i], k2[i], k3[i], k4[i]];
+            let (mut high, mut low) = (0.0, 0.0);
+            for j in 0..4 {
+                high += B[j] * k[j];
+                low += B_HAT[j] * k[j];
+            }
+            y1[i] += h * high;
+            err[i] = h * (high - low);
+        }
+        let f1 = self.derivative(t + h, &y1, units);
+        (y1, err, f1)
+    }
+
     /// The largest component of `err` over its allowed size (NaN if any
     /// component is NaN).
     fn error_norm(&self, err: &[f64; 6], tol: f64) -> f64 {
@@ -558,7 +759,18 @@ mod tests {
     }
 
     fn advance(world: &mut World, t_end: f64, currents: Currents<'_>, tol: f64) -> Stats {
+        advance_by(Pair::Ros23, world, t_end, currents, tol)
+    }
+
+    fn advance_by(
+        pair: Pair,
+        world: &mut World,
+        t_end: f64,
+        currents: Currents<'_>,
+        tol: f64,
+    ) -> Stats {
         let tol = Tolerance {
+            pair,
             tol,
             ..Tolerance::default()
         };
@@ -594,8 +806,14 @@ mod tests {
 
     #[test]
     fn a_crawl_agrees_with_the_fixed_step_world_at_a_fine_step() {
+        for pair in [Pair::Ros23, Pair::Ros34pw2] {
+            a_crawl_agrees_with_the_fixed_step_world(pair);
+        }
+    }
+
+    fn a_crawl_agrees_with_the_fixed_step_world(pair: Pair) {
         let mut adaptive = crawler("");
-        advance(&mut adaptive, 2.0, &crawl, 1e-7);
+        advance_by(pair, &mut adaptive, 2.0, &crawl, 1e-7);
         let dt = 5e-6;
         let mut fixed = crawler(&format!("integrator = {{ method = \"rk4\" }}\ndt_s = {dt}"));
         fixed.adaptive = None;
@@ -611,9 +829,124 @@ mod tests {
         // Two discretisations of one model: the fixed step converges only
         // to first order where the unit leaves its end stop, so they differ
         // by a fraction of a per cent of the distance crawled.
-        assert!(moved > 1e-3, "the gait crawls: {moved} m");
-        assert!(apart < 0.01 * moved, "{apart} m apart after {moved} m");
+        assert!(moved > 1e-3, "{pair:?}: the gait crawls: {moved} m");
+        assert!(
+            apart < 0.01 * moved,
+            "{pair:?}: {apart} m apart after {moved} m"
+        );
         assert_eq!((a.psi, f.psi), (0.0, 0.0));
+    }
+
+    /// One module's ODE stepped by `pair` with the fixed step `h` to `t_end`
+    /// under `currents`: the tilt state at the end.
+    fn fixed_steps_of(
+        pair: Pair,
+        world: &World,
+        currents: Currents<'_>,
+        t_end: f64,
+        h: f64,
+    ) -> [f64; 2] {
+        let m = &world.modules[0];
+        let ode = ModuleOde {
+            m,
+            stiffness: Stiffness::of(&m.unit.params),
+            friction: world.friction,
+            drag: world.rotation_drag,
+            inertia: false,
+            currents,
+        };
+        let units = per_amp([0.0; 3]);
+        let mut y = ode.state();
+        let mut f = ode.derivative(0.0, &y, &units);
+        let n = (t_end / h).round() as usize;
+        for i in 0..n {
+            let t = i as f64 * h;
+            let step = match pair {
+                Pair::Ros23 => ode.ros23(t, &y, f, h, &units),
+                Pair::Ros34pw2 => ode.ros34pw2(t, &y, f, h, &units),
+            };
+            (y, f) = (step.0, step.2);
+        }
+        [y[0], y[1]]
+    }
+
+    #[test]
+    fn each_pair_converges_at_its_order_with_a_fixed_step() {
+        // A free unit (no ground) opening and closing between 4 and 12 mT
+        // of By, smoothly, never snapping nor reaching an end stop: the error of a fixed step against a step
+        // eight times finer falls by 2^order per halving.
+        let w = World::from_scene(
+            &Scene::from_toml("name = \"o\"\nmodels = [\"robot\"]\n[[robot]]\npreset = \"ys\"\n")
+                .unwrap(),
+        )
+        .unwrap();
+        let field = |t: f64| {
+            [
+                0.0,
+                8.0 + 4.0 * (std::f64::consts::TAU * 5.0 * t).sin(),
+                0.0,
+            ]
+        };
+        for (pair, order) in [(Pair::Ros23, 2.0), (Pair::Ros34pw2, 3.0)] {
+            let (t_end, h) = (0.2, 5e-4);
+            let fine = fixed_steps_of(pair, &w, &field, t_end, h / 32.0);
+            let err = |h: f64| {
+                let y = fixed_steps_of(pair, &w, &field, t_end, h);
+                (y[0] - fine[0]).abs()
+            };
+            let (coarse, half) = (err(h), err(h / 2.0));
+            let seen = (coarse / half).log2();
+            assert!(
+                (seen - order).abs() < 0.4,
+                "{pair:?}: order {seen:.2} (errors {coarse:e}, {half:e} rad)"
+            );
+        }
+    }
+
+    #[test]
+    fn the_dense_output_finds_a_cubic_crossing_exactly() {
+        // θa(t) = (t − 0.7)³ + 0.1 (t − 0.7) over a step of 2 s crosses 0
+        // at 0.7 s: a fraction 0.35 of the step, which the cubic Hermite
+        // interpolant holds exactly and a straight line misses.
+        let theta = |t: f64| (t - 0.7f64).powi(3) + 0.1 * (t - 0.7);
+        let rate = |t: f64| 3.0 * (t - 0.7f64).powi(2) + 0.1;
+        let y = [theta(0.0), rate(0.0), 0.0, 0.0, 0.0, 0.0];
+        let y1 = [theta(2.0), rate(2.0), 0.0, 0.0, 0.0, 0.0];
+        let s = crossing(0.0, &y, &y1, 2.0);
+        assert!((s - 0.35).abs() < 1e-12, "{s}");
+        let line = -y[0] / (y1[0] - y[0]);
+        assert!((line - 0.35).abs() > 0.05, "{line}");
+    }
+
+    #[test]
+    fn the_third_order_pair_times_a_snap_under_a_ramp_as_a_fine_fixed_step_does() {
+        // +By ramping at 40 mT/s (the study's 0 -> 30 mT in 0.75 s) opens
+        // the YS unit near 15 mT.
+        let ramp = |t: f64| [0.0, 40.0 * t, 0.0];
+        let dt = 1e-5;
+        let mut fixed = crawler(&format!("integrator = {{ method = \"rk4\" }}\ndt_s = {dt}"));
+        fixed.adaptive = None;
+        while fixed.time < 0.6 - 1e-9 {
+            let t = fixed.time;
+            fixed
+                .step_in_time(dt, &|_p, t| {
+                    let i = ramp(t);
+                    [1e-3 * i[0], 1e-3 * i[1], 1e-3 * i[2]]
+                })
+                .unwrap();
+            assert!(fixed.time > t);
+        }
+        let want = fixed.modules[0].snaps[0].0;
+        assert!(want > 0.3 && want < 0.5, "{want}");
+        let snap_at = |tol: f64| {
+            let mut w = crawler("");
+            advance_by(Pair::Ros34pw2, &mut w, 0.6, &ramp, tol);
+            assert_eq!(w.modules[0].snaps.len(), 1);
+            w.modules[0].snaps[0].0
+        };
+        let (loose, tight) = ((snap_at(1e-6) - want).abs(), (snap_at(1e-9) - want).abs());
+        assert!(loose < 1e-6, "tol 1e-6: {loose:e} s off");
+        assert!(tight < 1e-8, "tol 1e-9: {tight:e} s off");
     }
 
     /// A square wave of ±10 "amperes" at 2 Hz, `shift` periods early,

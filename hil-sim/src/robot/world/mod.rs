@@ -375,6 +375,7 @@ impl World {
             cylinder,
             field_centre: [0.0; 3],
             adaptive: scene.adaptive.map(|a| adaptive::Tolerance {
+                pair: a.method,
                 tol: a.tol,
                 max_step_s: a.max_step_s,
             }),
