@@ -1,7 +1,10 @@
 //! Protocol costs against `hil-sim serve`, over a real pseudo-terminal and
 //! over TCP on the loopback: round-trip latency of `Ping`, the telemetry
 //! rate the link sustains with no lost sample, and (on the pty) the upload
-//! of a 1000-segment program.
+//! of a 1000-segment program. Beside each transport's pings, the same
+//! round trips to a bare echo thread over that transport ([`echo`]): the
+//! floor that the kernel and the scheduler leave on this machine in this
+//! run.
 //!
 //! ```sh
 //! cargo bench -p helmsman-tests --bench link
@@ -28,6 +31,8 @@ use helmsman_protocol::limits::MAX_TELEMETRY_HZ;
 use helmsman_protocol::{DeviceMessage, HostMessage, Segment, Waveform, MAX_FRAME_LEN};
 use helmsman_tests::{paths, Client, HilSim};
 use serde_json::Value;
+
+mod echo;
 
 /// Pings before the measured ones (page faults, first scheduling).
 const WARM_UP_PINGS: usize = 50;
@@ -57,18 +62,20 @@ fn main() -> Result<()> {
     // Pings and telemetry read frames themselves (the client keeps events
     // but not their sequence numbers): the port can only be open once.
     drop(client);
+    let pty_floor = echo::over_pty(WARM_UP_PINGS, PINGS)?;
     let pty = round_trips_and_telemetry(|| Line::open(&port))?;
     drop(sim);
 
     let sim = HilSim::serve_tcp(&binary)?;
     let addr = helmsman_tests::Backend::port(&sim).to_string();
+    let tcp_floor = echo::over_tcp(WARM_UP_PINGS, PINGS)?;
     let tcp = round_trips_and_telemetry(|| Line::connect(&addr))?;
 
     println!("### Over a pty\n");
-    print_link(&pty);
+    print_link(&pty, &pty_floor);
     print_upload(&upload);
     println!("### Over TCP (loopback, `serve --tcp`)\n");
-    print_link(&tcp);
+    print_link(&tcp, &tcp_floor);
     Ok(())
 }
 
@@ -347,21 +354,25 @@ fn quantile(v: &[f64], q: f64) -> f64 {
     v[i]
 }
 
-fn print_link(costs: &LinkCosts) {
+fn print_link(costs: &LinkCosts, floor: &[f64]) {
     let rtt = &costs.rtt;
-    let mean = rtt.iter().sum::<f64>() / rtt.len() as f64;
     println!("#### Ping round trip ({} requests, µs)\n", rtt.len());
-    println!("| min | median | mean | p99 | max |\n|---|---|---|---|---|");
     println!(
-        "| {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |",
-        rtt[0],
-        quantile(rtt, 0.5),
-        mean,
-        quantile(rtt, 0.99),
-        rtt[rtt.len() - 1]
+        "| to | min | median | mean | p99 | max | under 100 µs |\n|---|---|---|---|---|---|---|"
     );
-    let fast = rtt.iter().filter(|&&t| t < 100.0).count();
-    println!("\n{fast} of {} round trips under 100 µs\n", rtt.len());
+    for (to, rtt) in [("`hil-sim serve`", &rtt[..]), ("a bare echo thread", floor)] {
+        let mean = rtt.iter().sum::<f64>() / rtt.len() as f64;
+        let fast = rtt.iter().filter(|&&t| t < 100.0).count();
+        println!(
+            "| {to} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {fast} |",
+            rtt[0],
+            quantile(rtt, 0.5),
+            mean,
+            quantile(rtt, 0.99),
+            rtt[rtt.len() - 1]
+        );
+    }
+    println!();
 
     println!("#### Telemetry ({:.0} s per rate)\n", LISTEN.as_secs_f64());
     println!(
