@@ -668,6 +668,7 @@ fn the_field_is_asked_for_at_each_module() {
 fn quasi_static_fidelity_switches_at_the_quasi_static_threshold() {
     let mut s = scene("switching");
     s.fidelity = helmsman_sim::scene::Fidelity::QuasiStatic;
+    s.adaptive = None;
     let mut w = World::from_scene(&s).unwrap();
     let th = w.modules[0].unit.switching_fields([0.0, 1.0]).unwrap();
     // Just below the forward threshold nothing happens; just above, it snaps.

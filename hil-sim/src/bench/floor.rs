@@ -289,6 +289,7 @@ mod tests {
             integrator: crate::integrate::Integrator::Rk4,
             dt_s: 1e-4,
             field_model: scene::FieldModel::Uniform,
+            adaptive: None,
             ..Fidelity::of(&scene)
         };
         let world = replay(&scene, &log, &fid).unwrap();

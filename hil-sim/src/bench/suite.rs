@@ -435,7 +435,10 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
             for &(pair, tol) in &plan.tolerances {
                 fids.push(Fidelity {
                     fidelity: scene::Fidelity::Dynamic,
-                    integrator: Integrator::default(),
+                    // Unused with adaptive stepping; the scene's own, so
+                    // that a scene whose default is one of these rows
+                    // finds it here rather than running it twice.
+                    integrator: scene.integrator,
                     dt_s: scene.dt_s,
                     field_model,
                     adaptive: Some((pair, tol)),
@@ -633,7 +636,9 @@ mod tests {
 
     #[test]
     fn replay_at_the_control_tick_is_the_simulator_bit_for_bit() {
-        let scene = crate::scenes::load("switching").unwrap();
+        // The scene at its fixed step (its own default is adaptive).
+        let mut scene = crate::scenes::load("switching").unwrap();
+        scene.adaptive = None;
         let (sim, world, log) = simulator_and_replay_of_a_snap(&scene);
         assert_eq!(Fidelity::of(&scene).dt_s, log.tick_s());
         assert_eq!(world.end, sim.end);
@@ -646,6 +651,7 @@ mod tests {
     #[test]
     fn a_world_step_of_several_ticks_is_the_replay_bit_for_bit() {
         let mut scene = crate::scenes::load("switching").unwrap();
+        scene.adaptive = None;
         scene.dt_s = 5e-4;
         let (sim, world, _) = simulator_and_replay_of_a_snap(&scene);
         assert_eq!(world.end, sim.end);
