@@ -592,9 +592,9 @@ async fn track_faults(shared: Arc<Shared>) {
     let mut events = shared.client.events();
     loop {
         match events.recv().await {
-            Ok(Event::Fault(f)) => {
+            Ok(Event::Fault { record, .. }) => {
                 if let Ok(mut last) = shared.fault.lock() {
-                    *last = Some(crate::explain::fault(&f.fault));
+                    *last = Some(crate::explain::fault(&record.fault));
                 }
             }
             Ok(Event::Closed(_)) | Err(broadcast::error::RecvError::Closed) => return,

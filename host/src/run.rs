@@ -241,7 +241,13 @@ pub async fn run_program(
                         break;
                     }
                 }
-                Ok(Event::Fault(record)) => {
+                Ok(Event::Fault { counter, record }) => {
+                    // The fault took a number of the event counter, which
+                    // is no lost sample.
+                    if !gaps.seen(counter) {
+                        gaps.push(counter);
+                        report.lost_samples = gaps.lost() + lagged;
+                    }
                     if info.capabilities & Info::CAP_TELEMETRY == 0 {
                         report.outcome = Outcome::Faulted(record);
                         return Ok(report);

@@ -64,6 +64,10 @@ fn estop_from_a_second_terminal_ends_a_run_at_once_with_the_fault_recorded() {
         "says what happened: {err}"
     );
     assert!(err.contains("telemetry:") && err.contains("plot:"), "{err}");
+    // The fault event takes a number of the device's event counter: no
+    // sample is lost for it.
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains(" samples, 0 lost"), "{out}");
     let csv = Csv::read(&record);
     recorded_playing(&csv);
     let last = csv.rows.last().expect("rows");

@@ -966,7 +966,8 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
         }
     } else {
         let lost = lost.map_or_else(|| "lost unknown".to_owned(), |l| format!("{l} lost"));
-        say!("{}: {ending} ({samples} samples, {lost})", program.name);
+        // After the ending, which may hold a parenthesis of its own.
+        say!("{}: {ending}; {samples} samples, {lost}", program.name);
     }
     // The run's own ending decides the exit code; a failing output is said
     // too, and decides it when the run itself went well.

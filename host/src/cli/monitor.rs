@@ -189,7 +189,7 @@ impl Direct {
                     }
                     return Ok(Next::Sample(s));
                 }
-                Ok(Event::Fault(f)) => self.fault = Some(explain::fault(&f.fault)),
+                Ok(Event::Fault { record, .. }) => self.fault = Some(explain::fault(&record.fault)),
                 Ok(Event::Closed(why)) => return Err(Failure::client(port, why.into())),
                 Err(broadcast::error::RecvError::Lagged(n)) => self.dropped += n,
                 Err(broadcast::error::RecvError::Closed) => {

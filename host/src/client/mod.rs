@@ -71,7 +71,14 @@ pub enum Event {
         sample: Telemetry,
     },
     /// A fault was latched.
-    Fault(FaultRecord),
+    Fault {
+        /// The device's event counter: telemetry and faults count
+        /// together, so a gap count over the samples alone would take this
+        /// number for a lost sample.
+        counter: u16,
+        /// What was latched.
+        record: FaultRecord,
+    },
     /// The link is gone; no more events follow.
     Closed(LinkError),
 }
@@ -581,7 +588,10 @@ fn route(shared: &Shared, seq: u16, message: DeviceMessage) {
             });
         }
         DeviceMessage::Fault(record) => {
-            let _ = shared.events.send(Event::Fault(record));
+            let _ = shared.events.send(Event::Fault {
+                counter: seq,
+                record,
+            });
         }
         reply => {
             // A reply to a request that already gave up (or a duplicate
