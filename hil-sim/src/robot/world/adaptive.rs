@@ -200,10 +200,7 @@ impl Stepper {
                     });
                 }
                 let f0 = *f_here.get_or_insert_with(|| ode.derivative(t, &y, &units));
-                let (y1, err, f1) = match tol.pair {
-                    Pair::Ros23 => ode.ros23(t, &y, f0, h_try, &units),
-                    Pair::Ros34pw2 => ode.ros34pw2(t, &y, f0, h_try, &units),
-                };
+                let (y1, err, f1) = ode.w_step(tol.pair, t, &y, f0, h_try, &units);
                 if !y1.iter().all(|v| v.is_finite()) {
                     if h_try <= floor {
                         return Err(StepError::NonFinite(i));
@@ -317,6 +314,18 @@ fn crossing(level: f64, y: &[f64; 6], y1: &[f64; 6], h: f64) -> f64 {
         }
     }
     0.5 * (lo + hi)
+}
+
+/// What both W-methods' stages share in one step of `h` from `(t, y)`.
+struct StepFrom<'y> {
+    t: f64,
+    y: &'y [f64; 6],
+    /// The derivative at `(t, y)`.
+    f0: [f64; 6],
+    h: f64,
+    /// f(t + h, y) − f(t, y): h ∂f/∂t by the secant over the step.
+    hft: [f64; 6],
+    jac: Blocks,
 }
 
 /// The diagonal blocks of a W-method's Jacobian kept for a module's ODE
@@ -558,9 +567,8 @@ impl ModuleOde<'_, '_> {
         [g[0], g[1]]
     }
 
-    /// The blocks of the Jacobian kept: ∂(θa'')/∂(θa, ω), ∂ψ'/∂ψ and
-    /// ∂u'/∂u (the stiff relaxation of the body's velocity under friction).
-    fn jacobian(&self, t: f64, y: &[f64; 6], units: &[[f64; 3]; 3]) -> ([f64; 2], f64, f64) {
+    /// The blocks of the Jacobian kept ([`Blocks`]).
+    fn jacobian(&self, t: f64, y: &[f64; 6], units: &[[f64; 3]; 3]) -> Blocks {
         let b = self.body_field(t, y[4], units);
         let s = UnitState {
             theta_a: y[0],
@@ -568,55 +576,68 @@ impl ModuleOde<'_, '_> {
         };
         let tilt = acceleration_jacobian(&self.m.unit, s, [b[0], b[1]]);
         if self.m.pinned {
-            return (tilt, 0.0, 0.0);
+            return Blocks {
+                tilt,
+                psi: 0.0,
+                u: 0.0,
+            };
         }
         let mn = self.m.unit.net_moment(y[0]);
-        let dpsi = self.yaw_rate(mn, b).1;
-        let du = if self.inertia {
+        let psi = self.yaw_rate(mn, b).1;
+        let u = if self.inertia {
             self.friction_force(y, mn, b).1 / self.m.mass
         } else {
             0.0
         };
-        (tilt, dpsi, du)
+        Blocks { tilt, psi, u }
     }
 
-    /// One ode23s step of `h` from `(t, y)`, where the derivative is `f0`:
-    /// the new state, the error estimate and the derivative at the new
-    /// state.
-    fn ros23(
+    /// One step of `pair` of `h` from `(t, y)`, where the derivative is
+    /// `f0`: the new state, the error estimate and the derivative at the
+    /// new state.
+    fn w_step(
         &self,
+        pair: Pair,
         t: f64,
         y: &[f64; 6],
         f0: [f64; 6],
         h: f64,
         units: &[[f64; 3]; 3],
     ) -> ([f64; 6], [f64; 6], [f64; 6]) {
-        let d = 1.0 / (2.0 + std::f64::consts::SQRT_2);
-        let e32 = 6.0 + std::f64::consts::SQRT_2;
-        let (jt, jpsi, ju) = self.jacobian(t, y, units);
-        let hd = h * d;
-        // W = I − h d J, block diagonal: the tilt block, ψ, u, and identity
-        // for x and y.
-        let (a, b, c, dd) = (1.0, -hd, -hd * jt[0], 1.0 - hd * jt[1]);
-        let det = a * dd - b * c;
-        let wpsi = 1.0 - hd * jpsi;
-        let wu = 1.0 - hd * ju;
-        let solve = |r: [f64; 6]| -> [f64; 6] {
-            [
-                (dd * r[0] - b * r[1]) / det,
-                (a * r[1] - c * r[0]) / det,
-                r[2],
-                r[3],
-                r[4] / wpsi,
-                r[5] / wu,
-            ]
-        };
         // The time derivative of the right-hand side (the currents change
         // along their straight lines), by the secant over the step.
         let ft = self.derivative_later(t + h, y, units, &f0);
+        let mut hft = [0.0; 6];
+        for i in 0..6 {
+            hft[i] = ft[i] - f0[i];
+        }
+        let from = StepFrom {
+            t,
+            y,
+            f0,
+            h,
+            hft,
+            jac: self.jacobian(t, y, units),
+        };
+        match pair {
+            Pair::Ros23 => self.ros23(&from, units),
+            Pair::Ros34pw2 => self.ros34pw2(&from, units),
+        }
+    }
+
+    /// One ode23s step ([`Self::w_step`]).
+    fn ros23(&self, from: &StepFrom<'_>, units: &[[f64; 3]; 3]) -> ([f64; 6], [f64; 6], [f64; 6]) {
+        let StepFrom {
+            t, y, f0, h, hft, ..
+        } = *from;
+        let d = 1.0 / (2.0 + std::f64::consts::SQRT_2);
+        let e32 = 6.0 + std::f64::consts::SQRT_2;
+        // W = I − h d J, block diagonal: the tilt block, ψ, u, and identity
+        // for x and y.
+        let solve = from.jac.inverse(h * d);
         let mut hdt = [0.0; 6];
         for i in 0..6 {
-            hdt[i] = d * (ft[i] - f0[i]);
+            hdt[i] = d * hft[i];
         }
         let mut r0 = [0.0; 6];
         for i in 0..6 {
@@ -647,29 +668,22 @@ impl ModuleOde<'_, '_> {
         (y1, err, f2)
     }
 
-    /// One ROS34PW2 step of `h` from `(t, y)`, where the derivative is
-    /// `f0`: the new state, the error estimate (third- less second-order
-    /// solution) and the derivative at the new state, as [`Self::ros23`]
-    /// gives them. The time derivative of the right-hand side is the same
-    /// secant over the step; a W-method keeps its order with it.
+    /// One ROS34PW2 step ([`Self::w_step`]); the error estimate is the
+    /// third- less the second-order solution. The time derivative of the
+    /// right-hand side is the secant over the step; a W-method keeps its
+    /// order with it.
     fn ros34pw2(
         &self,
-        t: f64,
-        y: &[f64; 6],
-        f0: [f64; 6],
-        h: f64,
+        from: &StepFrom<'_>,
         units: &[[f64; 3]; 3],
     ) -> ([f64; 6], [f64; 6], [f64; 6]) {
         use ros34pw2::*;
-        let (jt, psi, u) = self.jacobian(t, y, units);
-        let jac = Blocks { tilt: jt, psi, u };
+        let StepFrom {
+            t, y, f0, h, hft, ..
+        } = *from;
+        let jac = &from.jac;
         let solve = jac.inverse(h * GAMMA);
-        let ft = self.derivative_later(t + h, y, units, &f0);
-        // h ∂f/∂t and the stages' time weights γ_i = Σ_j γ_ij (γ_4 = 0).
-        let mut hft = [0.0; 6];
-        for i in 0..6 {
-            hft[i] = ft[i] - f0[i];
-        }
+        // The stages' time weights γ_i = Σ_j γ_ij (γ_4 = 0).
         let (g2, g3) = (GAMMA + G21, GAMMA + G31 + G32);
         // One stage: W k = f(t + c h, y + h Σ α k) + h J Σ γ k + γ_i h f_t.
         let stage = |c: f64, alpha: [f64; 6], gamma: [f64; 6], gi: f64| {
@@ -861,10 +875,7 @@ mod tests {
         let n = (t_end / h).round() as usize;
         for i in 0..n {
             let t = i as f64 * h;
-            let step = match pair {
-                Pair::Ros23 => ode.ros23(t, &y, f, h, &units),
-                Pair::Ros34pw2 => ode.ros34pw2(t, &y, f, h, &units),
-            };
+            let step = ode.w_step(pair, t, &y, f, h, &units);
             (y, f) = (step.0, step.2);
         }
         [y[0], y[1]]
