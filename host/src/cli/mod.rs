@@ -67,6 +67,14 @@ pub struct PortFlags {
     /// $XDG_CONFIG_HOME/helmsman/config.toml (~/.config/helmsman/config.toml).
     #[arg(long, short)]
     port: Option<String>,
+    #[command(flatten)]
+    line: LineFlags,
+}
+
+/// The line's speed and the patience with replies, shared by every command
+/// that talks to a device.
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct LineFlags {
     /// Baud rate (ignored by pseudo-terminals).
     #[arg(long, default_value_t = helmsman_host::serial::DEFAULT_BAUD, value_parser = flags::baud, allow_negative_numbers = true)]
     baud: u32,
@@ -84,12 +92,8 @@ pub struct ProbeArgs {
     /// defaults. Only this flag connects: the default port is not used.
     #[arg(long, short)]
     port: Option<String>,
-    /// Baud rate (ignored by pseudo-terminals).
-    #[arg(long, default_value_t = helmsman_host::serial::DEFAULT_BAUD, value_parser = flags::baud, allow_negative_numbers = true)]
-    baud: u32,
-    /// Reply timeout per attempt, in milliseconds (1 to 60000).
-    #[arg(long, default_value_t = 300, value_parser = flags::timeout_ms, allow_negative_numbers = true)]
-    timeout_ms: u64,
+    #[command(flatten)]
+    line: LineFlags,
     /// The telemetry rate a `run` would record at, Hz (1 to 1000): a waveform
     /// at half this frequency or more is reported as aliased.
     #[arg(long, default_value_t = 100, value_parser = flags::telemetry_hz, allow_negative_numbers = true)]
@@ -109,8 +113,8 @@ impl PortFlags {
             .map_err(|e| Failure::new(Code::Usage, e.to_string()))?;
         Ok(PortArgs {
             port,
-            baud: self.baud,
-            timeout_ms: self.timeout_ms,
+            baud: self.line.baud,
+            timeout_ms: self.line.timeout_ms,
         })
     }
 }
@@ -120,8 +124,8 @@ impl ProbeArgs {
     fn port(&self) -> Option<PortArgs> {
         self.port.as_ref().map(|p| PortArgs {
             port: p.clone(),
-            baud: self.baud,
-            timeout_ms: self.timeout_ms,
+            baud: self.line.baud,
+            timeout_ms: self.line.timeout_ms,
         })
     }
 }
@@ -511,7 +515,7 @@ mod tests {
                     if let Some(h) = hold {
                         prop_assert!(h > Duration::ZERO && h <= flags::MAX_HOLD);
                     }
-                    prop_assert!(port.timeout_ms >= 1 && port.timeout_ms <= flags::MAX_TIMEOUT_MS);
+                    prop_assert!(port.line.timeout_ms >= 1 && port.line.timeout_ms <= flags::MAX_TIMEOUT_MS);
                 }
                 Ok(Cli { command: Command::Preview { tick_hz, rate, .. } }) => {
                     if let Some(t) = tick_hz {
@@ -524,7 +528,7 @@ mod tests {
                 Ok(Cli { command: Command::Run { telemetry_hz, .. } }) => {
                     prop_assert!((1..=helmsman_protocol::limits::MAX_TELEMETRY_HZ).contains(&telemetry_hz));
                 }
-                Ok(Cli { command: Command::Info { port, .. } }) => prop_assert!(port.baud >= 1),
+                Ok(Cli { command: Command::Info { port, .. } }) => prop_assert!(port.line.baud >= 1),
                 Ok(_) => {}
                 Err(e) => {
                     // A usage error, rendered without a panic.
