@@ -71,12 +71,10 @@ impl Fidelity {
     /// The integrator's name, or `-` where none is used.
     pub fn integrator_name(&self) -> &'static str {
         use crate::integrate::Method as _;
-        match self.fidelity {
-            scene::Fidelity::Dynamic if self.adaptive.is_some() => {
-                self.adaptive.map_or("", |(pair, _)| pair.name())
-            }
-            scene::Fidelity::Dynamic => self.integrator.name(),
-            scene::Fidelity::QuasiStatic => "-",
+        match (self.fidelity, self.adaptive) {
+            (scene::Fidelity::Dynamic, Some((pair, _))) => pair.name(),
+            (scene::Fidelity::Dynamic, None) => self.integrator.name(),
+            (scene::Fidelity::QuasiStatic, _) => "-",
         }
     }
 
