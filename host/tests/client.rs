@@ -16,6 +16,54 @@ use helmsman_protocol::{
 use support::{memory_device, Knobs};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 
+/// What a scripted device does after a reply.
+enum Then {
+    /// Goes on answering.
+    Listen,
+    /// Hangs up.
+    HangUp,
+}
+
+/// A device scripted by `answer` on the far end of an in-memory stream:
+/// every host frame it decodes is answered with the frame `answer` encodes
+/// for its sequence number into the buffer (its length is returned), until
+/// `answer` says to hang up or the host closes.
+fn scripted_device(
+    far: tokio::io::DuplexStream,
+    mut answer: impl FnMut(u16, &mut [u8]) -> (usize, Then) + Send + 'static,
+) -> tokio::task::JoinHandle<()> {
+    tokio::spawn(async move {
+        let (mut rd, mut wr) = tokio::io::split(far);
+        let mut d = frame::Decoder::new();
+        let mut buf = [0u8; 256];
+        while let Ok(n @ 1..) = rd.read(&mut buf).await {
+            for &b in &buf[..n] {
+                if let Some(Ok(f)) = d.push::<HostMessage>(b) {
+                    let mut wire = [0u8; MAX_FRAME_LEN];
+                    let (len, then) = answer(f.seq, &mut wire);
+                    wr.write_all(&wire[..len]).await.unwrap();
+                    if let Then::HangUp = then {
+                        return;
+                    }
+                }
+            }
+        }
+    })
+}
+
+/// The `Info` of a device core with the tests' configuration.
+fn device_info() -> helmsman_protocol::Info {
+    helmsman_firmware::Device::<4>::new(
+        support::config(),
+        helmsman_firmware::Identity {
+            firmware: "x",
+            version: "0",
+            capabilities: 0,
+        },
+    )
+    .info()
+}
+
 fn fast() -> Options {
     Options {
         timeout: Duration::from_millis(150),
@@ -183,31 +231,10 @@ async fn a_device_that_goes_silent_mid_run_fails_the_link() {
 #[tokio::test]
 async fn a_closed_stream_is_a_disconnect() {
     let (near, far) = tokio::io::duplex(4096);
-    let device = tokio::spawn(async move {
-        // Answer Hello like a device, then hang up.
-        let (mut rd, mut wr) = tokio::io::split(far);
-        let mut d = frame::Decoder::new();
-        let mut buf = [0u8; 256];
-        loop {
-            let n = rd.read(&mut buf).await.unwrap();
-            for &b in &buf[..n] {
-                if let Some(Ok(f)) = d.push::<HostMessage>(b) {
-                    let info = helmsman_firmware::Device::<4>::new(
-                        support::config(),
-                        helmsman_firmware::Identity {
-                            firmware: "x",
-                            version: "0",
-                            capabilities: 0,
-                        },
-                    )
-                    .info();
-                    let mut wire = [0u8; MAX_FRAME_LEN];
-                    let n = frame::encode(f.seq, &DeviceMessage::Info(info), &mut wire).unwrap();
-                    wr.write_all(&wire[..n]).await.unwrap();
-                    return;
-                }
-            }
-        }
+    // Answer Hello like a device, then hang up.
+    let device = scripted_device(far, |seq, wire| {
+        let info = DeviceMessage::Info(device_info());
+        (frame::encode(seq, &info, wire).unwrap(), Then::HangUp)
     });
     let client = Client::connect(near, fast()).await.unwrap();
     device.await.unwrap();
@@ -230,20 +257,10 @@ async fn a_device_of_another_protocol_version_is_named() {
     // A device one protocol version ahead of this host.
     const OTHER: u8 = helmsman_protocol::PROTOCOL_VERSION + 1;
     let (near, far) = tokio::io::duplex(4096);
-    tokio::spawn(async move {
-        let (mut rd, mut wr) = tokio::io::split(far);
-        let mut d = frame::Decoder::new();
-        let mut buf = [0u8; 256];
-        while let Ok(n @ 1..) = rd.read(&mut buf).await {
-            for &b in &buf[..n] {
-                if let Some(Ok(f)) = d.push::<HostMessage>(b) {
-                    let mut wire = [0u8; MAX_FRAME_LEN];
-                    let reply = DeviceMessage::Nack(NackReason::VersionMismatch { device: OTHER });
-                    let n = frame::encode_versioned(OTHER, f.seq, &reply, &mut wire).unwrap();
-                    wr.write_all(&wire[..n]).await.unwrap();
-                }
-            }
-        }
+    scripted_device(far, |seq, wire| {
+        let reply = DeviceMessage::Nack(NackReason::VersionMismatch { device: OTHER });
+        let n = frame::encode_versioned(OTHER, seq, &reply, wire).unwrap();
+        (n, Then::Listen)
     });
     match Client::connect(near, fast()).await {
         Err(Error::VersionMismatch { device, host })
@@ -259,30 +276,11 @@ async fn a_device_of_another_protocol_version_is_named() {
 async fn a_bad_coil_constant_in_info_is_refused_by_name() {
     for (axis, bad) in [(0, f32::NAN), (1, 0.0), (2, -2.0), (1, f32::INFINITY)] {
         let (near, far) = tokio::io::duplex(4096);
-        tokio::spawn(async move {
-            let (mut rd, mut wr) = tokio::io::split(far);
-            let mut d = frame::Decoder::new();
-            let mut buf = [0u8; 256];
-            while let Ok(n @ 1..) = rd.read(&mut buf).await {
-                for &b in &buf[..n] {
-                    if let Some(Ok(f)) = d.push::<HostMessage>(b) {
-                        let mut info = helmsman_firmware::Device::<4>::new(
-                            support::config(),
-                            helmsman_firmware::Identity {
-                                firmware: "x",
-                                version: "0",
-                                capabilities: 0,
-                            },
-                        )
-                        .info();
-                        info.field_per_current_mt_per_a[axis] = bad;
-                        let mut wire = [0u8; MAX_FRAME_LEN];
-                        let n =
-                            frame::encode(f.seq, &DeviceMessage::Info(info), &mut wire).unwrap();
-                        wr.write_all(&wire[..n]).await.unwrap();
-                    }
-                }
-            }
+        scripted_device(far, move |seq, wire| {
+            let mut info = device_info();
+            info.field_per_current_mt_per_a[axis] = bad;
+            let n = frame::encode(seq, &DeviceMessage::Info(info), wire).unwrap();
+            (n, Then::Listen)
         });
         let name = format!("field_per_current_mt_per_a[{}]", ["x", "y", "z"][axis]);
         match Client::connect(near, fast()).await {
