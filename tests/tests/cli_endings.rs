@@ -12,7 +12,9 @@ use std::path::Path;
 use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
-use common::{finish, helmsman, long_run, out_dir, spawn, text, wait_for, Csv, Sim, LONG};
+use common::{
+    finish, helmsman, long_run, out_dir, run_args, spawn, text, wait_for, Csv, Sim, LONG,
+};
 
 /// Sends `signal` (`TERM`, `HUP`, `INT`) the way a user does.
 fn kill(child: &Child, signal: &str) {
@@ -116,17 +118,9 @@ fn a_device_that_vanishes_mid_run_leaves_the_recording_and_the_plot() {
     let record = dir.join("t.csv");
     let plot = dir.join("t.svg");
     let sim = Sim::serve(&[]);
-    let child = spawn(&[
-        "run",
-        script.to_str().unwrap(),
-        "--port",
-        &sim.port,
-        "--record",
-        record.to_str().unwrap(),
-        "--plot",
-        plot.to_str().unwrap(),
-        "--json",
-    ]);
+    let mut args = run_args(&script, &sim.port, record.to_str().unwrap(), Some(&plot));
+    args.push("--json");
+    let child = spawn(&args);
     wait_for(&record);
     std::thread::sleep(Duration::from_millis(800));
     drop(sim); // kills the simulator: its pty closes
@@ -160,17 +154,9 @@ fn a_recording_that_fails_mid_run_stops_the_run_with_a_ramp_down() {
     let plot = dir.join("t.svg");
     let sim = Sim::serve(&[]);
     let t0 = Instant::now();
-    let child = spawn(&[
-        "run",
-        script.to_str().unwrap(),
-        "--port",
-        &sim.port,
-        "--record",
-        "/dev/full",
-        "--plot",
-        plot.to_str().unwrap(),
-        "--json",
-    ]);
+    let mut args = run_args(&script, &sim.port, "/dev/full", Some(&plot));
+    args.push("--json");
+    let child = spawn(&args);
     let o = finish(child, Duration::from_secs(40));
     assert!(
         t0.elapsed() < Duration::from_secs(25),

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{binary, helmsman, out_dir, text, Csv, Sim};
+use common::{binary, helmsman, out_dir, run_args, text, Csv, Sim};
 use helmsman_host::plot::{field_of_currents, MEASURED_LABEL};
 
 #[test]
@@ -19,16 +19,12 @@ fn run_plot_draws_the_measured_field_from_the_recorded_constants() {
     .unwrap();
     let record = dir.join("telemetry.csv");
     let plot = dir.join("fields.svg");
-    let o = helmsman(&[
-        "run",
-        script.to_str().unwrap(),
-        "--port",
+    let o = helmsman(&run_args(
+        &script,
         &sim.port,
-        "--record",
         record.to_str().unwrap(),
-        "--plot",
-        plot.to_str().unwrap(),
-    ]);
+        Some(&plot),
+    ));
     assert!(o.status.success(), "{}", text(&o));
     let info = helmsman(&["info", "--port", &sim.port, "--json"]);
     assert!(info.status.success(), "{}", text(&info));

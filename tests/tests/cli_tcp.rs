@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{helmsman, out_dir, text, Csv, Sim};
+use common::{helmsman, out_dir, run_args, text, Csv, Sim};
 
 #[test]
 fn info_run_and_status_over_tcp() {
@@ -24,14 +24,12 @@ fn info_run_and_status_over_tcp() {
     )
     .unwrap();
     let record = dir.join("telemetry.csv");
-    let o = helmsman(&[
-        "run",
-        script.to_str().unwrap(),
-        "--port",
+    let o = helmsman(&run_args(
+        &script,
         &sim.port,
-        "--record",
         record.to_str().unwrap(),
-    ]);
+        None,
+    ));
     assert!(o.status.success(), "{}", text(&o));
     let csv = Csv::read(&record);
     let by = csv.f64s("by_mt");

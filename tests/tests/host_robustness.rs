@@ -9,7 +9,7 @@ mod common;
 use std::io::{Read, Write};
 use std::process::{Command, Stdio};
 
-use common::{binary, helmsman, out_dir, text, Sim};
+use common::{binary, helmsman, out_dir, run_args, text, Sim};
 use helmsman_protocol::frame::{self, Decoder};
 use helmsman_protocol::{DeviceMessage, HostMessage, NackReason, MAX_FRAME_LEN};
 
@@ -134,17 +134,9 @@ fn a_full_disk_under_the_recording_is_reported_and_the_rest_kept() {
     std::fs::write(&script, "[[step]]\nduration = \"0.3 s\"\ny = \"5 mT\"\n").unwrap();
     let plot = dir.join("fields.svg");
     let sim = Sim::serve(&[]);
-    let o = helmsman(&[
-        "run",
-        script.to_str().unwrap(),
-        "--port",
-        &sim.port,
-        "--record",
-        "/dev/full",
-        "--plot",
-        plot.to_str().unwrap(),
-        "--json",
-    ]);
+    let mut args = run_args(&script, &sim.port, "/dev/full", Some(&plot));
+    args.push("--json");
+    let o = helmsman(&args);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(

@@ -217,6 +217,28 @@ pub fn spawn(args: &[&str]) -> Child {
         .expect("start helmsman")
 }
 
+/// The arguments of `helmsman run SCRIPT --port PORT --record RECORD`,
+/// with `--plot PLOT` if given: to pass on as they are, or to extend.
+pub fn run_args<'a>(
+    script: &'a Path,
+    port: &'a str,
+    record: &'a str,
+    plot: Option<&'a Path>,
+) -> Vec<&'a str> {
+    let mut args = vec![
+        "run",
+        script.to_str().unwrap(),
+        "--port",
+        port,
+        "--record",
+        record,
+    ];
+    if let Some(plot) = plot {
+        args.extend(["--plot", plot.to_str().unwrap()]);
+    }
+    args
+}
+
 /// Waits for `child` with a time limit (a command that hangs is a failure).
 pub fn finish(child: Child, limit: Duration) -> Output {
     let pid = child.id();
@@ -257,16 +279,12 @@ pub fn long_run(dir: &Path, name: &str, port: &str) -> (Child, PathBuf, PathBuf)
     std::fs::write(&script, LONG).unwrap();
     let record = dir.join(format!("{name}.csv"));
     let plot = dir.join(format!("{name}.svg"));
-    let child = spawn(&[
-        "run",
-        script.to_str().unwrap(),
-        "--port",
+    let child = spawn(&run_args(
+        &script,
         port,
-        "--record",
         record.to_str().unwrap(),
-        "--plot",
-        plot.to_str().unwrap(),
-    ]);
+        Some(&plot),
+    ));
     wait_for(&record);
     // Into the program, past its start.
     std::thread::sleep(Duration::from_millis(800));
