@@ -8,11 +8,12 @@ use super::replay::{Fidelity, Outcome};
 /// The errors of a run against the reference run of the same scene.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Errors {
-    /// Largest distance between a module's (or the cylinder's) final
-    /// position and the reference's, or between the channel's final widths
-    /// (the wall's plastic set), mm.
+    /// Largest distance between a module's (or the cylinder's) position
+    /// and the reference's, or between the channel's widths, at the end and
+    /// along the way ([`super::track`]), mm.
     pub pos_err_mm: f64,
-    /// Largest difference of a module's final heading, degrees.
+    /// Largest difference of a module's heading, at the end and along the
+    /// way, degrees.
     pub heading_err_deg: f64,
     /// Largest difference of a snap's time, s; `None` when the run does not
     /// snap in the same order as the reference (a qualitatively wrong run).
@@ -36,6 +37,9 @@ pub fn errors(run: &Outcome, reference: &Outcome) -> Errors {
     if let (Some(w), Some(wr)) = (a.wall_width_m, r.wall_width_m) {
         pos = pos.max((w - wr).abs() * 1e3);
     }
+    let along = run.track.deviation(&reference.track);
+    pos = pos.max(along.pos_mm);
+    heading = heading.max(along.heading_deg);
     let snaps_match = run.snaps.len() == reference.snaps.len()
         && run
             .snaps

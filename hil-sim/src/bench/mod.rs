@@ -23,6 +23,7 @@ pub mod floor;
 pub mod order;
 pub mod replay;
 pub mod suite;
+pub mod track;
 
 pub use coil_log::CoilLog;
 pub use compare::{Errors, Row};

@@ -13,6 +13,7 @@ use crate::robot::world::adaptive::{Pair, Stepper, Tolerance};
 use crate::robot::world::{Pose, Sample, StepError, World};
 use crate::scene::{self, Scene};
 
+use super::track::Track;
 use super::CoilLog;
 
 /// One point of the speed–accuracy trade.
@@ -94,6 +95,9 @@ pub struct Outcome {
     pub end: Sample,
     /// Every snap of every module: (module, time s, snap).
     pub snaps: Vec<(usize, f64, Snap)>,
+    /// The bodies along the way (empty where the run keeps none: the
+    /// floor, whose units do not move).
+    pub track: Track,
     /// Residual of the tilt angle's energy balance, summed over the run, per
     /// module, in units of that module's zero-field barrier energy; `None`
     /// where no balance is kept (quasi-static fidelity, the coupled push).
@@ -119,6 +123,7 @@ impl Outcome {
         Outcome {
             end: world.sample(),
             snaps,
+            track: Track::default(),
             energy_drift: None,
             sim_s,
             wall_s: took.wall_s,
@@ -170,6 +175,7 @@ fn run(
     let keep_balance =
         balance && fidelity.fidelity == scene::Fidelity::Dynamic && world.cylinder.is_none();
     let mut balance = Balance::new(&world);
+    let mut track = Track::new();
     let started = Stopwatch::start();
     for i in 0..steps {
         let h = if i + 1 == steps {
@@ -182,9 +188,11 @@ fn run(
         if let Some(before) = before {
             balance.add(&world, &before, h);
         }
+        track.note(&world);
     }
     let mut outcome = Outcome::of(&world, total, started.elapsed(), steps);
     outcome.energy_drift = keep_balance.then(|| balance.worst());
+    outcome.track = track;
     Ok(outcome)
 }
 
@@ -200,20 +208,20 @@ fn replay_adaptive(scene: &Scene, log: &CoilLog) -> Result<Outcome, StepError> {
     let model = scene.field_model.into();
     let currents = log.between();
     let per_amp = |p: [f64; 3]| rig.per_amp(p, model);
+    let total = log.duration_s();
+    let mut track = Track::new();
+    let mut stepper = Stepper::default();
     let started = Stopwatch::start();
-    let stats = Stepper::default().advance(
-        &mut world,
-        log.duration_s(),
-        &|t| currents.at(t),
-        &per_amp,
-        &tol,
-    )?;
-    Ok(Outcome::of(
-        &world,
-        log.duration_s(),
-        started.elapsed(),
-        stats.accepted,
-    ))
+    // In chunks that end on the track's marks, so that each mark sees the
+    // world at its time; the last step of a chunk is cut short there.
+    while world.time < total {
+        let to = track.next_s().min(total);
+        stepper.advance(&mut world, to, &|t| currents.at(t), &per_amp, &tol)?;
+        track.note(&world);
+    }
+    let mut outcome = Outcome::of(&world, total, started.elapsed(), stepper.total().accepted);
+    outcome.track = track;
+    Ok(outcome)
 }
 
 /// The energy balance of each module's tilt angle over a step in which the

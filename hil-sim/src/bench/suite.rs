@@ -15,6 +15,7 @@ use super::coil_log::{self, CoilLog};
 use super::compare::{self, errors, mark_pareto, Errors, Metric, Row};
 use super::order::{self, Order};
 use super::replay::{energy_drift, replay, Fidelity, Outcome};
+use super::track::Track;
 
 /// The demonstration scenes of physics.md §3 with their example scripts.
 pub const SCENES: [(&str, &str); 8] = [
@@ -281,18 +282,28 @@ pub fn simulator_run(
     // recording's tick; to the nearest tick at another).
     let (hz, log_hz) = (u64::from(sim.tick_hz()), u64::from(log.tick_hz));
     let ticks = (log.currents.len() as u64 * hz + log_hz / 2) / log_hz;
-    #[allow(clippy::let_unit_value)]
-    let _ = sim.drive(ticks.saturating_sub(sim.tick()));
+    // In chunks that end on the track's marks (whole ticks at every tick
+    // rate the bench uses); the device ticks as in one call.
+    let mut track = Track::new();
+    while sim.tick() < ticks {
+        let mark = (track.next_s() * hz as f64).round() as u64;
+        sim.drive(mark.clamp(sim.tick() + 1, ticks) - sim.tick());
+        if let Some(world) = sim.world() {
+            track.note(world);
+        }
+    }
     let took = started.elapsed();
     let world = sim
         .world()
         .ok_or_else(|| anyhow::anyhow!("scene {} has no world", scene.name))?;
-    Ok(Outcome::of(
+    let mut outcome = Outcome::of(
         world,
         sim.tick() as f64 / f64::from(sim.tick_hz()),
         took,
         sim.adaptive_steps().accepted,
-    ))
+    );
+    outcome.track = track;
+    Ok(outcome)
 }
 
 /// The reference fidelity: dynamic, the exact field, RK4 (the higher

@@ -151,7 +151,8 @@ pub fn scene_markdown(sc: &SceneReport) -> String {
         s.push_str(&format!(
             "### {}\n\nfirmware path alone: {:.1} s simulated in {:.3} s of CPU ({:.3} s wall; rtf {:.0}; {:.1} ns per tick, the device core alone {:.1} ns); \
              reference: {} {} {} dt {:.3e} s, against twice its step: pos {:.2e} mm, \
-             heading {:.2e} deg, switch {}; judged by {:?}; default on the front: {}\n\n",
+             heading {:.2e} deg, switch {}; judged by {:?}; default on the front: {}. \
+             Position and heading errors are the largest against the reference at the end and every {} s along the way.\n\n",
             sc.scene,
             sc.firmware.sim_s,
             sc.firmware.cpu_s,
@@ -168,6 +169,7 @@ pub fn scene_markdown(sc: &SceneReport) -> String {
             opt(sc.reference.check_at_twice_dt.switch_time_err_s),
             sc.metric,
             sc.default_on_front,
+            crate::bench::track::EVERY_S,
         ));
         s.push_str(
             "| path | tick_hz | fidelity | integrator | field | dt_s | rtf | rtf+fw | pos_err_mm | heading_err_deg | switch_time_err_s | energy_drift | front |\n\

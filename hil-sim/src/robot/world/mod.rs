@@ -663,24 +663,33 @@ impl World {
                 b_t: m.field,
             })
             .collect();
-        let wall_width_m = self.wall.map(|w| {
+        Sample {
+            t_s: self.time,
+            b_t: self.modules.first().map_or(self.field_centre, |m| m.field),
+            modules,
+            wall_width_m: self.wall_width(),
+            cylinder_m: self.cylinder_position(),
+        }
+    }
+
+    /// Width of the channel (m), pressed open by any module in it, if there
+    /// is a wall.
+    pub fn wall_width(&self) -> Option<f64> {
+        self.wall.map(|w| {
             self.modules
                 .iter()
                 .filter(|m| w.contains(m.pose.y))
                 .map(|m| w.width(m.unit.beam_deflection(m.tilt.theta_a)))
                 .fold(w.free_width(), f64::max)
-        });
-        let cylinder_m = self.cylinder.map(|(_, s)| {
+        })
+    }
+
+    /// Global position of the cylinder's rear face (m), if there is one.
+    pub fn cylinder_position(&self) -> Option<[f64; 2]> {
+        self.cylinder.map(|(_, s)| {
             let p = self.push_frame.point([0.0, s[2]]);
             [p[0], p[1]]
-        });
-        Sample {
-            t_s: self.time,
-            b_t: self.modules.first().map_or(self.field_centre, |m| m.field),
-            modules,
-            wall_width_m,
-            cylinder_m,
-        }
+        })
     }
 }
 
