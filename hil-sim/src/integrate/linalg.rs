@@ -41,8 +41,10 @@ pub fn solve<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<[f
 /// badly scaled Jacobians of these models) and never underestimates it.
 const SQUARINGS: u32 = 6;
 
-/// An upper estimate of the spectral radius of `a` by Gelfand's formula,
-/// ρ(A) = lim ‖A^k‖^(1/k), with rescaling so the powers cannot overflow.
+/// The spectral radius of `a`: exact (to rounding) for a 2×2 matrix, the
+/// tilt angle's Jacobian, from its eigenvalues; for larger matrices an
+/// upper estimate by Gelfand's formula, ρ(A) = lim ‖A^k‖^(1/k), with
+/// rescaling so the powers cannot overflow.
 ///
 /// Each power is rescaled by a power of two near its norm, which is exact,
 /// so the scale is kept as a binary exponent and one logarithm at the end
@@ -50,6 +52,9 @@ const SQUARINGS: u32 = 6;
 /// an RK4 step of the tilt angle). Norms outside the range where that
 /// scaling is exact fall back to dividing by the norm.
 pub fn spectral_radius<const N: usize>(a: &[[f64; N]; N]) -> f64 {
+    if N == 2 {
+        return spectral_radius_2x2([[a[0][0], a[0][1]], [a[1][0], a[1][1]]]);
+    }
     let norm = |m: &[[f64; N]; N]| {
         m.iter()
             .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
@@ -94,45 +99,24 @@ pub fn spectral_radius<const N: usize>(a: &[[f64; N]; N]) -> f64 {
     (ln / f64::from(1u32 << SQUARINGS)).exp()
 }
 
-/// An upper bound of [`spectral_radius`]'s estimate of a 2×2 matrix with
-/// two well separated eigenvalues, from the eigenvalues themselves: with
-/// A = V Λ V⁻¹, ‖A^n‖ ≤ κ(V) ρⁿ, so ‖A^64‖^(1/64) ≤ κ(V)^(1/64) ρ (six
-/// square roots, no logarithm). `None` where the eigenvalues are close or
-/// the matrix is triangular, where κ(V) is large or undefined.
-fn gelfand_upper_2x2(a: [[f64; 2]; 2]) -> Option<f64> {
-    let [[p, q], [r, s]] = a;
-    if q == 0.0 {
-        return None;
-    }
-    // λ = α ± sqrt(disc); eigenvectors (q, λ - p).
+/// The spectral radius of a real 2×2 matrix from its eigenvalues α ± √d,
+/// α = (p + s)/2, d = ((p − s)/2)² + q r, in forms that do not cancel:
+/// |α| + √d for a real pair and √(α² − d) (the determinant's root) for a
+/// complex one. Infinite where an entry is not finite.
+fn spectral_radius_2x2([[p, q], [r, s]]: [[f64; 2]; 2]) -> f64 {
     let alpha = 0.5 * (p + s);
-    let disc = 0.25 * (p - s) * (p - s) + q * r;
-    let (rho, gap, v1, v2) = if disc >= 0.0 {
-        let d = disc.sqrt();
-        let (l1, l2) = (alpha + d, alpha - d);
-        (
-            l1.abs().max(l2.abs()),
-            2.0 * d,
-            (l1 - p).abs(),
-            (l2 - p).abs(),
-        )
+    let half = 0.5 * (p - s);
+    let d = half * half + q * r;
+    let rho = if d >= 0.0 {
+        alpha.abs() + d.sqrt()
     } else {
-        let b = (-disc).sqrt();
-        let m = ((alpha - p) * (alpha - p) + b * b).sqrt();
-        ((alpha * alpha + b * b).sqrt(), 2.0 * b, m, m)
+        (alpha * alpha - d).sqrt()
     };
-    if gap.is_nan() || gap <= 1e-6 * rho || !rho.is_finite() {
-        return None;
+    if rho.is_finite() {
+        rho
+    } else {
+        f64::INFINITY
     }
-    // ‖V‖∞ ‖V⁻¹‖∞ for V = [[q, q], [λ1 - p, λ2 - p]], det V = q (λ2 - λ1).
-    let qa = q.abs();
-    let kappa = (2.0 * qa).max(v1 + v2) * (v1.max(v2) + qa) / (qa * gap);
-    let (_, e) = split(kappa.max(1.0))?;
-    let powers = f64::from(1u32 << SQUARINGS);
-    if e + 1 > powers as i64 {
-        return None;
-    }
-    Some(rho * (1.0 + (e + 1) as f64 / powers) * (1.0 + 1e-9))
 }
 
 /// `x` as `(f, e)` with `x = f · 2^e`, `1 <= f < 2`, for a positive normal
@@ -150,16 +134,13 @@ fn split(x: f64) -> Option<(f64, i64)> {
 /// `bound` (with a relative margin of 1e-9 for rounding), decided without a
 /// logarithm and usually in fewer squarings: ‖A^(2k)‖ ≤ ‖A^k‖², so each
 /// power's root ‖A^(2^k)‖^(1/2^k) bounds the estimate from above, and the
-/// first of them below `bound` settles it. `false` means "not certainly";
-/// the caller then takes the estimate itself.
+/// first of them below `bound` settles it. A 2×2 matrix's radius is exact
+/// and taken directly. `false` means "not certainly"; the caller then takes
+/// the estimate itself.
 pub fn spectral_radius_at_most<const N: usize>(a: &[[f64; N]; N], bound: f64) -> bool {
     const MARGIN: f64 = 1.0 - 1e-9;
     if N == 2 {
-        if let Some(upper) = gelfand_upper_2x2([[a[0][0], a[0][1]], [a[1][0], a[1][1]]]) {
-            if upper <= bound * MARGIN {
-                return true;
-            }
-        }
+        return spectral_radius(a) <= bound * MARGIN;
     }
     let norm = |m: &[[f64; N]; N]| {
         m.iter()

@@ -112,6 +112,41 @@ fn spectral_radius_of_known_matrices() {
 }
 
 #[test]
+fn a_2x2_radius_is_its_largest_eigenvalue_to_rounding() {
+    // Damped oscillators over nine decades of stiffness: a complex pair of
+    // modulus ω below critical damping, two real roots above it, and the
+    // double root at it.
+    for k in 0..90 {
+        let w2 = 10f64.powf(f64::from(k) / 10.0);
+        let w = w2.sqrt();
+        for zeta in [0.0, 0.01, 0.3, 1.0, 5.0] {
+            let r = spectral_radius(&[[0.0, 1.0], [-w2, -2.0 * zeta * w]]);
+            let expect = if zeta < 1.0 {
+                w
+            } else {
+                w * (zeta + (zeta * zeta - 1.0).sqrt())
+            };
+            let close = if zeta == 1.0 { 1e-7 } else { 1e-12 };
+            assert!(
+                (r / expect - 1.0).abs() < close,
+                "{w2} {zeta}: {r} against {expect}"
+            );
+        }
+    }
+    // Real eigenvalues of both signs, and a rotation.
+    assert!((spectral_radius(&[[3.0, 1.0], [0.0, -5.0]]) - 5.0).abs() < 1e-15);
+    assert!((spectral_radius(&[[0.0, -2.0], [2.0, 0.0]]) - 2.0).abs() < 1e-15);
+    assert_eq!(
+        spectral_radius(&[[f64::NAN, 0.0], [0.0, 1.0]]),
+        f64::INFINITY
+    );
+    assert_eq!(
+        spectral_radius(&[[f64::INFINITY, 0.0], [0.0, 1.0]]),
+        f64::INFINITY
+    );
+}
+
+#[test]
 fn solve_small_systems() {
     let x = solve([[0.0, 2.0], [3.0, 1.0]], [4.0, 5.0]).unwrap();
     assert!((x[0] - 1.0).abs() < 1e-15 && (x[1] - 2.0).abs() < 1e-15);
