@@ -557,7 +557,7 @@ impl ModuleOde<'_, '_> {
         let load = feet::support(m.weight(), mn[1] * b[2], m.row_spacing());
         // d(2 Lx sin θa)/dt.
         let ext_rate = 2.0 * m.unit.params.lx_m * y[0].cos() * y[1];
-        let (vf, vr) = feet::row_velocities(&fr, load, ext_rate, 0.0, &[]);
+        let (vf, vr) = feet::row_velocities(&fr, load, ext_rate, 0.0, None);
         let g = Pose {
             x: 0.0,
             y: 0.0,

@@ -207,13 +207,14 @@ pub fn friction_force(friction: &Friction, load: Support, ext_rate: f64, u: f64)
 
 /// Velocities (m/s, along body Y) of the front and rear rows when the unit
 /// extends at `ext_rate` (m/s), with an external force `force_y` (N) on the
-/// sheet and `extra` contact capacities (N) that move with the centre (a wall).
+/// sheet and an `extra` contact capacity (N) that moves with the centre (a
+/// wall).
 pub fn row_velocities(
     friction: &Friction,
     load: Support,
     ext_rate: f64,
     force_y: f64,
-    extra: &[f64],
+    extra: Option<f64>,
 ) -> (f64, f64) {
     row_velocities_with(friction, load, ext_rate, force_y, extra, 0.0)
 }
@@ -224,7 +225,7 @@ pub fn row_velocities_with(
     load: Support,
     ext_rate: f64,
     force_y: f64,
-    extra: &[f64],
+    extra: Option<f64>,
     linear: f64,
 ) -> (f64, f64) {
     // Unknown: the centre's velocity u; the rows move at u ± ext_rate / 2.
@@ -243,18 +244,19 @@ pub fn row_velocities_with(
             b: -half,
         },
     ];
-    // The rows alone (the common case, called at every step) need no heap.
-    let centre = if extra.is_empty() {
-        balance_with(friction, &rows, force_y, linear)
-    } else {
-        let mut contacts = rows.to_vec();
-        contacts.extend(extra.iter().map(|&capacity| Contact {
-            capacity,
+    // The rows, and the wall after them where there is one: no heap at any
+    // step.
+    let all = [
+        rows[0],
+        rows[1],
+        Contact {
+            capacity: extra.unwrap_or(0.0),
             a: 1.0,
             b: 0.0,
-        }));
-        balance_with(friction, &contacts, force_y, linear)
-    };
+        },
+    ];
+    let contacts = if extra.is_some() { &all[..] } else { &all[..2] };
+    let centre = balance_with(friction, contacts, force_y, linear);
     (centre + half, centre - half)
 }
 
@@ -344,13 +346,13 @@ mod tests {
     #[test]
     fn the_lighter_row_slides_and_the_heavier_holds() {
         let ext = 1e-2;
-        let (vf, vr) = row_velocities(&F, support(1.0, 0.0, 1.0), ext, 0.0, &[]);
+        let (vf, vr) = row_velocities(&F, support(1.0, 0.0, 1.0), ext, 0.0, None);
         // Equal loads: symmetric, the centre stays.
         assert!((vf + vr).abs() < 1e-9, "{vf} {vr}");
-        let (vf, vr) = row_velocities(&F, support(1.0, 0.2, 1.0), ext, 0.0, &[]);
+        let (vf, vr) = row_velocities(&F, support(1.0, 0.2, 1.0), ext, 0.0, None);
         // Front lighter (0.3 N vs 0.7 N): it does most of the sliding.
         assert!(vf > 0.9 * ext && vr.abs() < 0.1 * ext, "{vf} {vr}");
-        let (vf, vr) = row_velocities(&F, support(1.0, -0.2, 1.0), -ext, 0.0, &[]);
+        let (vf, vr) = row_velocities(&F, support(1.0, -0.2, 1.0), -ext, 0.0, None);
         assert!(vf.abs() < 0.1 * ext && vr > 0.9 * ext, "{vf} {vr}");
     }
 

@@ -540,14 +540,21 @@ impl World {
                 wall: in_channel.as_ref(),
                 stiffness: crate::robot::unit::energy::Stiffness::of(&m.unit.params),
             };
-            let snaps = match self.fidelity {
-                Fidelity::Dynamic => {
-                    tilt::integrate(&ode, &self.integrator, &mut m.tracker, &mut m.tilt, t, h)
-                        .map_err(integ)?
+            match self.fidelity {
+                Fidelity::Dynamic => tilt::integrate(
+                    &ode,
+                    &self.integrator,
+                    &mut m.tracker,
+                    &mut m.tilt,
+                    t,
+                    h,
+                    &mut m.snaps,
+                )
+                .map_err(integ)?,
+                Fidelity::QuasiStatic => {
+                    tilt::relax(&ode, &mut m.tracker, &mut m.tilt, t + h, &mut m.snaps)
                 }
-                Fidelity::QuasiStatic => tilt::relax(&ode, &mut m.tracker, &mut m.tilt, t + h),
-            };
-            m.snaps.extend(snaps);
+            }
             // The wall keeps what the step pressed beyond its yield.
             if let (Some(w), true) = (self.wall.as_mut(), in_channel.is_some()) {
                 let lx = m.unit.params.lx_m;
@@ -600,13 +607,14 @@ impl World {
             m.yaw_rate = 0.0;
             let load: Support = feet::support(m.weight(), tau[0], m.row_spacing());
             let ext_rate = (m.unit.extension(m.tilt.theta_a) - m.unit.extension(theta_old)) / h;
-            let mut extra = Vec::new();
-            if let Some(w) = in_channel {
+            // Both walls press on the beams and hold them by friction: one
+            // more force on the rows' balance, kept in place (no allocation
+            // per step).
+            let extra = in_channel.map(|w| {
                 let f = w.force(m.unit.beam_deflection(m.tilt.theta_a));
-                // Both walls press on the beams and hold them by friction.
-                extra.push(2.0 * w.mu * f);
                 yaw_hold += 2.0 * w.mu * f * 0.5 * w.robot_width;
-            }
+                2.0 * w.mu * f
+            });
             // With inertia, the centre's velocity u along body Y follows
             // m (u - u0) / h = ΣF(u) (backward Euler: the friction law is
             // stiff, its stick branch relaxes in m v_slip / (μ N), far
@@ -619,7 +627,7 @@ impl World {
             } else {
                 (0.0, 0.0)
             };
-            let (vf, vr) = feet::row_velocities_with(&fr, load, ext_rate, momentum, &extra, linear);
+            let (vf, vr) = feet::row_velocities_with(&fr, load, ext_rate, momentum, extra, linear);
             let u = 0.5 * (vf + vr);
             m.velocity = if self.body_inertia {
                 let g = m.pose.to_global([0.0, u, 0.0]);

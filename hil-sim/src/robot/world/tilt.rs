@@ -82,7 +82,7 @@ impl System<2> for TiltOde<'_> {
 }
 
 /// Advances `state` by `dt` from time `t`, locating every snap as an event
-/// of `tracker`; returns the snaps with their times.
+/// of `tracker`; appends the snaps with their times to `snaps`.
 pub fn integrate(
     ode: &TiltOde<'_>,
     method: &Integrator,
@@ -90,8 +90,8 @@ pub fn integrate(
     state: &mut UnitState,
     t: f64,
     dt: f64,
-) -> Result<Vec<(f64, Snap)>, Error> {
-    let mut snaps = Vec::new();
+    snaps: &mut Vec<(f64, Snap)>,
+) -> Result<(), Error> {
     let end = t + dt;
     let (mut now, mut x) = (t, state.to_array());
     // An event ends a sub-step early; the rest of the step follows. A
@@ -115,7 +115,7 @@ pub fn integrate(
         }
     }
     *state = UnitState::from_array(x);
-    Ok(snaps)
+    Ok(())
 }
 
 /// Largest change of θa in one relaxation iteration (rad): a fold of the
@@ -128,14 +128,15 @@ const RELAX_ITERATIONS: usize = 20_000;
 
 /// Quasi-static fidelity: moves θa to the equilibrium reached by going
 /// downhill from its current value (a damped Newton iteration on the static
-/// force, each move limited to [`RELAX_MAX_STEP`]), at rest.
+/// force, each move limited to [`RELAX_MAX_STEP`]), at rest; appends the
+/// snaps on the way, at time `t`, to `snaps`.
 pub fn relax(
     ode: &TiltOde<'_>,
     tracker: &mut PhaseTracker,
     state: &mut UnitState,
     t: f64,
-) -> Vec<(f64, Snap)> {
-    let mut snaps = Vec::new();
+    snaps: &mut Vec<(f64, Snap)>,
+) {
     let mut theta = state.theta_a;
     // Force tolerance (N m): what the end stop exerts over 1e-12 rad, far
     // below any physical force on the unit.
@@ -162,7 +163,6 @@ pub fn relax(
         }
     }
     *state = UnitState::at_rest(theta);
-    snaps
 }
 
 impl TiltOde<'_> {
