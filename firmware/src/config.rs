@@ -95,6 +95,17 @@ impl CoilParams {
     ];
 }
 
+/// The least slew step per tick a sanitized configuration allows, in units
+/// in the last place of the axis's field limit ([`Config::sanitized`]).
+pub const MIN_STEP_ULPS: f32 = 64.0;
+
+/// The spacing of `f32` values just above `|x|` (the unit in the last
+/// place; for a finite `x`).
+pub fn ulp(x: f32) -> f32 {
+    let a = x.abs();
+    f32::from_bits(a.to_bits() + 1) - a
+}
+
 /// Default slew limit on every axis, mT/s.
 ///
 /// Conservative: the reference pair at the x axis's full 30 mT (15 A) has
@@ -220,7 +231,14 @@ impl Config {
     ///   device faults on any current rather than run without the check);
     /// * the field limit is lowered until its current, `limit / mt_per_a`,
     ///   is at most the trip divided by [`MIN_TRIP_MARGIN`], so that a
-    ///   field the device accepts can be held without tripping.
+    ///   field the device accepts can be held without tripping;
+    /// * the slew limit is raised, if it is below, to the least whose step
+    ///   per tick is [`MIN_STEP_ULPS`] units in the last place of the field
+    ///   limit: the limiter adds its step to an `f32` setpoint, whose sum
+    ///   rounds by up to half a unit in the last place, so a much smaller
+    ///   step would be distorted by the rounding, and one below half a unit
+    ///   lost to it (the ramp would stall). At 10 kHz that is 1.2 mT/s for
+    ///   a 30 mT limit; a tick then moves within 0.8 % of its step.
     pub fn sanitized(self) -> Config {
         let d = Config::default();
         let pos = |v: f32, dflt: f32| if v.is_finite() && v > 0.0 { v } else { dflt };
@@ -243,6 +261,10 @@ impl Config {
             *coil = coil.sanitized();
             coil.i_max = trip_within_sensing(coil.i_max, range);
             *limit = limit.min(reachable_limit_mt(coil));
+            let least = MIN_STEP_ULPS * ulp(*limit) * c.tick_hz as f32;
+            if *slew < least {
+                *slew = least;
+            }
         }
         c.magnitude_limit_mt = match c.magnitude_limit_mt {
             Some(m) if m.is_finite() => Some(m.max(0.0)),
@@ -266,18 +288,29 @@ impl Config {
     }
 
     /// Longest time, in ticks, the slew limiter needs to bring every axis
-    /// from its limit to zero: the bound on a controlled ramp-down
-    /// (`ceil(limit / slew * tick_hz)` over the axes, plus one tick for the
-    /// rounding of the `f32` steps).
+    /// from its limit to zero: the bound on a controlled ramp-down. Per axis
+    /// `ceil(limit / (step - ulp(limit) / 2))`, where `step = slew /
+    /// tick_hz` is the limiter's own `f32` step: the setpoint plus the step
+    /// rounds to the nearest `f32`, so a tick moves by at least the step
+    /// less half a unit in the last place of the limit. The largest over
+    /// the axes, plus one tick. Saturates at `u64::MAX` for an unsanitized
+    /// configuration whose step the rounding could swallow.
     pub fn ramp_down_ticks(&self) -> u64 {
-        let mut worst = 0f32;
-        for (limit, slew) in self.limits_mt.iter().zip(&self.slew_mt_per_s) {
-            let t = limit / slew;
-            if t > worst {
-                worst = t;
-            }
+        let dt = self.dt();
+        let mut worst = 0u64;
+        for (&limit, &slew) in self.limits_mt.iter().zip(&self.slew_mt_per_s) {
+            let least = f64::from(slew * dt) - 0.5 * f64::from(ulp(limit));
+            let ticks = if limit <= 0.0 {
+                0
+            } else if least > 0.0 {
+                // Saturating: `as` clamps a quotient past u64::MAX.
+                libm::ceil(f64::from(limit) / least) as u64
+            } else {
+                u64::MAX
+            };
+            worst = worst.max(ticks);
         }
-        (libm::ceilf(worst * self.tick_hz as f32) as u64).saturating_add(1)
+        worst.saturating_add(1)
     }
 }
 

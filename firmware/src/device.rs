@@ -307,24 +307,31 @@ impl<const N: usize> Device<N> {
     /// A frame with the sequence number of one of the last
     /// [`RECENT_FRAMES`] executed frames is a repeat (the protocol's rule,
     /// `docs/protocol.md` §2): that frame's reply is sent again and nothing
-    /// is executed, whatever the frame holds. `Hello` starts a session: it is
-    /// always executed and forgets the frames before it, so a new host that
-    /// counts from 1 again is not mistaken for a repeat of the last one.
+    /// is executed, whatever the frame holds.
     ///
-    /// `Stop` and `EmergencyStop` are the exception: an intact one is
-    /// executed whenever it arrives, repeat or not. Both are idempotent, so
-    /// running a repeat again is harmless, whereas answering a stop from
-    /// the record of another frame that shares its number (a host that
-    /// reused a number, or one that lost count) would leave the field on.
-    /// A stop whose number is already recorded does not replace that
-    /// record, so a late copy of the older frame is still not executed.
+    /// `Hello`, `Stop` and `EmergencyStop` are the exceptions: an intact one
+    /// is executed whenever it arrives, repeat or not. A `Hello` of this
+    /// protocol's version starts a session and forgets the frames before
+    /// it, so a new host that counts from 1 again is not mistaken for a
+    /// repeat of the last one; a `Hello` of another version is refused and,
+    /// as every refusal, changes nothing: the frames before it are still
+    /// answered from the window, not executed again. Both stops are
+    /// idempotent, so running a repeat again is harmless, whereas answering
+    /// a stop from the record of another frame that shares its number (a
+    /// host that reused a number, or one that lost count) would leave the
+    /// field on. A stop or a refused `Hello` whose number is already
+    /// recorded does not replace that record, so a late copy of the older
+    /// frame is still not executed.
     fn execute(&mut self, now: u64, seq: u16, message: HostMessage) {
-        if matches!(message, HostMessage::Hello { .. }) {
+        if matches!(message, HostMessage::Hello { version } if version == PROTOCOL_VERSION) {
             self.recent.clear();
         }
         let recorded = self.recent.iter().find(|e| e.seq == seq);
-        let stop = matches!(message, HostMessage::Stop | HostMessage::EmergencyStop);
-        if let (Some(done), false) = (recorded, stop) {
+        let always = matches!(
+            message,
+            HostMessage::Hello { .. } | HostMessage::Stop | HostMessage::EmergencyStop
+        );
+        if let (Some(done), false) = (recorded, always) {
             let reply = done.reply.clone();
             self.outbox.reply(seq, reply);
             return;

@@ -558,4 +558,69 @@ mod tests {
             }
         }
     }
+
+    /// Ramps `config`'s x axis from zero to `to` and back, checking every
+    /// tick's move against the step and the rounding of its `f32` sum
+    /// (half a unit in the last place of `to`); the ticks each way.
+    fn ramp(config: &Config, to: f32) -> (u64, u64) {
+        let c = config.sanitized();
+        let step = f64::from(c.slew_mt_per_s[0] * c.dt());
+        let most = step + 0.5 * f64::from(crate::config::ulp(to));
+        let mut l = Limiter::new(&c);
+        let mut legs = [0u64; 2];
+        for (leg, target) in legs.iter_mut().zip([to, 0.0]) {
+            let mut s = l.setpoint()[0];
+            while s != target {
+                let n = l.step([target, 0.0, 0.0])[0];
+                // In f64, where the difference of two f32 is exact.
+                let moved = (f64::from(n) - f64::from(s)).abs();
+                assert!(moved <= most, "{s} -> {n}: {moved} > {most}");
+                assert!(moved > 0.0, "stalled at {s} toward {target}");
+                s = n;
+                *leg += 1;
+                assert!(*leg < 10_000_000, "no end toward {target}");
+            }
+        }
+        (legs[0], legs[1])
+    }
+
+    #[test]
+    fn no_tick_moves_past_the_step_and_its_rounding_and_the_ramp_down_bound_holds() {
+        // Steps from 5e-5 to 0.5 mT: where a step is a few thousand units
+        // in the last place of 30 mT or fewer, the f32 sums' rounding is a
+        // large part of it. Before, such a ramp down from 30 mT took up to
+        // 0.4 % more ticks than the bound allowed.
+        for tick_hz in [1_000, 10_000, 20_000, 48_000] {
+            for slew in [2.5, 10.0, 25.0, 125.0, 500.0] {
+                let c = Config {
+                    tick_hz,
+                    slew_mt_per_s: [slew; 3],
+                    ..config()
+                };
+                let (_, down) = ramp(&c, 30.0);
+                let bound = c.sanitized().ramp_down_ticks();
+                assert!(down <= bound, "{tick_hz} Hz, {slew} mT/s: {down} > {bound}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_slew_too_small_for_the_f32_setpoint_is_raised_to_one_that_moves() {
+        // 1e-6 mT/s at 10 kHz is a step of 1e-10 mT, lost to rounding long
+        // before 30 mT (a unit in the last place there is 1.9e-6 mT): the
+        // ramp would stall.
+        let c = Config {
+            slew_mt_per_s: [1e-6; 3],
+            ..config()
+        };
+        let s = c.sanitized();
+        let least = crate::config::MIN_STEP_ULPS * crate::config::ulp(30.0) * 10_000.0;
+        assert_eq!(s.slew_mt_per_s[0], least);
+        assert!(s.slew_mt_per_s[0] < 1.5, "{}", s.slew_mt_per_s[0]);
+        // A slew that moves is kept as it is.
+        assert_eq!(config().sanitized().slew_mt_per_s, [500.0; 3]);
+        let (up, down) = ramp(&c, 30.0);
+        assert!(down <= s.ramp_down_ticks(), "{down}");
+        assert!(up > 100_000, "{up}");
+    }
 }

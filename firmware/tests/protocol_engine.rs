@@ -293,6 +293,56 @@ fn the_replay_window_holds_refusals_but_not_frames_it_could_not_execute() {
 }
 
 #[test]
+fn a_refused_hello_leaves_the_window_as_it_was() {
+    let mut rig = Rig::new(Config::default());
+    let hold = H::SetWaveforms {
+        axes: [Waveform::constant(10.0), Waveform::ZERO, Waveform::ZERO],
+    };
+    rig.send_seq(1, &hold);
+    assert_eq!(rig.drain()[0].message, D::Ack);
+    rig.run(300);
+    rig.send_seq(2, &H::Stop);
+    rig.drain();
+    rig.run(300);
+    assert_eq!(rig.dev.status().state, State::Idle);
+    // A Hello of another version is refused, and does not empty the
+    // window: a late copy of the SetWaveforms is answered from it, not
+    // executed again (the field stays off after the Stop).
+    rig.send_seq(
+        3,
+        &H::Hello {
+            version: PROTOCOL_VERSION + 1,
+        },
+    );
+    assert_eq!(
+        rig.drain()[0].message,
+        D::Nack(NackReason::VersionMismatch {
+            device: PROTOCOL_VERSION
+        })
+    );
+    rig.send_seq(1, &hold);
+    assert_eq!(rig.drain()[0].message, D::Ack);
+    rig.run(300);
+    assert_eq!(rig.dev.status().state, State::Idle);
+    assert_eq!(rig.last.setpoint_mt, [0.0; 3]);
+    // A refused Hello is still executed when its number is recorded: it
+    // is answered with its own refusal, not the Stop's Ack, and does not
+    // replace the Stop's record.
+    rig.send_seq(
+        2,
+        &H::Hello {
+            version: PROTOCOL_VERSION + 1,
+        },
+    );
+    assert!(matches!(
+        rig.drain()[0].message,
+        D::Nack(NackReason::VersionMismatch { .. })
+    ));
+    rig.send_seq(2, &H::GetStatus);
+    assert_eq!(rig.drain()[0].message, D::Ack);
+}
+
+#[test]
 fn garbage_never_panics_and_the_link_recovers() {
     let mut rig = Rig::new(Config::default());
     // A deterministic pseudo-random byte stream, with zeros sprinkled in.

@@ -161,9 +161,11 @@ fn stop_ramps_down_under_the_slew_limit() {
     assert_eq!(rig.ask(&H::Stop), D::Ack);
     rig.tick();
     assert_eq!(rig.dev.status().state, State::RampingDown);
-    // 30 mT at 500 mT/s: 60 ms, 600 ticks, one more for f32 rounding.
+    // 30 mT at 500 mT/s: 600 ticks of 0.05 mT, one more for what the
+    // f32 sums may lose (a unit in the last place of 30 mT a tick), and
+    // the bound's one tick more.
     let bound = rig.dev.config().ramp_down_ticks();
-    assert_eq!(bound, 601);
+    assert_eq!(bound, 602);
     run_checked(&mut rig, bound - 1);
     assert_eq!(rig.last.setpoint_mt, [0.0; 3]);
     assert_eq!(rig.dev.status().state, State::Idle);

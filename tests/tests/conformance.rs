@@ -96,6 +96,11 @@ macro_rules! suite {
             }
 
             #[test]
+            fn a_refused_hello_leaves_the_replay_window() {
+                run::<$backend>(super::a_refused_hello_leaves_the_replay_window);
+            }
+
+            #[test]
             fn clear_fault_without_a_fault_stop_and_a_programs_end() {
                 run::<$backend>(super::clear_fault_without_a_fault_stop_and_a_programs_end);
             }
@@ -860,6 +865,45 @@ fn the_replay_window_keeps_refusals_and_hello_always_runs(s: &mut Session) -> Re
     ensure!(reply == DeviceMessage::Ack, "Run after Hello: {reply:?}");
     wait_for(s, "the program to run", |st| st.state == State::Running)?;
     s.client.command(&HostMessage::Stop)?;
+    Ok(())
+}
+
+fn a_refused_hello_leaves_the_replay_window(s: &mut Session) -> Result<()> {
+    // A held field, stopped at once; then a Hello of another version, then
+    // a late copy of the SetWaveforms. The refusal changes nothing, so the
+    // copy is still one of the last four frames and is answered, not
+    // executed: the field does not come back on.
+    let hold_seq = s.client.next_seq().wrapping_add(900);
+    let hold = HostMessage::SetWaveforms {
+        axes: [Waveform::constant(5.0), Waveform::ZERO, Waveform::ZERO],
+    };
+    let first = s.client.request_with_seq(hold_seq, &hold)?;
+    ensure!(first == DeviceMessage::Ack, "SetWaveforms: {first:?}");
+    let stop = s
+        .client
+        .request_with_seq(hold_seq.wrapping_add(1), &HostMessage::Stop)?;
+    ensure!(stop == DeviceMessage::Ack, "Stop: {stop:?}");
+    let other = PROTOCOL_VERSION.wrapping_add(1);
+    let hello = s.client.request_with_seq(
+        hold_seq.wrapping_add(2),
+        &HostMessage::Hello { version: other },
+    )?;
+    ensure!(
+        matches!(
+            hello,
+            DeviceMessage::Nack(NackReason::VersionMismatch { .. })
+        ),
+        "Hello {{ version: {other} }}: {hello:?}"
+    );
+    let again = s.client.request_with_seq(hold_seq, &hold)?;
+    ensure!(again == first, "the late copy: {again:?}");
+    let idle = wait_for(s, "the stopped field to reach zero", |st| {
+        st.state == State::Idle
+    })?;
+    ensure!(
+        idle.setpoint_mt == [0.0; 3],
+        "the late copy was executed: {idle:?}"
+    );
     Ok(())
 }
 
