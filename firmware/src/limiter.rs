@@ -203,6 +203,24 @@ mod tests {
         }
         .sanitized();
         assert_eq!(higher.limits_mt[0], 30.0);
+        // A negative, infinite or NaN limit is no limit to trust: zero.
+        let nonsense = Config {
+            limits_mt: [-5.0, f32::INFINITY, f32::NAN],
+            ..c
+        }
+        .sanitized();
+        assert_eq!(nonsense.limits_mt, [0.0; 3]);
+        assert_eq!(
+            check_axes(
+                &nonsense,
+                &[Waveform::constant(0.5), Waveform::ZERO, Waveform::ZERO]
+            ),
+            Err(NackReason::LimitExceeded {
+                axis: Axis::X,
+                requested_mt: 0.5,
+                limit_mt: 0.0
+            })
+        );
     }
 
     #[test]
