@@ -42,6 +42,9 @@ const PAINT: u32 = 0xC0FF_EE55;
 
 /// The image's fault-injection flag: while non-zero, SysTick counts nothing.
 const TICK_STALL: &str = "HELMSMAN_INJECT_TICK_STALL";
+/// The image's fault-injection flag: while non-zero, the UART's receive
+/// interrupt clears itself and takes nothing.
+const RX_INTERRUPT_LOSS: &str = "HELMSMAN_INJECT_RX_INTERRUPT_LOSS";
 
 /// The board's tick counter (a static of its `tick` module).
 const TICK_COUNT: &str = "4tick5COUNT";
@@ -356,6 +359,39 @@ fn a_stopped_tick_timer_ends_in_a_watchdog_reset() {
     });
 }
 
+/// Item: the line is read even when its receive interrupt is lost. QEMU's
+/// PL011 raises that interrupt only when a byte brings its FIFO to the
+/// trigger level; bytes that arrive while the UART is set up after a reset
+/// are in the FIFO when the set-up clears the interrupt, and the FIFO then
+/// fills without raising it again (found under load: after the watchdog
+/// reset above, the device ticked on and answered nothing, its FIFO full).
+/// Here the interrupt is lost on purpose (the image's fault-injection
+/// flag: it clears itself and takes nothing), for every byte of several
+/// requests: the main loop, which empties the FIFO itself, answers them
+/// all, and nothing is dropped; a loop that waited for the interrupt would
+/// answer none.
+#[test]
+fn requests_are_answered_when_the_receive_interrupt_is_lost() {
+    run(Clock::Instructions, |rig| {
+        let mut client = rig.connect()?;
+        client.status()?;
+        rig.poke(RX_INTERRUPT_LOSS, 1)?;
+        for _ in 0..5 {
+            client
+                .status()
+                .context("a request went unanswered with the receive interrupt lost")?;
+        }
+        hold_x(&mut client, 3.0)?;
+        rig.poke(RX_INTERRUPT_LOSS, 0)?;
+        let after = client.status()?;
+        ensure!(
+            after.rx_overflows == 0 && after.rx_errors == 0 && after.fault.is_none(),
+            "bytes were dropped or the device faulted: {after:?}"
+        );
+        Ok(())
+    });
+}
+
 /// Item: no tick is slept through. The main loop checks for work with
 /// interrupts masked and then sleeps (`wfi` wakes on a pending interrupt
 /// even while masked); checked unmasked, a SysTick taken between the check
@@ -618,7 +654,13 @@ fn the_image_has_the_symbols_these_tests_use() {
     let symbols = Symbols::read(Path::new(&paths::qemu_image())).unwrap_or_else(|e| {
         panic!("{e:#}: build the image with scripts/build-firmware qemu-lm3s6965")
     });
-    for part in [TICK_STALL, TICK_COUNT, RX_OVERFLOWS, RX_ERRORS] {
+    for part in [
+        TICK_STALL,
+        RX_INTERRUPT_LOSS,
+        TICK_COUNT,
+        RX_OVERFLOWS,
+        RX_ERRORS,
+    ] {
         symbols.address_containing(part).unwrap();
     }
     let (end, start) = (

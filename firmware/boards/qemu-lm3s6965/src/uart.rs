@@ -2,7 +2,9 @@
 //!
 //! Receiving is interrupt driven: the ISR moves every byte out of the
 //! hardware FIFO into a ring buffer at once, so bytes are not lost while the
-//! main loop is busy with a tick or a long message. Sending is polled from
+//! main loop is busy with a tick or a long message. The main loop empties
+//! the FIFO as well, so that a lost interrupt cannot leave the line deaf
+//! (see [`take`]). Sending is polled from
 //! the main loop into the 16-byte transmit FIFO, never blocking a tick.
 
 use core::cell::RefCell;
@@ -51,6 +53,14 @@ pub static RX_OVERFLOWS: AtomicU32 = AtomicU32::new(0);
 /// Bytes received with a framing, parity or overrun error (dropped).
 pub static RX_ERRORS: AtomicU32 = AtomicU32::new(0);
 
+/// Fault injection for the QEMU safety tests: while a debugger holds this
+/// non-zero, the receive interrupt clears itself and takes nothing, as if
+/// it had been lost (see [`take`]). Nothing in the image writes it; it is
+/// zero from reset.
+#[no_mangle]
+#[allow(unsafe_code)] // `no_mangle`: the tests find it by name in the ELF.
+pub static HELMSMAN_INJECT_RX_INTERRUPT_LOSS: AtomicU32 = AtomicU32::new(0);
+
 fn read(offset: usize) -> u32 {
     read_at(BASE + offset)
 }
@@ -95,9 +105,19 @@ pub fn init(core_hz: u32) {
 }
 
 /// Moves received bytes into `out`; returns how many.
+///
+/// Empties the hardware FIFO into the ring first, as the interrupt does:
+/// the main loop does not depend on the interrupt to see input. QEMU's
+/// PL011 raises its receive interrupt only when a byte brings the FIFO to
+/// its trigger level; bytes that arrive before [`init`] (after a reset,
+/// while the host goes on sending) fill the FIFO, `init` clears the
+/// interrupt, and no later byte can raise it again, since the full FIFO
+/// takes none. Read only by the interrupt, the line would then stay deaf
+/// for good while the ticks run on.
 pub fn take(out: &mut [u8]) -> usize {
     cortex_m::interrupt::free(|cs| {
         let mut rx = RX.borrow(cs).borrow_mut();
+        drain_fifo(&mut rx);
         let mut n = 0;
         for slot in out.iter_mut() {
             match rx.pop_front() {
@@ -110,11 +130,11 @@ pub fn take(out: &mut [u8]) -> usize {
     })
 }
 
-/// Whether received bytes wait in the ring buffer. Takes the critical
-/// section of the caller, which checks this and sleeps without letting an
-/// interrupt in between.
+/// Whether received bytes wait, in the ring buffer or in the hardware
+/// FIFO (see [`take`]). Takes the critical section of the caller, which
+/// checks this and sleeps without letting an interrupt in between.
 pub fn has_input(cs: &cortex_m::interrupt::CriticalSection) -> bool {
-    !RX.borrow(cs).borrow().is_empty()
+    !RX.borrow(cs).borrow().is_empty() || read(FR) & FR_RXFE == 0
 }
 
 /// Queues `byte` for sending if the transmit FIFO has room.
@@ -129,15 +149,22 @@ pub fn try_send(byte: u8) -> bool {
 #[interrupt]
 fn UART0() {
     write(ICR, IM_RX | IM_RT);
-    cortex_m::interrupt::free(|cs| {
-        let mut rx = RX.borrow(cs).borrow_mut();
-        while read(FR) & FR_RXFE == 0 {
-            let word = read(DR);
-            if word & DR_ERRORS != 0 {
-                RX_ERRORS.fetch_add(1, Ordering::Relaxed);
-            } else if rx.push_back(word as u8).is_err() {
-                RX_OVERFLOWS.fetch_add(1, Ordering::Relaxed);
-            }
+    if HELMSMAN_INJECT_RX_INTERRUPT_LOSS.load(Ordering::Relaxed) != 0 {
+        return;
+    }
+    cortex_m::interrupt::free(|cs| drain_fifo(&mut RX.borrow(cs).borrow_mut()));
+}
+
+/// Moves every byte of the hardware FIFO into the ring, counting the
+/// damaged ones and those the full ring drops. Called with interrupts
+/// masked.
+fn drain_fifo(rx: &mut Deque<u8, RX_CAPACITY>) {
+    while read(FR) & FR_RXFE == 0 {
+        let word = read(DR);
+        if word & DR_ERRORS != 0 {
+            RX_ERRORS.fetch_add(1, Ordering::Relaxed);
+        } else if rx.push_back(word as u8).is_err() {
+            RX_OVERFLOWS.fetch_add(1, Ordering::Relaxed);
         }
-    });
+    }
 }
