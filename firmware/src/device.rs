@@ -274,8 +274,10 @@ impl<const N: usize> Device<N> {
     /// executes each complete one at once, and queues the replies. Damaged
     /// frames are dropped silently; an intact frame of another protocol
     /// version, of an unknown kind or with a malformed payload is answered
-    /// with a `Nack` and does not enter the replay window. Every intact
-    /// frame feeds the link watchdog.
+    /// with a `Nack` and does not enter the replay window, except an
+    /// emergency stop of another version, which is executed and answered
+    /// `Ack` (outside the window too). Every intact frame feeds the link
+    /// watchdog.
     pub fn receive(&mut self, now: u64, bytes: &[u8]) {
         for &b in bytes {
             match self.decoder.push::<HostMessage>(b) {
@@ -283,6 +285,17 @@ impl<const N: usize> Device<N> {
                 Some(Ok(f)) => {
                     self.watchdog.feed(now);
                     self.execute(now, f.seq, f.message);
+                }
+                // An emergency stop is the same lone byte in every
+                // version: executed whatever the version, so that a host
+                // of another version can still stop the coils.
+                Some(Err(FrameError::VersionMismatch {
+                    seq,
+                    lone_byte: Some(HostMessage::EMERGENCY_STOP_KIND),
+                    ..
+                })) => {
+                    self.watchdog.feed(now);
+                    self.emergency_stop(now, seq);
                 }
                 Some(Err(e)) => {
                     let reason = match e {
@@ -337,13 +350,13 @@ impl<const N: usize> Device<N> {
             return;
         }
         let recorded = recorded.is_some();
-        let urgent = matches!(message, HostMessage::EmergencyStop);
-        let reply = self.command(now, &message);
-        if urgent {
-            self.outbox.reply_first(seq, reply.clone());
+        let reply = if matches!(message, HostMessage::EmergencyStop) {
+            self.emergency_stop(now, seq)
         } else {
+            let reply = self.command(now, &message);
             self.outbox.reply(seq, reply.clone());
-        }
+            reply
+        };
         if recorded {
             return;
         }
@@ -352,6 +365,14 @@ impl<const N: usize> Device<N> {
         }
         // Cannot fail: a slot was just freed if there was none.
         let _ = self.recent.push_back(Executed { seq, reply });
+    }
+
+    /// Latches the emergency stop (zero at once, in every state) and
+    /// answers `seq` ahead of every reply still queued; returns the answer.
+    fn emergency_stop(&mut self, now: u64, seq: u16) -> DeviceMessage {
+        let reply = self.command(now, &HostMessage::EmergencyStop);
+        self.outbox.reply_first(seq, reply.clone());
+        reply
     }
 
     fn refuse_if_faulted(&self) -> Result<(), NackReason> {

@@ -780,3 +780,60 @@ fn replies_the_host_does_not_read_are_counted_as_dropped() {
     assert!(dropped > 1, "{dropped}");
     assert_eq!(dropped + kept, 200);
 }
+
+/// An emergency stop is executed from a host of any version: its frame is
+/// the same lone byte in every version, and a device that refused it would
+/// leave the field on for a host (an old stop button) that only speaks
+/// another version. Every other frame of another version is still refused
+/// and changes nothing.
+#[test]
+fn an_emergency_stop_of_another_version_is_executed() {
+    for version in [1, 3, PROTOCOL_VERSION + 1] {
+        let mut rig = Rig::new(Config::default());
+        let hold = H::SetWaveforms {
+            axes: [Waveform::constant(10.0), Waveform::ZERO, Waveform::ZERO],
+        };
+        assert_eq!(rig.ask(&hold), D::Ack);
+        rig.run(300);
+        let mut wire = [0u8; MAX_FRAME_LEN];
+        for refused in [H::Ping, H::Stop, H::ClearFault, hold] {
+            let n = encode_versioned(version, 70, &refused, &mut wire).unwrap();
+            rig.dev.receive(rig.now, &wire[..n]);
+            assert_eq!(
+                rig.drain()[0].message,
+                D::Nack(NackReason::VersionMismatch {
+                    device: PROTOCOL_VERSION
+                }),
+                "{refused:?} of version {version}"
+            );
+        }
+        assert_eq!(rig.dev.status().state, State::Holding);
+        let held = rig.dev.status().setpoint_mt;
+
+        // Queued replies first, then the stop: its Ack overtakes them.
+        rig.send(&H::GetStatus);
+        let n = encode_versioned(version, 71, &H::EmergencyStop, &mut wire).unwrap();
+        rig.dev.receive(rig.now, &wire[..n]);
+        let replies = rig.drain();
+        assert_eq!((replies[0].seq, &replies[0].message), (71, &D::Ack));
+        let D::Status(before) = &replies[1].message else {
+            panic!("{replies:?}")
+        };
+        assert_eq!(
+            before.setpoint_mt, held,
+            "the status was taken before the stop"
+        );
+        let status = rig.dev.status();
+        assert_eq!(status.state, State::Faulted, "version {version}");
+        assert_eq!(status.setpoint_mt, [0.0; 3]);
+        let out = rig.tick();
+        assert!(!out.drivers_enabled && out.voltage_v == [0.0; 3], "{out:?}");
+        // Latched as every emergency stop: ClearFault of this version only.
+        let n = encode_versioned(version, 72, &H::ClearFault, &mut wire).unwrap();
+        rig.dev.receive(rig.now, &wire[..n]);
+        rig.drain();
+        assert_eq!(rig.dev.status().state, State::Faulted);
+        assert_eq!(rig.ask(&H::ClearFault), D::Ack);
+        assert_eq!(rig.dev.status().state, State::Idle);
+    }
+}

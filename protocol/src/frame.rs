@@ -78,6 +78,11 @@ pub enum FrameError {
         version: u8,
         /// The frame's sequence number.
         seq: u16,
+        /// The payload when it is one byte: the kind of a message without
+        /// fields. An emergency stop is that byte in every version
+        /// ([`crate::HostMessage::EMERGENCY_STOP_KIND`]), so a device can
+        /// execute one from a host of any version.
+        lone_byte: Option<u8>,
     },
     /// The CRC is right but the payload's kind is not one this side knows.
     UnknownMessage {
@@ -167,7 +172,15 @@ pub fn decode_raw<M: DeserializeOwned + Kinds>(raw: &[u8]) -> Result<Frame<M>, F
     };
     let seq = u16::from_le_bytes([seq_lo, seq_hi]);
     if version != PROTOCOL_VERSION {
-        return Err(FrameError::VersionMismatch { version, seq });
+        let lone_byte = match payload {
+            &[byte] => Some(byte),
+            _ => None,
+        };
+        return Err(FrameError::VersionMismatch {
+            version,
+            seq,
+            lone_byte,
+        });
     }
     match postcard::take_from_bytes::<M>(payload) {
         Ok((message, [])) => Ok(Frame { seq, message }),
@@ -372,9 +385,37 @@ mod tests {
             out[0],
             Some(Err(FrameError::VersionMismatch {
                 version: other,
-                seq: 77
+                seq: 77,
+                lone_byte: Some(1),
             }))
         );
+        let n = encode_versioned(other, 78, &HostMessage::Hello { version: 3 }, &mut wire).unwrap();
+        let (out, _) = decode_all(&wire[..n]);
+        assert_eq!(
+            out[0],
+            Some(Err(FrameError::VersionMismatch {
+                version: other,
+                seq: 78,
+                lone_byte: None,
+            }))
+        );
+    }
+
+    #[test]
+    fn an_emergency_stop_is_the_same_lone_byte_in_every_version() {
+        let mut wire = [0u8; MAX_FRAME_LEN];
+        for version in [1, 2, 3, PROTOCOL_VERSION.wrapping_add(1), 0xFF] {
+            let n = encode_versioned(version, 9, &HostMessage::EmergencyStop, &mut wire).unwrap();
+            let (out, _) = decode_all(&wire[..n]);
+            assert_eq!(
+                out[0],
+                Some(Err(FrameError::VersionMismatch {
+                    version,
+                    seq: 9,
+                    lone_byte: Some(HostMessage::EMERGENCY_STOP_KIND),
+                }))
+            );
+        }
     }
 
     #[test]

@@ -21,6 +21,14 @@ impl Kinds for HostMessage {
     const KINDS: u32 = 13;
 }
 
+impl HostMessage {
+    /// The kind of [`HostMessage::EmergencyStop`], and its whole payload. It
+    /// has been 8 since the first version and is kept in every later one,
+    /// so that a device executes an emergency stop from a host of any
+    /// version (`docs/protocol.md` §2).
+    pub const EMERGENCY_STOP_KIND: u8 = 8;
+}
+
 impl Kinds for DeviceMessage {
     const KINDS: u32 = 6;
 }

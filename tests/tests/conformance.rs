@@ -71,6 +71,11 @@ macro_rules! suite {
             }
 
             #[test]
+            fn an_emergency_stop_of_another_version_is_executed() {
+                run::<$backend>(super::an_emergency_stop_of_another_version_is_executed);
+            }
+
+            #[test]
             fn watchdog_ramps_down_when_the_host_goes_silent() {
                 run::<$backend>(super::watchdog_ramps_down_when_the_host_goes_silent);
             }
@@ -426,6 +431,55 @@ fn program_upload_run_and_stop(s: &mut Session) -> Result<()> {
         stopped.program == Some(7),
         "Stop dropped the program: {stopped:?}"
     );
+    Ok(())
+}
+
+/// §2: an emergency stop is the same one-byte payload in every version and
+/// is executed whatever the frame's version; every other frame of another
+/// version is refused and changes nothing.
+fn an_emergency_stop_of_another_version_is_executed(s: &mut Session) -> Result<()> {
+    let target = [6.0, 0.0, 0.0];
+    s.client.command(&HostMessage::SetWaveforms {
+        axes: target.map(Waveform::constant),
+    })?;
+    wait_for(s, "the held field", |st| {
+        st.state == State::Holding && close(st.setpoint_mt, target, 0.05)
+    })?;
+    let old = PROTOCOL_VERSION - 1;
+    let mut wire = [0u8; MAX_FRAME_LEN];
+    let mut send_old = |s: &mut Session, message: &HostMessage| -> Result<DeviceMessage> {
+        let seq = s.client.next_seq().wrapping_add(200);
+        let n =
+            encode_versioned(old, seq, message, &mut wire).map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        s.client.send_raw(&wire[..n])?;
+        s.client.reply_to(seq, Duration::from_secs(2))
+    };
+    let reply = send_old(s, &HostMessage::Stop)?;
+    ensure!(
+        matches!(
+            reply,
+            DeviceMessage::Nack(NackReason::VersionMismatch { .. })
+        ),
+        "a version-{old} Stop was answered with {reply:?}"
+    );
+    let status = s.client.status()?;
+    ensure!(
+        status.state == State::Holding,
+        "a refused version-{old} Stop changed the device: {status:?}"
+    );
+    let reply = send_old(s, &HostMessage::EmergencyStop)?;
+    ensure!(
+        reply == DeviceMessage::Ack,
+        "a version-{old} EmergencyStop was answered with {reply:?}"
+    );
+    let status = s.client.status()?;
+    ensure!(
+        status.state == State::Faulted
+            && status.setpoint_mt == [0.0; 3]
+            && matches!(status.fault, Some(r) if r.fault == Fault::EmergencyStop),
+        "after a version-{old} EmergencyStop: {status:?}"
+    );
+    s.client.command(&HostMessage::ClearFault)?;
     Ok(())
 }
 

@@ -567,7 +567,7 @@ async fn read_loop<R: AsyncRead + Unpin>(shared: Arc<Shared>, mut reader: R) {
             match decoder.push::<DeviceMessage>(b) {
                 None => {}
                 Some(Ok(f)) => route(&shared, f.seq, f.message),
-                Some(Err(FrameError::VersionMismatch { version, seq })) => {
+                Some(Err(FrameError::VersionMismatch { version, seq, .. })) => {
                     if let Some(tx) = shared.pending.lock().expect("pending lock").remove(&seq) {
                         let _ = tx.send(Reply::OtherVersion(version));
                     }
