@@ -395,7 +395,7 @@ fn demo5_swimming_direction_by_phase_and_speed() {
     let base = w.clone();
     // Long enough for a few strokes, short enough to stay in the pool
     // (the water's edge at y = 40 mm would stop the swim on land).
-    const SWIM_S: f64 = 0.4;
+    const SWIM_S: f64 = 0.3;
     let swim = |phase: f64| {
         let mut w = base.clone();
         let y0 = w.sample().modules[0].y_m;
@@ -415,7 +415,7 @@ fn demo5_swimming_direction_by_phase_and_speed() {
     assert!(forward > 2e-3, "phase 0 toward +y: {forward}");
     assert!(backward < -2e-3, "phase pi toward -y: {backward}");
     // Measured: 25 mm in 135 ms (185 mm/s). The paddle model with the
-    // water's yaw drag swims about half as fast at 5 Hz; the test records
+    // water's yaw drag swims at about 0.55 of that at 5 Hz; the test records
     // the miss (outside a factor 1.5) rather than tuning drag to meet it
     // (docs/robot-model.md "Swimming").
     let measured = 25e-3 / 0.135;

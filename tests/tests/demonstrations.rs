@@ -162,7 +162,7 @@ fn swimming_starts_with_a_crawl_into_the_water() {
         assert_eq!(r.value("m0_water", t), 1.0, "in the water at {t} s");
     }
     // The study: 25 mm in 135 ms (185 mm/s). Documented miss: the model
-    // swims about 2.7 times slower at the script's 5 Hz; the test bounds it
+    // swims about 2.1 times slower at the script's 5 Hz; the test bounds it
     // by the physics (faster than a tenth of the study, slower than it).
     let speed = up / 0.4;
     assert!(

@@ -16,11 +16,14 @@
 //! * The body has its mass in its plane and quadratic drag; it floats, so
 //!   ground friction does not act in the water.
 //! * Its yaw has its inertia (a square sheet of side `2 Lx`) and the water's
-//!   drag: the paddles' (above) and the sheet's edges'. A square turning
-//!   about its centre moves each edge face normal to itself at `ω L/2` all
-//!   along it, so the four edges (frontal area `A` each) resist with
-//!   `k ω|ω|`, `k = 2 ρ C A (L/2)³`. On the ground the yaw is overdamped
-//!   against the ground instead (docs/robot-model.md "Rigid rotation").
+//!   drag: the paddles' (above) and the sheet's edges'. A square of half
+//!   side `h` turning about its centre moves the point `s` along an edge
+//!   (from the edge's middle) normal to that edge at `ω s`, so an edge face
+//!   of thickness `t` takes the torque `∫ ½ ρ C t (ω s)² s ds` over
+//!   `s` in `[−h, h]`, `ρ C t h⁴ ω²/4`; the four edges (frontal area
+//!   `A = 2 h t` each) resist with `k ω|ω|`, `k = ½ ρ C A h³`. On the
+//!   ground the yaw is overdamped against the ground instead
+//!   (docs/robot-model.md "Rigid rotation").
 
 /// Water and paddle parameters (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,10 +62,11 @@ impl Water {
 
     /// Coefficient `k` (N m s²) of the sheet's quadratic yaw drag
     /// `−k ω|ω|` for a sheet of half side `half_side` (m): four edge faces
-    /// of the body's frontal area, each moving normal to itself at
-    /// `ω · half_side`, at the lever `half_side`.
+    /// of the body's frontal area, each point of a face moving normal to
+    /// it at `ω s`, `s` its distance from the face's middle, so
+    /// `k = ½ ρ C A h³` (the module's doc).
     pub fn yaw_drag_coefficient(&self, half_side: f64) -> f64 {
-        2.0 * self.density * self.body_cd * self.body_area * half_side.powi(3)
+        0.5 * self.density * self.body_cd * self.body_area * half_side.powi(3)
     }
 
     /// Body-frame positions of the paddles under disks 1 and 2 (m).
@@ -112,6 +116,36 @@ mod tests {
             paddle_area: 1e-4,
             paddle_arm: 0.0073,
         }
+    }
+
+    #[test]
+    fn the_yaw_drag_is_the_edge_faces_drag_summed_along_them() {
+        // Each of the four edges of a square of half side h, cut into short
+        // pieces: a piece at (x, y) moves at ω ẑ × (x, y); only the part
+        // normal to its edge face makes pressure drag, ½ ρ C (t ds) u², at
+        // the piece's own lever. A face of area A = 2 h t.
+        let w = water();
+        let (h, omega) = (0.0146, 3.0);
+        let t = w.body_area / (2.0 * h);
+        let n = 20_000;
+        let ds = 2.0 * h / n as f64;
+        let mut torque = 0.0;
+        for k in 0..n {
+            let s = -h + (k as f64 + 0.5) * ds;
+            // The edge at x = h (normal x): velocity (−ω s, ω h), normal
+            // part −ω s, force along x at (h, s): torque −s F_x.
+            let u = -omega * s;
+            let f = -0.5 * w.density * w.body_cd * t * ds * u.abs() * u;
+            torque += -s * f;
+        }
+        // Four edges alike by symmetry.
+        let summed = 4.0 * torque;
+        let k = w.yaw_drag_coefficient(h);
+        let model = -k * omega * omega.abs();
+        assert!(
+            (summed - model).abs() < 1e-6 * model.abs(),
+            "{summed} against {model}"
+        );
     }
 
     #[test]
