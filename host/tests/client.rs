@@ -6,7 +6,7 @@ mod support;
 
 use std::time::Duration;
 
-use helmsman_host::client::{Client, Error, LinkError, Options};
+use helmsman_host::client::{Client, Error, LinkError, Options, Stopped};
 use helmsman_host::gait;
 use helmsman_host::preview;
 use helmsman_host::run::{run_program, Outcome, RunError, RunOptions};
@@ -305,4 +305,82 @@ async fn no_answer_at_all_is_a_timeout_after_retries() {
         })) => {}
         other => panic!("{:?}", other.map(|_| ())),
     }
+}
+
+/// `helmsman estop`'s path: the emergency stop goes out before `Hello`
+/// (nothing to wait for first), and a device of another protocol version,
+/// which executes it and answers `Ack` in its own version, counts as
+/// stopped.
+#[tokio::test]
+async fn an_emergency_stop_first_reaches_a_device_of_another_version() {
+    const OTHER: u8 = helmsman_protocol::PROTOCOL_VERSION + 1;
+    let (near, far) = tokio::io::duplex(4096);
+    let (seen_tx, mut seen) = tokio::sync::mpsc::unbounded_channel();
+    tokio::spawn(async move {
+        let (mut rd, mut wr) = tokio::io::split(far);
+        let mut d = frame::Decoder::new();
+        let mut buf = [0u8; 256];
+        while let Ok(n @ 1..) = rd.read(&mut buf).await {
+            for &b in &buf[..n] {
+                if let Some(Ok(f)) = d.push::<HostMessage>(b) {
+                    let _ = seen_tx.send(f.message.clone());
+                    let reply = match f.message {
+                        HostMessage::EmergencyStop => DeviceMessage::Ack,
+                        _ => DeviceMessage::Nack(NackReason::VersionMismatch { device: OTHER }),
+                    };
+                    let mut wire = [0u8; MAX_FRAME_LEN];
+                    let len = frame::encode_versioned(OTHER, f.seq, &reply, &mut wire).unwrap();
+                    wr.write_all(&wire[..len]).await.unwrap();
+                }
+            }
+        }
+    });
+    match Client::emergency_stop_first(near, fast()).await {
+        Ok(Stopped::OtherVersion(v)) => assert_eq!(v, OTHER),
+        Ok(Stopped::ThisVersion(_)) => panic!("stopped as this version"),
+        Err(e) => panic!("{e}"),
+    }
+    assert_eq!(seen.recv().await, Some(HostMessage::EmergencyStop));
+    assert!(seen.try_recv().is_err(), "nothing else was sent");
+}
+
+/// A device of another version that refuses the stop (firmware from before
+/// emergency stops were taken from any version) is a version error, not a
+/// stop.
+#[tokio::test]
+async fn an_emergency_stop_refused_by_another_version_is_a_version_error() {
+    const OTHER: u8 = helmsman_protocol::PROTOCOL_VERSION - 1;
+    let (near, far) = tokio::io::duplex(4096);
+    scripted_device(far, |seq, wire| {
+        let reply = DeviceMessage::Nack(NackReason::VersionMismatch { device: OTHER });
+        (
+            frame::encode_versioned(OTHER, seq, &reply, wire).unwrap(),
+            Then::Listen,
+        )
+    });
+    match Client::emergency_stop_first(near, fast()).await {
+        Err(Error::VersionMismatch { device, .. }) => assert_eq!(device, OTHER),
+        Ok(_) => panic!("counted as stopped"),
+        Err(e) => panic!("{e}"),
+    }
+}
+
+/// The device core of this version: stopped at once, then a session on
+/// the same stream sees the latched fault and a zero setpoint.
+#[tokio::test]
+async fn an_emergency_stop_first_then_a_session_on_this_version() {
+    let Stopped::ThisVersion(client) =
+        Client::emergency_stop_first(memory_device(Knobs::default()), fast())
+            .await
+            .unwrap()
+    else {
+        panic!("another version")
+    };
+    let s = client.status().await.unwrap();
+    assert_eq!(s.state, State::Faulted);
+    assert_eq!(s.setpoint_mt, [0.0; 3]);
+    assert_eq!(
+        s.fault.map(|r| r.fault),
+        Some(helmsman_protocol::Fault::EmergencyStop)
+    );
 }

@@ -33,6 +33,14 @@ impl Kinds for DeviceMessage {
     const KINDS: u32 = 6;
 }
 
+impl DeviceMessage {
+    /// The kind of [`DeviceMessage::Ack`], and its whole payload. It has
+    /// been 0 since the first version and is kept in every later one, so
+    /// that a host knows a device of another version executed its
+    /// emergency stop (`docs/protocol.md` §2).
+    pub const ACK_KIND: u8 = 0;
+}
+
 /// A message from the host to the device.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum HostMessage {

@@ -12,7 +12,7 @@ use std::time::Duration;
 use super::output::{self, Existing, Recorder};
 use super::signals::{Signals, Stop};
 use super::{Code, Failure, PortArgs};
-use helmsman_host::client::{Client, Event, LinkError, Options};
+use helmsman_host::client::{Client, Error, Event, LinkError, Options, Stopped};
 use helmsman_host::control::{self, MonitorSample, Reply, Request, Server};
 use helmsman_host::gait::Program;
 use helmsman_host::run::{self, Outcome, Progress, RunOptions, Sample};
@@ -22,10 +22,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 /// Opens the port (a serial port, or `tcp://HOST:PORT`) and the session.
 pub async fn connect(args: &PortArgs) -> Result<Client, Failure> {
-    let options = Options {
-        timeout: Duration::from_millis(args.timeout_ms.max(1)),
-        ..Options::default()
-    };
+    let options = options(args);
     let client = match tcp::address(&args.port) {
         Some(addr) => {
             let stream = tcp::open(&args.port, addr).await.map_err(Failure::open)?;
@@ -37,6 +34,50 @@ pub async fn connect(args: &PortArgs) -> Result<Client, Failure> {
         }
     };
     client.map_err(|e| Failure::client(&args.port, e))
+}
+
+/// The client's timing from the flags.
+fn options(args: &PortArgs) -> Options {
+    Options {
+        timeout: Duration::from_millis(args.timeout_ms.max(1)),
+        ..Options::default()
+    }
+}
+
+/// Opens the port and sends the emergency stop before anything else
+/// ([`Client::emergency_stop_first`]): no `Hello` comes first, and a device
+/// of another protocol version stops too.
+async fn emergency_stop_first(args: &PortArgs) -> Result<Stopped, Failure> {
+    let options = options(args);
+    let stopped = match tcp::address(&args.port) {
+        Some(addr) => {
+            let stream = tcp::open(&args.port, addr).await.map_err(Failure::open)?;
+            Client::emergency_stop_first(stream, options).await
+        }
+        None => {
+            let stream = serial::open(&args.port, args.baud).map_err(|e| busy(args, e))?;
+            Client::emergency_stop_first(stream, options).await
+        }
+    };
+    let port = text::printable(&args.port).into_owned();
+    stopped.map_err(|e| match e {
+        Error::VersionMismatch { device, host } => Failure::new(
+            Code::Version,
+            format!(
+                "the device on {port} speaks protocol version {device} and refused the emergency \
+                 stop of version {host} (its firmware predates emergency stops from any version): \
+                 cut the coils with the rig's own switch"
+            ),
+        ),
+        Error::Link(LinkError::Timeout { .. }) => Failure::new(
+            Code::Link,
+            format!(
+                "no answer from {port} to the emergency stop: cut the coils with the rig's own \
+                 switch, then check the link (`helmsman ports` lists the ports)"
+            ),
+        ),
+        e => Failure::client(&args.port, e),
+    })
 }
 
 /// A port that would not open; when it is busy, whether a helmsman holds
@@ -613,24 +654,45 @@ pub async fn simple(args: &PortArgs, what: Simple, json: bool) -> Result<Code, F
             return Ok(Code::Ok);
         }
     }
-    let client = connect(args).await?;
     let err = |e| Failure::client(&args.port, e);
-    let (command, text) = match what {
+    let (client, command, text) = match what {
         Simple::Stop => {
+            let client = connect(args).await?;
             client.stop().await.map_err(err)?;
             let state = wait_idle(&client, &args.port, Duration::from_secs(5)).await?;
-            ("stop", format!("stopped: {state:?}"))
+            (client, "stop", format!("stopped: {state:?}"))
         }
-        Simple::EmergencyStop => {
-            client.emergency_stop().await.map_err(err)?;
-            (
+        Simple::EmergencyStop => match emergency_stop_first(args).await? {
+            Stopped::ThisVersion(client) => (
+                client,
                 "estop",
                 "emergency stop: output zero, fault latched (`helmsman clear` to resume)".into(),
-            )
-        }
+            ),
+            // A device of another version: stopped, and nothing more to
+            // ask it in a language it speaks.
+            Stopped::OtherVersion(version) => {
+                if json {
+                    let v = serde_json::json!({
+                        "port": args.port,
+                        "command": "estop",
+                        "device_protocol_version": version,
+                        "via": "port",
+                    });
+                    say!("{v:#}");
+                } else {
+                    say!(
+                        "emergency stop: output zero, fault latched (the device speaks protocol \
+                         version {version}, this helmsman {}: clear it with tools of its version)",
+                        helmsman_protocol::PROTOCOL_VERSION
+                    );
+                }
+                return Ok(Code::Ok);
+            }
+        },
         Simple::ClearFault => {
+            let client = connect(args).await?;
             client.clear_fault().await.map_err(err)?;
-            ("clear", "fault cleared: idle".into())
+            (client, "clear", "fault cleared: idle".into())
         }
     };
     if json {

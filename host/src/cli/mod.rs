@@ -276,7 +276,8 @@ enum Command {
     },
     /// Emergency stop: zero output now and latch a fault until `clear`
     /// (sent at once through the `run` or `set` holding the port, when one
-    /// does).
+    /// does; on the port itself, before any handshake, and taken by a device
+    /// of any protocol version).
     Estop {
         #[command(flatten)]
         port: PortFlags,

@@ -86,6 +86,22 @@ pub enum Event {
 /// What the reader hands to a waiting request.
 enum Reply {
     Message(DeviceMessage),
+    /// A frame of another protocol version, with its payload when that is
+    /// one byte (a message without fields: its kind).
+    OtherVersion {
+        version: u8,
+        lone_byte: Option<u8>,
+    },
+}
+
+/// Who executed an emergency stop sent without a session
+/// ([`Client::emergency_stop_first`]).
+pub enum Stopped {
+    /// A device of this protocol version, with the session opened after
+    /// the stop.
+    ThisVersion(Client),
+    /// A device of another protocol version, which answered `Ack` in its
+    /// own (its `Ack` is the same lone byte in every version); no session.
     OtherVersion(u8),
 }
 
@@ -181,6 +197,52 @@ impl Client {
     where
         S: AsyncRead + AsyncWrite + Send + 'static,
     {
+        Client::start(stream, options).await?.open_session().await
+    }
+
+    /// Sends `EmergencyStop` on `stream` before anything else, without the
+    /// `Hello` of a session: its frame is the same in every protocol
+    /// version, and a device executes it from a host of any version
+    /// (`docs/protocol.md` §2), so no round trip comes before the stop and
+    /// a device of another version stops too. Retransmitted like any
+    /// request. Once a device of this version has stopped, a session is
+    /// opened on the same stream for what follows (its status); with a
+    /// device of another version there is none.
+    pub async fn emergency_stop_first<S>(stream: S, options: Options) -> Result<Stopped, Error>
+    where
+        S: AsyncRead + AsyncWrite + Send + 'static,
+    {
+        let client = Client::start(stream, options).await?;
+        let shared = &client.shared;
+        let reply =
+            send_for_reply(shared, HostMessage::EmergencyStop, shared.options.retries).await?;
+        match reply {
+            Reply::Message(DeviceMessage::Ack) => {
+                Ok(Stopped::ThisVersion(client.open_session().await?))
+            }
+            Reply::Message(DeviceMessage::Nack(r)) => Err(Error::Refused(r)),
+            Reply::Message(other) => Err(Error::Unexpected {
+                request: "EmergencyStop",
+                reply: Box::new(other),
+            }),
+            Reply::OtherVersion {
+                version,
+                lone_byte: Some(DeviceMessage::ACK_KIND),
+            } => Ok(Stopped::OtherVersion(version)),
+            // A device of another version that refused it: one from
+            // before emergency stops were taken from any version.
+            Reply::OtherVersion { version, .. } => Err(Error::VersionMismatch {
+                device: version,
+                host: PROTOCOL_VERSION,
+            }),
+        }
+    }
+
+    /// The reader started on `stream` and the line flushed, before `Hello`.
+    async fn start<S>(stream: S, options: Options) -> Result<Client, Error>
+    where
+        S: AsyncRead + AsyncWrite + Send + 'static,
+    {
         let (reader, writer) = tokio::io::split(stream);
         let (closed, _) = watch::channel(None);
         let (events, _) = broadcast::channel(4096);
@@ -196,20 +258,26 @@ impl Client {
             options,
         });
         let reader_task = tokio::spawn(read_loop(shared.clone(), reader));
-        let mut client = Client {
+        let client = Client {
             shared,
-            // Replaced by the device's answer below.
+            // Replaced by the device's answer in `open_session`.
             info: placeholder_info(),
             tasks: vec![reader_task],
         };
         // A leading delimiter flushes whatever line noise the device holds.
         client.write_raw(&[0]).await?;
-        let reply = client
+        Ok(client)
+    }
+
+    /// Says `Hello`, checks the device's version and `Info`, and starts the
+    /// heartbeat.
+    async fn open_session(mut self) -> Result<Client, Error> {
+        let reply = self
             .request(HostMessage::Hello {
                 version: PROTOCOL_VERSION,
             })
             .await?;
-        client.info = match reply {
+        self.info = match reply {
             DeviceMessage::Info(info) => info,
             DeviceMessage::Nack(NackReason::VersionMismatch { device }) => {
                 return Err(Error::VersionMismatch {
@@ -225,20 +293,19 @@ impl Client {
                 })
             }
         };
-        if client.info.protocol_version != PROTOCOL_VERSION {
+        if self.info.protocol_version != PROTOCOL_VERSION {
             return Err(Error::VersionMismatch {
-                device: client.info.protocol_version,
+                device: self.info.protocol_version,
                 host: PROTOCOL_VERSION,
             });
         }
-        validate_info(&client.info)?;
-        let period = client.shared.options.heartbeat.unwrap_or_else(|| {
-            Duration::from_millis((client.info.watchdog_ms / 3).clamp(20, 500) as u64)
+        validate_info(&self.info)?;
+        let period = self.shared.options.heartbeat.unwrap_or_else(|| {
+            Duration::from_millis((self.info.watchdog_ms / 3).clamp(20, 500) as u64)
         });
-        client
-            .tasks
-            .push(tokio::spawn(heartbeat_loop(client.shared.clone(), period)));
-        Ok(client)
+        self.tasks
+            .push(tokio::spawn(heartbeat_loop(self.shared.clone(), period)));
+        Ok(self)
     }
 
     /// The device's description of itself, from `Hello`.
@@ -495,12 +562,28 @@ async fn request_on(
 }
 
 /// Sends `message` and waits for its reply, retransmitting; the caller
-/// decides whether it waits for its turn first.
+/// decides whether it waits for its turn first. A reply of another protocol
+/// version is an error.
 async fn send_request(
     shared: &Shared,
     message: HostMessage,
     retries: u32,
 ) -> Result<DeviceMessage, Error> {
+    match send_for_reply(shared, message, retries).await? {
+        Reply::Message(m) => Ok(m),
+        Reply::OtherVersion { version, .. } => Err(Error::VersionMismatch {
+            device: version,
+            host: PROTOCOL_VERSION,
+        }),
+    }
+}
+
+/// [`send_request`], with a reply of another version handed back as it came.
+async fn send_for_reply(
+    shared: &Shared,
+    message: HostMessage,
+    retries: u32,
+) -> Result<Reply, Error> {
     let name = request_name(&message);
     let seq = shared.next_seq.fetch_add(1, Ordering::Relaxed);
     let mut wire = [0u8; MAX_FRAME_LEN];
@@ -516,13 +599,7 @@ async fn send_request(
             return Err(e.into());
         }
         match tokio::time::timeout(timeout, &mut rx).await {
-            Ok(Ok(Reply::Message(m))) => return Ok(m),
-            Ok(Ok(Reply::OtherVersion(device))) => {
-                return Err(Error::VersionMismatch {
-                    device,
-                    host: PROTOCOL_VERSION,
-                })
-            }
+            Ok(Ok(reply)) => return Ok(reply),
             // The sender was dropped: the link closed.
             Ok(Err(_)) => {
                 return Err(shared
@@ -567,9 +644,13 @@ async fn read_loop<R: AsyncRead + Unpin>(shared: Arc<Shared>, mut reader: R) {
             match decoder.push::<DeviceMessage>(b) {
                 None => {}
                 Some(Ok(f)) => route(&shared, f.seq, f.message),
-                Some(Err(FrameError::VersionMismatch { version, seq, .. })) => {
+                Some(Err(FrameError::VersionMismatch {
+                    version,
+                    seq,
+                    lone_byte,
+                })) => {
                     if let Some(tx) = shared.pending.lock().expect("pending lock").remove(&seq) {
-                        let _ = tx.send(Reply::OtherVersion(version));
+                        let _ = tx.send(Reply::OtherVersion { version, lone_byte });
                     }
                 }
                 // Damaged frames are dropped; the request is retransmitted.
