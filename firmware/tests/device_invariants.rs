@@ -9,12 +9,17 @@
 //! * each axis moved by no more than its slew step (and the step's `f32`
 //!   rounding), except to zero on the tick an emergency stop or a fault
 //!   cuts the drivers;
-//! * a latched fault drives nothing: drivers off and a zero setpoint.
+//! * a latched fault drives nothing: drivers off and a zero setpoint;
+//! * an emergency stop, of any protocol version and under any sequence
+//!   number, is acked and leaves the device faulted at zero before the
+//!   next tick.
 //!
 //! And a refused request changes nothing (`docs/protocol.md` §4): each
 //! session is played again with one refused request replaced by a `Ping`
-//! under the same sequence number, and every tick's output and every
-//! status must be the same. Excepted are what the protocol says a refusal
+//! of the same protocol version under the same sequence number, and every
+//! tick's output and every status must be the same. Requests of other
+//! versions are among them: refused, except an emergency stop, which is
+//! executed from any version. Excepted are what the protocol says a refusal
 //! does: a failed commit discards the upload, and `Stop` and
 //! `EmergencyStop` are always executed.
 //!
@@ -58,6 +63,8 @@ fn config(harsh: bool) -> Config {
 enum Event {
     /// A framed request under a sequence number.
     Request(u16, HostMessage),
+    /// A request framed in another protocol version.
+    Foreign(u8, u16, HostMessage),
     /// Ticks passing, the host reading whatever the device sends.
     Ticks(u16),
 }
@@ -122,11 +129,31 @@ fn play(events: &[Event], start: u64, harsh: bool) -> Played {
     let mut wire = [0u8; MAX_FRAME_LEN];
     for event in events {
         match event {
-            Event::Request(seq, message) => {
+            Event::Request(seq, message) | Event::Foreign(_, seq, message) => {
                 stopped |= matches!(message, HostMessage::EmergencyStop);
-                let n = frame::encode(*seq, message, &mut wire).expect("every message fits");
+                let version = match event {
+                    Event::Foreign(version, ..) => *version,
+                    _ => helmsman_protocol::PROTOCOL_VERSION,
+                };
+                let n = frame::encode_versioned(version, *seq, message, &mut wire)
+                    .expect("every message fits");
                 dev.receive(now, &wire[..n]);
-                played.replies.push(read_all(&mut dev, Some(*seq)));
+                let reply = read_all(&mut dev, Some(*seq));
+                // An emergency stop, of any version and under any number,
+                // is executed at once: acked, faulted, zero.
+                if matches!(message, HostMessage::EmergencyStop) {
+                    let st = dev.status();
+                    if reply != Some(DeviceMessage::Ack)
+                        || st.state != State::Faulted
+                        || st.setpoint_mt != [0.0; 3]
+                    {
+                        played.violations.push(format!(
+                            "before tick {}: {event:?} answered {reply:?}, left {st:?}",
+                            now.saturating_add(1)
+                        ));
+                    }
+                }
+                played.replies.push(reply);
                 // Between ticks the setpoint moves only by the cut of an
                 // emergency stop or of a fault latched by the request.
                 let b = dev.status().setpoint_mt;
@@ -320,6 +347,8 @@ enum Step {
     /// A late copy of the request this many requests back (a host that
     /// retransmitted, or a duplicate on the line): same number, same body.
     Again(usize),
+    /// A request from a host of another protocol version.
+    Foreign(u8, Option<u16>, HostMessage),
 }
 
 fn step() -> impl Strategy<Value = Step> {
@@ -330,6 +359,15 @@ fn step() -> impl Strategy<Value = Step> {
         2 => (0u32..3, prop_oneof![0u64..3, 0u64..2000, Just(u64::MAX / 2)])
             .prop_map(|(id, ticks)| Step::RunIn(id, ticks)),
         3 => (1usize..6).prop_map(Step::Again),
+        1 => (
+            prop_oneof![Just(1u8), Just(3u8), Just(helmsman_protocol::PROTOCOL_VERSION + 1)],
+            prop::option::of(0u16..6),
+            prop_oneof![
+                2 => Just(HostMessage::EmergencyStop),
+                1 => message(),
+            ],
+        )
+            .prop_map(|(version, seq, m)| Step::Foreign(version, seq, m)),
     ]
 }
 
@@ -381,10 +419,15 @@ fn events(steps: &[Step], start: u64) -> Vec<Event> {
                     start: Start::AtTick(now.saturating_add(*ticks)),
                 },
             )),
+            Step::Foreign(version, number, m) => out.push(Event::Foreign(
+                *version,
+                number.unwrap_or_else(&mut next),
+                m.clone(),
+            )),
             Step::Again(back) => {
                 let sent: Vec<&Event> = out
                     .iter()
-                    .filter(|e| matches!(e, Event::Request(..)))
+                    .filter(|e| matches!(e, Event::Request(..) | Event::Foreign(..)))
                     .collect();
                 if let Some(&earlier) = sent.len().checked_sub(*back).map(|i| &sent[i]) {
                     out.push(earlier.clone());
@@ -422,7 +465,7 @@ proptest! {
         prop_assert!(played.violations.is_empty(), "{:#?}", played.violations);
 
         let requests = events.iter().enumerate().filter_map(|(k, e)| match e {
-            Event::Request(seq, m) => Some((k, *seq, m)),
+            Event::Request(seq, m) | Event::Foreign(_, seq, m) => Some((k, *seq, m)),
             Event::Ticks(_) => None,
         });
         for ((k, seq, message), reply) in requests.zip(&played.replies) {
@@ -430,8 +473,14 @@ proptest! {
             if refusal_may_act(message, reason) {
                 continue;
             }
+            // A Ping of the same version under the same number: refused
+            // frames of another version stay outside the replay window,
+            // and every intact frame feeds the link watchdog.
             let mut instead = events.clone();
-            instead[k] = Event::Request(seq, HostMessage::Ping);
+            instead[k] = match &events[k] {
+                Event::Foreign(version, ..) => Event::Foreign(*version, seq, HostMessage::Ping),
+                _ => Event::Request(seq, HostMessage::Ping),
+            };
             let pinged = play(&instead, start, harsh);
             let tick = played.outputs.iter().zip(&pinged.outputs).position(|(a, b)| a != b);
             let after = played.statuses.iter().zip(&pinged.statuses).position(|(a, b)| a != b);
