@@ -220,6 +220,35 @@ fn demo3_full_turn_in_state_1() {
     assert!(m.x_m.hypot(m.y_m) < 1e-4);
 }
 
+/// The open robot turns toward a field until its torque no longer beats
+/// the rows' Coulomb hold: it stops where `|m_net| B sin δ = μ W r`, with
+/// `r` the distance of the facets' centres from the centre (each contact
+/// slides along its own circle), `Lx/√2` for the square: 0.34° at 10 mT.
+#[test]
+fn demo3_the_turn_stops_where_the_torque_meets_the_facets_coulomb_hold() {
+    let s = scene("rotate");
+    let mu = s.friction.mu;
+    let mut w = World::from_scene(&s).unwrap();
+    run(&mut w, 1.0, |t| [0.0, ramp(t, SWITCH_MT, 0.6), 0.0]);
+    run(&mut w, 0.5, |_| [0.0; 3]);
+    assert_eq!(state(&w, 0), 1);
+    // The field a quarter turn ahead (the moment points along global +y).
+    run(&mut w, 3.0, |_| [-10.0, 0.0, 0.0]);
+    let m = &w.modules[0];
+    let mn = m.unit.net_moment(m.tilt.theta_a);
+    let moment = mn[0].hypot(mn[1]);
+    let lx = m.unit.params.lx_m;
+    let want = (mu * m.weight() * lx / 2f64.sqrt() / (moment * 10e-3))
+        .asin()
+        .to_degrees();
+    let heading = w.sample().modules[0].psi_rad.to_degrees();
+    let short = 90.0 - heading;
+    assert!(
+        (short - want).abs() < 0.02 * want,
+        "stops {short}° short of the field, the hold gives {want}°"
+    );
+}
+
 #[test]
 fn demo3_no_rotation_in_state_0() {
     // State [0] has no net moment: the same fields do not turn it.

@@ -453,7 +453,7 @@ impl ModuleOde<'_, '_> {
     /// The Coulomb torque holding the heading (N m) on the ground.
     fn hold(&self) -> f64 {
         self.friction.map_or(0.0, |fr| {
-            fr.mu * self.m.weight() * 0.5 * self.m.row_spacing()
+            fr.mu * self.m.weight() * self.m.turning_lever()
         })
     }
 

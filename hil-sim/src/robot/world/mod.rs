@@ -190,6 +190,18 @@ impl Module {
         self.unit.params.lx_m
     }
 
+    /// The lever (m) of the rows' Coulomb torque against turning on the
+    /// ground, `μ W` times it: each row stands on its two facets, whose
+    /// centres lie half a facet along body X and half the row spacing
+    /// along body Y from the centre, all at the same distance. A turning
+    /// body slides every contact along its own circle, so the friction of
+    /// each acts at that distance, however the weight is shared between
+    /// the rows (a row's centroid, half the spacing, would give `1/√2` of
+    /// it for a square).
+    pub fn turning_lever(&self) -> f64 {
+        0.5 * self.unit.params.lx_m.hypot(self.row_spacing())
+    }
+
     /// The phase (State \[0\] or \[1\]).
     pub fn phase(&self) -> Phase {
         self.tracker.phase
@@ -637,9 +649,9 @@ impl World {
             };
 
             m.pose.translate_body([0.0, u * h]);
-            // Turning on the ground needs the Coulomb torque of the rows,
-            // each at half a facet from the centre.
-            yaw_hold += fr.mu * m.weight() * 0.5 * m.row_spacing();
+            // Turning on the ground needs the Coulomb torque of the rows'
+            // facets.
+            yaw_hold += fr.mu * m.weight() * m.turning_lever();
         }
 
         // Rotation: overdamped, midpoint rule.
