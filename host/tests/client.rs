@@ -26,11 +26,11 @@ enum Then {
 
 /// A device scripted by `answer` on the far end of an in-memory stream:
 /// every host frame it decodes is answered with the frame `answer` encodes
-/// for its sequence number into the buffer (its length is returned), until
-/// `answer` says to hang up or the host closes.
+/// for its sequence number and message into the buffer (its length is
+/// returned), until `answer` says to hang up or the host closes.
 fn scripted_device(
     far: tokio::io::DuplexStream,
-    mut answer: impl FnMut(u16, &mut [u8]) -> (usize, Then) + Send + 'static,
+    mut answer: impl FnMut(u16, &HostMessage, &mut [u8]) -> (usize, Then) + Send + 'static,
 ) -> tokio::task::JoinHandle<()> {
     tokio::spawn(async move {
         let (mut rd, mut wr) = tokio::io::split(far);
@@ -40,7 +40,7 @@ fn scripted_device(
             for &b in &buf[..n] {
                 if let Some(Ok(f)) = d.push::<HostMessage>(b) {
                     let mut wire = [0u8; MAX_FRAME_LEN];
-                    let (len, then) = answer(f.seq, &mut wire);
+                    let (len, then) = answer(f.seq, &f.message, &mut wire);
                     wr.write_all(&wire[..len]).await.unwrap();
                     if let Then::HangUp = then {
                         return;
@@ -232,7 +232,7 @@ async fn a_device_that_goes_silent_mid_run_fails_the_link() {
 async fn a_closed_stream_is_a_disconnect() {
     let (near, far) = tokio::io::duplex(4096);
     // Answer Hello like a device, then hang up.
-    let device = scripted_device(far, |seq, wire| {
+    let device = scripted_device(far, |seq, _, wire| {
         let info = DeviceMessage::Info(device_info());
         (frame::encode(seq, &info, wire).unwrap(), Then::HangUp)
     });
@@ -257,7 +257,7 @@ async fn a_device_of_another_protocol_version_is_named() {
     // A device one protocol version ahead of this host.
     const OTHER: u8 = helmsman_protocol::PROTOCOL_VERSION + 1;
     let (near, far) = tokio::io::duplex(4096);
-    scripted_device(far, |seq, wire| {
+    scripted_device(far, |seq, _, wire| {
         let reply = DeviceMessage::Nack(NackReason::VersionMismatch { device: OTHER });
         let n = frame::encode_versioned(OTHER, seq, &reply, wire).unwrap();
         (n, Then::Listen)
@@ -276,7 +276,7 @@ async fn a_device_of_another_protocol_version_is_named() {
 async fn a_bad_coil_constant_in_info_is_refused_by_name() {
     for (axis, bad) in [(0, f32::NAN), (1, 0.0), (2, -2.0), (1, f32::INFINITY)] {
         let (near, far) = tokio::io::duplex(4096);
-        scripted_device(far, move |seq, wire| {
+        scripted_device(far, move |seq, _, wire| {
             let mut info = device_info();
             info.field_per_current_mt_per_a[axis] = bad;
             let n = frame::encode(seq, &DeviceMessage::Info(info), wire).unwrap();
@@ -316,24 +316,16 @@ async fn an_emergency_stop_first_reaches_a_device_of_another_version() {
     const OTHER: u8 = helmsman_protocol::PROTOCOL_VERSION + 1;
     let (near, far) = tokio::io::duplex(4096);
     let (seen_tx, mut seen) = tokio::sync::mpsc::unbounded_channel();
-    tokio::spawn(async move {
-        let (mut rd, mut wr) = tokio::io::split(far);
-        let mut d = frame::Decoder::new();
-        let mut buf = [0u8; 256];
-        while let Ok(n @ 1..) = rd.read(&mut buf).await {
-            for &b in &buf[..n] {
-                if let Some(Ok(f)) = d.push::<HostMessage>(b) {
-                    let _ = seen_tx.send(f.message.clone());
-                    let reply = match f.message {
-                        HostMessage::EmergencyStop => DeviceMessage::Ack,
-                        _ => DeviceMessage::Nack(NackReason::VersionMismatch { device: OTHER }),
-                    };
-                    let mut wire = [0u8; MAX_FRAME_LEN];
-                    let len = frame::encode_versioned(OTHER, f.seq, &reply, &mut wire).unwrap();
-                    wr.write_all(&wire[..len]).await.unwrap();
-                }
-            }
-        }
+    scripted_device(far, move |seq, message, wire| {
+        let _ = seen_tx.send(message.clone());
+        let reply = match message {
+            HostMessage::EmergencyStop => DeviceMessage::Ack,
+            _ => DeviceMessage::Nack(NackReason::VersionMismatch { device: OTHER }),
+        };
+        (
+            frame::encode_versioned(OTHER, seq, &reply, wire).unwrap(),
+            Then::Listen,
+        )
     });
     match Client::emergency_stop_first(near, fast()).await {
         Ok(Stopped::OtherVersion(v)) => assert_eq!(v, OTHER),
@@ -351,7 +343,7 @@ async fn an_emergency_stop_first_reaches_a_device_of_another_version() {
 async fn an_emergency_stop_refused_by_another_version_is_a_version_error() {
     const OTHER: u8 = helmsman_protocol::PROTOCOL_VERSION - 1;
     let (near, far) = tokio::io::duplex(4096);
-    scripted_device(far, |seq, wire| {
+    scripted_device(far, |seq, _, wire| {
         let reply = DeviceMessage::Nack(NackReason::VersionMismatch { device: OTHER });
         (
             frame::encode_versioned(OTHER, seq, &reply, wire).unwrap(),

@@ -22,18 +22,22 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 /// Opens the port (a serial port, or `tcp://HOST:PORT`) and the session.
 pub async fn connect(args: &PortArgs) -> Result<Client, Failure> {
-    let options = options(args);
-    let client = match tcp::address(&args.port) {
-        Some(addr) => {
-            let stream = tcp::open(&args.port, addr).await.map_err(Failure::open)?;
-            Client::connect(stream, options).await
-        }
-        None => {
-            let stream = serial::open(&args.port, args.baud).map_err(|e| busy(args, e))?;
-            Client::connect(stream, options).await
-        }
-    };
-    client.map_err(|e| Failure::client(&args.port, e))
+    let line = open_line(args).await?;
+    Client::connect(line, options(args))
+        .await
+        .map_err(|e| Failure::client(&args.port, e))
+}
+
+/// A serial port or a TCP connection: the client takes either.
+trait Line: tokio::io::AsyncRead + tokio::io::AsyncWrite + Send + Unpin {}
+impl<T: tokio::io::AsyncRead + tokio::io::AsyncWrite + Send + Unpin> Line for T {}
+
+/// Opens the port: a serial port, or `tcp://HOST:PORT`.
+async fn open_line(args: &PortArgs) -> Result<Box<dyn Line>, Failure> {
+    Ok(match tcp::address(&args.port) {
+        Some(addr) => Box::new(tcp::open(&args.port, addr).await.map_err(Failure::open)?),
+        None => Box::new(serial::open(&args.port, args.baud).map_err(|e| busy(args, e))?),
+    })
 }
 
 /// The client's timing from the flags.
@@ -48,17 +52,8 @@ fn options(args: &PortArgs) -> Options {
 /// ([`Client::emergency_stop_first`]): no `Hello` comes first, and a device
 /// of another protocol version stops too.
 async fn emergency_stop_first(args: &PortArgs) -> Result<Stopped, Failure> {
-    let options = options(args);
-    let stopped = match tcp::address(&args.port) {
-        Some(addr) => {
-            let stream = tcp::open(&args.port, addr).await.map_err(Failure::open)?;
-            Client::emergency_stop_first(stream, options).await
-        }
-        None => {
-            let stream = serial::open(&args.port, args.baud).map_err(|e| busy(args, e))?;
-            Client::emergency_stop_first(stream, options).await
-        }
-    };
+    let line = open_line(args).await?;
+    let stopped = Client::emergency_stop_first(line, options(args)).await;
     let port = text::printable(&args.port).into_owned();
     stopped.map_err(|e| match e {
         Error::VersionMismatch { device, host } => Failure::new(

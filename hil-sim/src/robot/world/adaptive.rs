@@ -452,9 +452,8 @@ impl ModuleOde<'_, '_> {
 
     /// The Coulomb torque holding the heading (N m) on the ground.
     fn hold(&self) -> f64 {
-        self.friction.map_or(0.0, |fr| {
-            fr.mu * self.m.weight() * self.m.turning_lever()
-        })
+        self.friction
+            .map_or(0.0, |fr| fr.mu * self.m.weight() * self.m.turning_lever())
     }
 
     /// ψ' (rad/s) for net moment `mn` under body field `b`, and its
