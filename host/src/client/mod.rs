@@ -217,14 +217,10 @@ impl Client {
         let reply =
             send_for_reply(shared, HostMessage::EmergencyStop, shared.options.retries).await?;
         match reply {
-            Reply::Message(DeviceMessage::Ack) => {
+            Reply::Message(m) => {
+                acked("EmergencyStop", m)?;
                 Ok(Stopped::ThisVersion(client.open_session().await?))
             }
-            Reply::Message(DeviceMessage::Nack(r)) => Err(Error::Refused(r)),
-            Reply::Message(other) => Err(Error::Unexpected {
-                request: "EmergencyStop",
-                reply: Box::new(other),
-            }),
             Reply::OtherVersion {
                 version,
                 lone_byte: Some(DeviceMessage::ACK_KIND),
@@ -351,14 +347,7 @@ impl Client {
     /// Sends `message` and expects an `Ack`.
     pub async fn command(&self, message: HostMessage) -> Result<(), Error> {
         let name = request_name(&message);
-        match self.request(message).await? {
-            DeviceMessage::Ack => Ok(()),
-            DeviceMessage::Nack(r) => Err(Error::Refused(r)),
-            other => Err(Error::Unexpected {
-                request: name,
-                reply: Box::new(other),
-            }),
-        }
+        acked(name, self.request(message).await?)
     }
 
     /// Checks `axes` against the device's limits before sending, as the
@@ -450,14 +439,7 @@ impl Client {
             self.shared.options.retries,
         )
         .await?;
-        match reply {
-            DeviceMessage::Ack => Ok(()),
-            DeviceMessage::Nack(r) => Err(Error::Refused(r)),
-            other => Err(Error::Unexpected {
-                request: "EmergencyStop",
-                reply: Box::new(other),
-            }),
-        }
+        acked("EmergencyStop", reply)
     }
 
     /// Clears a latched fault.
@@ -559,6 +541,19 @@ async fn request_on(
 ) -> Result<DeviceMessage, Error> {
     let _turn = shared.inflight.lock().await;
     send_request(shared, message, retries).await
+}
+
+/// `Ok` for an `Ack` to `request`; a `Nack` is a refusal, anything else
+/// unexpected.
+fn acked(request: &'static str, reply: DeviceMessage) -> Result<(), Error> {
+    match reply {
+        DeviceMessage::Ack => Ok(()),
+        DeviceMessage::Nack(r) => Err(Error::Refused(r)),
+        other => Err(Error::Unexpected {
+            request,
+            reply: Box::new(other),
+        }),
+    }
 }
 
 /// Sends `message` and waits for its reply, retransmitting; the caller
