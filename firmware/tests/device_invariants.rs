@@ -28,7 +28,7 @@
 
 mod common;
 
-use common::{Plant, IDENTITY};
+use common::{any_waveform, proptest_config, Plant, IDENTITY};
 use helmsman_firmware::{Config, Device, Output};
 use helmsman_protocol::segment::program_checksum;
 use helmsman_protocol::{
@@ -246,37 +246,8 @@ fn valid_waveform() -> impl Strategy<Value = Waveform> {
     ]
 }
 
-/// Any f32, the non-finite ones often.
-fn any_value() -> impl Strategy<Value = f32> {
-    prop_oneof![
-        any::<u32>().prop_map(f32::from_bits),
-        Just(f32::NAN),
-        Just(f32::INFINITY),
-        -40.0f32..40.0,
-    ]
-}
-
-/// Waveforms with any values at all.
-fn wild_waveform() -> impl Strategy<Value = Waveform> {
-    let shape = prop_oneof![
-        Just(Shape::Constant),
-        any_value().prop_map(|duty| Shape::Square { duty }),
-        Just(Shape::Sine),
-        Just(Shape::Ramp),
-    ];
-    (shape, any_value(), any_value(), any_value(), any_value()).prop_map(
-        |(shape, amplitude_mt, offset_mt, frequency_hz, phase_deg)| Waveform {
-            shape,
-            amplitude_mt,
-            offset_mt,
-            frequency_hz,
-            phase_deg,
-        },
-    )
-}
-
 fn waveform() -> impl Strategy<Value = Waveform> {
-    prop_oneof![4 => valid_waveform(), 1 => wild_waveform()]
+    prop_oneof![4 => valid_waveform(), 1 => any_waveform()]
 }
 
 /// A held field on the sphere of the magnitude limit (within the axes'
@@ -349,6 +320,10 @@ enum Step {
     Again(usize),
     /// A request from a host of another protocol version.
     Foreign(u8, Option<u16>, HostMessage),
+    /// A field on the magnitude limit's sphere held this many ticks, then
+    /// another one as long: the move between them is where axes that
+    /// slew at different rates would leave the sphere.
+    Across(HostMessage, HostMessage, u16),
 }
 
 fn step() -> impl Strategy<Value = Step> {
@@ -368,6 +343,8 @@ fn step() -> impl Strategy<Value = Step> {
             ],
         )
             .prop_map(|(version, seq, m)| Step::Foreign(version, seq, m)),
+        2 => (at_the_magnitude_limit(), at_the_magnitude_limit(), 50u16..400)
+            .prop_map(|(a, b, ticks)| Step::Across(a, b, ticks)),
     ]
 }
 
@@ -419,6 +396,13 @@ fn events(steps: &[Step], start: u64) -> Vec<Event> {
                     start: Start::AtTick(now.saturating_add(*ticks)),
                 },
             )),
+            Step::Across(a, b, ticks) => {
+                for m in [a, b] {
+                    out.push(Event::Request(next(), m.clone()));
+                    now = now.saturating_add(u64::from(*ticks));
+                    out.push(Event::Ticks(*ticks));
+                }
+            }
             Step::Foreign(version, number, m) => out.push(Event::Foreign(
                 *version,
                 number.unwrap_or_else(&mut next),
@@ -448,10 +432,7 @@ fn refusal_may_act(message: &HostMessage, reason: &NackReason) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig {
-        cases: std::env::var("PROPTEST_CASES").ok().and_then(|c| c.parse().ok()).unwrap_or(2000),
-        ..ProptestConfig::default()
-    })]
+    #![proptest_config(proptest_config(2000))]
 
     #[test]
     fn every_tick_keeps_the_limits_and_a_refusal_changes_nothing(

@@ -8,55 +8,13 @@
 //! `PROPTEST_CASES=100000 cargo test -p helmsman-firmware --test fuzz_engine`
 //! runs longer.
 
-use helmsman_firmware::{Config, Device, Identity};
+mod common;
+
+use common::{any_waveform as waveform, proptest_config as config, IDENTITY};
+use helmsman_firmware::{Config, Device};
 use helmsman_protocol::frame;
-use helmsman_protocol::{HostMessage, Segment, Shape, Start, State, Waveform, MAX_FRAME_LEN};
+use helmsman_protocol::{HostMessage, Segment, Start, State, MAX_FRAME_LEN};
 use proptest::prelude::*;
-
-const IDENTITY: Identity = Identity {
-    firmware: "helmsman-fuzz",
-    version: "0.1.0",
-    capabilities: 0,
-};
-
-fn config(cases: u32) -> ProptestConfig {
-    ProptestConfig {
-        cases: std::env::var("PROPTEST_CASES")
-            .ok()
-            .and_then(|c| c.parse().ok())
-            .unwrap_or(cases),
-        ..ProptestConfig::default()
-    }
-}
-
-/// Any f32, with the awkward ones often.
-fn f() -> impl Strategy<Value = f32> {
-    prop_oneof![
-        any::<u32>().prop_map(f32::from_bits),
-        Just(f32::NAN),
-        Just(f32::INFINITY),
-        Just(f32::NEG_INFINITY),
-        Just(0.0),
-        -40.0f32..40.0,
-        0.001f32..1000.0,
-    ]
-}
-
-fn waveform() -> impl Strategy<Value = Waveform> {
-    let shape = prop_oneof![
-        Just(Shape::Constant),
-        f().prop_map(|duty| Shape::Square { duty }),
-        Just(Shape::Sine),
-        Just(Shape::Ramp),
-    ];
-    (shape, f(), f(), f(), f()).prop_map(|(shape, a, o, fr, p)| Waveform {
-        shape,
-        amplitude_mt: a,
-        offset_mt: o,
-        frequency_hz: fr,
-        phase_deg: p,
-    })
-}
 
 fn message() -> impl Strategy<Value = HostMessage> {
     let small = || 0u32..4;

@@ -137,3 +137,48 @@ impl Rig {
         }
     }
 }
+
+/// Proptest's configuration with `cases` cases, or `PROPTEST_CASES` when
+/// set (for longer runs).
+pub fn proptest_config(cases: u32) -> proptest::prelude::ProptestConfig {
+    proptest::prelude::ProptestConfig {
+        cases: std::env::var("PROPTEST_CASES")
+            .ok()
+            .and_then(|c| c.parse().ok())
+            .unwrap_or(cases),
+        ..proptest::prelude::ProptestConfig::default()
+    }
+}
+
+/// Any f32, with the awkward ones often.
+pub fn any_f32() -> impl proptest::strategy::Strategy<Value = f32> {
+    use proptest::prelude::*;
+    prop_oneof![
+        any::<u32>().prop_map(f32::from_bits),
+        Just(f32::NAN),
+        Just(f32::INFINITY),
+        Just(f32::NEG_INFINITY),
+        Just(0.0),
+        -40.0f32..40.0,
+        0.001f32..1000.0,
+    ]
+}
+
+/// Waveforms with any values at all in every field.
+pub fn any_waveform() -> impl proptest::strategy::Strategy<Value = helmsman_protocol::Waveform> {
+    use helmsman_protocol::{Shape, Waveform};
+    use proptest::prelude::*;
+    let shape = prop_oneof![
+        Just(Shape::Constant),
+        any_f32().prop_map(|duty| Shape::Square { duty }),
+        Just(Shape::Sine),
+        Just(Shape::Ramp),
+    ];
+    (shape, any_f32(), any_f32(), any_f32(), any_f32()).prop_map(|(shape, a, o, fr, p)| Waveform {
+        shape,
+        amplitude_mt: a,
+        offset_mt: o,
+        frequency_hz: fr,
+        phase_deg: p,
+    })
+}
