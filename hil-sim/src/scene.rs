@@ -218,14 +218,14 @@ pub struct WaterSpec {
     pub density_kg_m3: f64,
     /// Drag coefficient of the body moving in its plane.
     pub body_drag_coefficient: f64,
-    /// Frontal area of the body for in-plane drag, mm^2.
-    pub body_area_mm2: f64,
+    /// Thickness of the sheet, mm: the height of the edge faces that the
+    /// water's in-plane drag acts on (their lengths come from the unit's
+    /// open geometry).
+    pub sheet_thickness_mm: f64,
     /// Area of one paddle, mm^2.
     pub paddle_area_mm2: f64,
     /// Drag coefficient of a paddle moving flat-on.
     pub paddle_drag_coefficient: f64,
-    /// Distance of each paddle from the body's X axis (|Y| of the left disks), mm.
-    pub paddle_arm_mm: f64,
 }
 
 impl Default for WaterSpec {
@@ -235,10 +235,10 @@ impl Default for WaterSpec {
             y_mm: [-40.0, 40.0],
             density_kg_m3: 1000.0,
             body_drag_coefficient: 1.2,
-            body_area_mm2: 25.0 * 4.0,
+            // The study's 4 mm EVA sheet.
+            sheet_thickness_mm: 4.0,
             paddle_area_mm2: 10.0 * 10.0,
             paddle_drag_coefficient: 1.2,
-            paddle_arm_mm: 7.3,
         }
     }
 }
@@ -550,13 +550,12 @@ impl Scene {
                 "water.body_drag_coefficient",
                 self.water.body_drag_coefficient,
             ),
-            ("water.body_area_mm2", self.water.body_area_mm2),
+            ("water.sheet_thickness_mm", self.water.sheet_thickness_mm),
             ("water.paddle_area_mm2", self.water.paddle_area_mm2),
             (
                 "water.paddle_drag_coefficient",
                 self.water.paddle_drag_coefficient,
             ),
-            ("water.paddle_arm_mm", self.water.paddle_arm_mm),
             ("wall.stiffness_n_per_m", self.wall.stiffness_n_per_m),
             ("wall.mu", self.wall.mu),
             ("cylinder.gap_mm", self.cylinder.gap_mm),

@@ -576,10 +576,10 @@ fn the_swimming_yaw_stays_finite_from_tiny_to_large_steps_under_every_limit() {
             // From rest under a torque the quadratic drag bounds the rate by
             // its terminal value sqrt(tau / k): with the open unit's moment
             // (4 m, 0.35 A m2) in the largest field (40 mT) and the edges'
-            // k = 2 rho C A (L/2)^3, about 140 rad/s. An unstable step would
-            // overshoot it.
+            // k = rho C t (hx^4 + hy^4) / 4 of the sheet at its opening. An
+            // unstable step would overshoot it.
             let w = world.water.unwrap();
-            let k = w.yaw_drag_coefficient(m.unit.params.lx_m);
+            let k = w.yaw_drag_coefficient(&m.sheet());
             let tau = 4.0 * m.unit.params.m_a_per_m * m.unit.params.v_m3 * 0.04;
             assert!(
                 m.yaw_rate.abs() <= 1.01 * (tau / k).sqrt(),

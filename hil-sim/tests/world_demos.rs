@@ -223,7 +223,8 @@ fn demo3_full_turn_in_state_1() {
 /// The open robot turns toward a field until its torque no longer beats
 /// the rows' Coulomb hold: it stops where `|m_net| B sin δ = μ W r`, with
 /// `r` the distance of the facets' centres from the centre (each contact
-/// slides along its own circle), `Lx/√2` for the square: 0.34° at 10 mT.
+/// slides along its own circle), `½ √(Lx² + (Lx + Δ)²)` for the open rows
+/// `Lx + Δ` apart: 0.75° at 10 mT.
 #[test]
 fn demo3_the_turn_stops_where_the_torque_meets_the_facets_coulomb_hold() {
     let s = scene("rotate");
@@ -238,7 +239,8 @@ fn demo3_the_turn_stops_where_the_torque_meets_the_facets_coulomb_hold() {
     let mn = m.unit.net_moment(m.tilt.theta_a);
     let moment = mn[0].hypot(mn[1]);
     let lx = m.unit.params.lx_m;
-    let want = (mu * m.weight() * lx / 2f64.sqrt() / (moment * 10e-3))
+    let lever = 0.5 * lx.hypot(lx + 2.0 * lx * m.tilt.theta_a.sin());
+    let want = (mu * m.weight() * lever / (moment * 10e-3))
         .asin()
         .to_degrees();
     let heading = w.sample().modules[0].psi_rad.to_degrees();
@@ -350,9 +352,11 @@ fn a_snap_on_the_ground_leaves_the_centre_where_it_was() {
     // A snap under +By with a Bz of -0.1 µT (what the z coil still carries a
     // quarter second after a crawl), which makes the front row a hair
     // heavier than the rear. The massless sheet balances friction at every
-    // instant, so the heavier row holds and the other takes the whole
-    // extension: the centre jumps by half of it. With the body's inertia
-    // the rows fly apart about a centre that keeps its momentum.
+    // instant, so the heavier row holds and the other takes the extension:
+    // the centre jumps by nearly half of it (the heavier row still slips a
+    // few slip velocities, as the loads differ by a few parts in 10⁴ with
+    // the rows as far apart as the opening puts them). With the body's
+    // inertia the rows fly apart about a centre that keeps its momentum.
     let shift = |inertia: bool| {
         let mut s = scene("l-path");
         s.friction.inertia = inertia;
@@ -366,7 +370,7 @@ fn a_snap_on_the_ground_leaves_the_centre_where_it_was() {
     let (massless, extension) = shift(false);
     let (inertial, _) = shift(true);
     assert!(
-        (massless.abs() - 0.5 * extension).abs() < 0.05 * extension,
+        massless.abs() > 0.35 * extension && massless.abs() < 0.52 * extension,
         "massless: {massless} m, half the extension {}",
         0.5 * extension
     );
@@ -421,39 +425,47 @@ fn demo5_swimming_direction_by_phase_and_speed() {
     // ...and switches with the in-plane field along body Y instead.
     run(&mut w, 0.5, |_| [SWITCH_MT, 0.0, 0.0]);
     assert_eq!(state(&w, 0), 1);
-    let base = w.clone();
-    // Long enough for a few strokes, short enough to stay in the pool
-    // (the water's edge at y = 40 mm would stop the swim on land).
-    const SWIM_S: f64 = 0.3;
-    let swim = |phase: f64| {
-        let mut w = base.clone();
-        let y0 = w.sample().modules[0].y_m;
-        run(&mut w, SWIM_S, |t| {
+    // Two periods toward +y, then two toward −y, as the example script
+    // does: the scene starts the robot 30 mm below the pool's middle, so
+    // both stay in the water.
+    const PERIOD: f64 = 1.0 / SWIM_HZ;
+    let mut swim = |phase: f64| {
+        let y = |w: &World| w.sample().modules[0].y_m;
+        let y0 = y(&w);
+        let stroke = |t| {
             [
                 3.0,
                 square(t, 3.0, SWIM_HZ, 0.0),
                 square(t, 5.0, SWIM_HZ, phase),
             ]
-        });
+        };
+        run(&mut w, PERIOD, stroke);
+        let y1 = y(&w);
+        // The second period, in step with the first.
+        run(&mut w, PERIOD, |t| stroke(t + PERIOD));
         assert_eq!(state(&w, 0), 1);
         assert!(w.sample().modules[0].in_water, "still in the water");
-        w.sample().modules[0].y_m - y0
+        // Whole run, and the second period's (under way) speed (m/s).
+        (y(&w) - y0, (y(&w) - y1) / PERIOD)
     };
-    let forward = swim(0.0);
-    let backward = swim(180.0);
-    assert!(forward > 2e-3, "phase 0 toward +y: {forward}");
-    assert!(backward < -2e-3, "phase pi toward -y: {backward}");
-    // Measured: 25 mm in 135 ms (185 mm/s). The paddle model with the
-    // water's yaw drag swims at about 0.55 of that at 5 Hz; the test records
-    // the miss (outside a factor 1.5) rather than tuning drag to meet it
-    // (docs/robot-model.md "Swimming").
+    let (forward, forward_speed) = swim(0.0);
+    let (backward, backward_speed) = swim(180.0);
+    assert!(forward > 20e-3, "phase 0 toward +y: {forward}");
+    assert!(backward < -20e-3, "phase pi toward -y: {backward}");
+    // Measured: 25 mm in 135 ms (185 mm/s). The speed under way, from the
+    // paddles' drag on the open unit's geometry (nothing fitted to it),
+    // is within a factor 1.5 of it either way.
     let measured = 25e-3 / 0.135;
-    let speed = forward / SWIM_S;
-    eprintln!("swim: {speed} m/s (phase pi {backward} m/s); measured {measured} m/s");
-    assert!(
-        speed > 0.1 * measured && speed < measured / 1.5,
-        "documented miss: model {speed} m/s vs {measured} m/s"
+    eprintln!(
+        "swim: {forward} m then {backward} m in {} s each; under way {forward_speed} and {backward_speed} m/s; measured {measured} m/s",
+        2.0 * PERIOD
     );
+    for speed in [forward_speed, -backward_speed] {
+        assert!(
+            speed > measured / 1.5 && speed < 1.5 * measured,
+            "model {speed} m/s vs {measured} m/s"
+        );
+    }
 }
 
 /// Square-wave frequency of the swimming gait (Hz). The study does not state

@@ -156,21 +156,34 @@ fn swimming_starts_with_a_crawl_into_the_water() {
     // (7.9-8.3 s) toward -y, in the water throughout.
     assert_eq!(r.value("m0_state", 7.45), 1.0, "+Bx 24 mT switches");
     let (up, down) = (r.delta("m0_y_mm", 7.5, 7.9), r.delta("m0_y_mm", 7.9, 8.3));
-    assert!(up > 10.0, "phase 0 swims toward +y: {up} mm");
-    assert!(down < -10.0, "phase pi swims toward -y: {down} mm");
+    assert!(up > 20.0, "phase 0 swims toward +y: {up} mm");
+    assert!(down < -20.0, "phase pi swims toward -y: {down} mm");
     for t in [7.5, 7.9, 8.3] {
         assert_eq!(r.value("m0_water", t), 1.0, "in the water at {t} s");
     }
-    // The study: 25 mm in 135 ms (185 mm/s). Documented miss: the model
-    // swims about 2.1 times slower at the script's 5 Hz; the test bounds it
-    // by the physics (faster than a tenth of the study, slower than it).
-    let speed = up / 0.4;
-    assert!(
-        speed > 18.5 && speed < 185.0,
-        "swims at {speed} mm/s (study 185 mm/s)"
-    );
+    // The study: 25 mm in 135 ms (185 mm/s). Under way (each swim's second
+    // period of 0.2 s, the first starting from rest or from the other
+    // stroke) the model is within a factor 1.5 of it either way, from the
+    // paddles and the drag on the open unit's geometry (nothing fitted).
+    let measured = 25.0 / 0.135;
+    let under_way = [
+        r.delta("m0_y_mm", 7.7, 7.9) / 0.2,
+        -r.delta("m0_y_mm", 8.1, 8.3) / 0.2,
+    ];
+    for speed in under_way {
+        assert!(
+            speed > measured / 1.5 && speed < 1.5 * measured,
+            "swims at {speed} mm/s under way (study {measured} mm/s)"
+        );
+    }
+    // The robot, coasting after the last stroke, stays in the workspace.
+    let (x, y) = (r.trajectory.f64s("m0_x_mm"), r.trajectory.f64s("m0_y_mm"));
+    for (xi, yi) in x.iter().zip(&y) {
+        assert!(xi.abs() <= 60.0 && yi.abs() <= 40.0, "({xi}, {yi}) mm");
+    }
     eprintln!(
-        "swim: crawled {toward:.2} mm into the water in 6 s; swims {up:.1} mm then {down:.1} mm in 0.4 s each ({speed:.0} mm/s)"
+        "swim: crawled {toward:.2} mm into the water in 6 s; swims {up:.1} mm then {down:.1} mm in 0.4 s each, {:.0} and {:.0} mm/s under way",
+        under_way[0], under_way[1]
     );
 }
 

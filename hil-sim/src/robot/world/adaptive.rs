@@ -450,17 +450,20 @@ impl ModuleOde<'_, '_> {
         pose.to_body(mul(units, (self.currents)(t)))
     }
 
-    /// The Coulomb torque holding the heading (N m) on the ground.
-    fn hold(&self) -> f64 {
-        self.friction
-            .map_or(0.0, |fr| fr.mu * self.m.weight() * self.m.turning_lever())
+    /// The Coulomb torque holding the heading (N m) on the ground at tilt
+    /// angle `theta_a`.
+    fn hold(&self, theta_a: f64) -> f64 {
+        self.friction.map_or(0.0, |fr| {
+            fr.mu * self.m.weight() * self.m.turning_lever_at(theta_a)
+        })
     }
 
-    /// ψ' (rad/s) for net moment `mn` under body field `b`, and its
-    /// derivative with respect to ψ (the body field turns with −ψ).
-    fn yaw_rate(&self, mn: [f64; 2], b: [f64; 3]) -> (f64, f64) {
+    /// ψ' (rad/s) at tilt angle `theta_a` for net moment `mn` under body
+    /// field `b`, and its derivative with respect to ψ (the body field
+    /// turns with −ψ).
+    fn yaw_rate(&self, theta_a: f64, mn: [f64; 2], b: [f64; 3]) -> (f64, f64) {
         let tau = mn[0] * b[1] - mn[1] * b[0];
-        let net = tau.abs() - self.hold();
+        let net = tau.abs() - self.hold(theta_a);
         if net > 0.0 {
             let dtau = -mn[0] * b[0] - mn[1] * b[1];
             (tau.signum() * net / self.drag, dtau / self.drag)
@@ -518,7 +521,7 @@ impl ModuleOde<'_, '_> {
             return [y[1], acc, 0.0, 0.0, 0.0, 0.0];
         }
         let mn = m.unit.net_moment(y[0]);
-        let yaw = self.yaw_rate(mn, b).0;
+        let yaw = self.yaw_rate(y[0], mn, b).0;
         if self.inertia {
             let (force, _) = self.friction_force(y, mn, b);
             let g = Pose {
@@ -541,7 +544,7 @@ impl ModuleOde<'_, '_> {
             return (0.0, 0.0);
         };
         let m = self.m;
-        let load = feet::support(m.weight(), mn[1] * b[2], m.row_spacing());
+        let load = feet::support(m.weight(), mn[1] * b[2], m.row_spacing_at(y[0]));
         let ext_rate = 2.0 * m.unit.params.lx_m * y[0].cos() * y[1];
         feet::friction_force(&fr, load, ext_rate, y[5])
     }
@@ -553,7 +556,7 @@ impl ModuleOde<'_, '_> {
             return [0.0; 2];
         };
         let m = self.m;
-        let load = feet::support(m.weight(), mn[1] * b[2], m.row_spacing());
+        let load = feet::support(m.weight(), mn[1] * b[2], m.row_spacing_at(y[0]));
         // d(2 Lx sin θa)/dt.
         let ext_rate = 2.0 * m.unit.params.lx_m * y[0].cos() * y[1];
         let (vf, vr) = feet::row_velocities(&fr, load, ext_rate, 0.0, None);
@@ -582,7 +585,7 @@ impl ModuleOde<'_, '_> {
             };
         }
         let mn = self.m.unit.net_moment(y[0]);
-        let psi = self.yaw_rate(mn, b).1;
+        let psi = self.yaw_rate(y[0], mn, b).1;
         let u = if self.inertia {
             self.friction_force(y, mn, b).1 / self.m.mass
         } else {

@@ -178,28 +178,51 @@ impl Module {
         self.mass * push::G
     }
 
-    /// In-plane moment of inertia about the centre (kg m²): a uniform
-    /// square sheet of side `2 Lx`, `m (2 Lx)² / 6`.
+    /// In-plane moment of inertia about the centre (kg m²), the mass in
+    /// the four facets (uniform squares of side `Lx`) at their centres
+    /// `(±Lx/2, ±s/2)`, `s` the row spacing: `m (Lx²/6 + Lx²/4 + s²/4)`.
+    /// Closed (`s = Lx`) that is a square sheet of side `2 Lx`,
+    /// `m (2 Lx)² / 6`; open to State \[1\] about four times as much.
     pub fn yaw_inertia(&self) -> f64 {
-        let side = 2.0 * self.unit.params.lx_m;
-        self.mass * side * side / 6.0
+        let (lx, s) = (self.unit.params.lx_m, self.row_spacing());
+        self.mass * (lx * lx / 6.0 + 0.25 * lx * lx + 0.25 * s * s)
     }
 
-    /// Spacing of the two rows of facets along body Y (m): one facet side.
+    /// Spacing of the two rows of facets along body Y (m) at tilt angle
+    /// `theta_a`: one facet side closed, plus the extension as the unit
+    /// opens (each row moves half of it from the centre).
+    pub fn row_spacing_at(&self, theta_a: f64) -> f64 {
+        self.unit.params.lx_m + self.unit.extension(theta_a)
+    }
+
+    /// Spacing of the two rows at the module's tilt angle now (m).
     pub fn row_spacing(&self) -> f64 {
-        self.unit.params.lx_m
+        self.row_spacing_at(self.tilt.theta_a)
     }
 
     /// The lever (m) of the rows' Coulomb torque against turning on the
-    /// ground, `μ W` times it: each row stands on its two facets, whose
-    /// centres lie half a facet along body X and half the row spacing
-    /// along body Y from the centre, all at the same distance. A turning
-    /// body slides every contact along its own circle, so the friction of
-    /// each acts at that distance, however the weight is shared between
-    /// the rows (a row's centroid, half the spacing, would give `1/√2` of
-    /// it for a square).
+    /// ground at tilt angle `theta_a`, `μ W` times it: each row stands on
+    /// its two facets, whose centres lie half a facet along body X and
+    /// half the row spacing along body Y from the centre, all at the same
+    /// distance. A turning body slides every contact along its own circle,
+    /// so the friction of each acts at that distance, however the weight
+    /// is shared between the rows (a row's centroid, half the spacing,
+    /// would give less).
+    pub fn turning_lever_at(&self, theta_a: f64) -> f64 {
+        0.5 * self.unit.params.lx_m.hypot(self.row_spacing_at(theta_a))
+    }
+
+    /// The turning lever at the module's tilt angle now (m).
     pub fn turning_lever(&self) -> f64 {
-        0.5 * self.unit.params.lx_m.hypot(self.row_spacing())
+        self.turning_lever_at(self.tilt.theta_a)
+    }
+
+    /// The sheet as the water sees it now ([`swim::Sheet`]).
+    pub fn sheet(&self) -> swim::Sheet {
+        swim::Sheet {
+            facet: self.unit.params.lx_m,
+            row_spacing: self.row_spacing(),
+        }
     }
 
     /// The phase (State \[0\] or \[1\]).
@@ -329,10 +352,9 @@ impl World {
                 y_range: w.y_mm.map(|v| v * 1e-3),
                 density: w.density_kg_m3,
                 body_cd: w.body_drag_coefficient,
-                body_area: w.body_area_mm2 * 1e-6,
+                sheet_thickness: w.sheet_thickness_mm * 1e-3,
                 paddle_cd: w.paddle_drag_coefficient,
                 paddle_area: w.paddle_area_mm2 * 1e-6,
-                paddle_arm: w.paddle_arm_mm * 1e-3,
             }
         });
         let wall = scene.has(Model::Wall).then(|| {
@@ -354,8 +376,10 @@ impl World {
             }
             let c = &scene.cylinder;
             let m0 = &modules[0];
-            let half = 0.5 * m0.row_spacing();
-            let front = half + m0.unit.extension(m0.tilt.theta_a);
+            // The rear row at −Lx/2 from the centre, the front row one
+            // row spacing ahead of it.
+            let half = 0.5 * m0.unit.params.lx_m;
+            let front = m0.row_spacing() - half;
             Some((
                 Cylinder {
                     mass: c.mass_g * 1e-3,
@@ -520,8 +544,9 @@ impl World {
                 state[3],
                 state[4],
             ];
-            let (spacing, unit) = (m.row_spacing(), m.unit);
-            let centre = |x: &[f64; 7]| x[2] + 0.5 * (spacing + unit.extension(x[0]));
+            let unit = m.unit;
+            // The centre, half a row spacing ahead of the rear row.
+            let centre = |x: &[f64; 7]| x[2] + 0.5 * (unit.params.lx_m + unit.extension(x[0]));
             let c0 = centre(&x0);
             // As for a lone unit: a snap ends a sub-step early, located as
             // an event, and the rest of the step follows.
@@ -595,8 +620,9 @@ impl World {
             let immersion = swim::immersion(m.weight(), load);
             let v_body = m.pose.to_body([m.velocity[0], m.velocity[1], 0.0]);
             let omega = m.yaw_rate;
-            let (thrust, torque) = w.paddle_force([v_body[0], v_body[1]], omega, immersion);
-            let drag = w.body_drag([v_body[0], v_body[1]]);
+            let sheet = m.sheet();
+            let (thrust, torque) = w.paddle_force(&sheet, [v_body[0], v_body[1]], omega, immersion);
+            let drag = w.body_drag(&sheet, [v_body[0], v_body[1]]);
             let f = m.pose.to_global([drag[0] + thrust, drag[1], 0.0]);
             m.velocity[0] += h * f[0] / m.mass;
             m.velocity[1] += h * f[1] / m.mass;
@@ -609,7 +635,7 @@ impl World {
             // step stays stable however fast the field swings the body.
             let inertia = m.yaw_inertia();
             let tau = tau[2] + torque;
-            let k = w.yaw_drag_coefficient(m.unit.params.lx_m);
+            let k = w.yaw_drag_coefficient(&sheet);
             let r1 = (omega + h * (tau + k * omega * omega.abs()) / inertia)
                 / (1.0 + 2.0 * h * k * omega.abs() / inertia);
             m.yaw_rate = r1;
@@ -720,4 +746,33 @@ fn yaw_rate(mn: [f64; 2], b_body: [f64; 3], drag: f64, extra: f64, hold: f64) ->
     let tau = torque_of(mn, b_body)[2] + extra;
     let net = (tau.abs() - hold).max(0.0);
     tau.signum() * net / drag
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_open_units_rows_are_its_extension_further_apart() {
+        let spec: RobotSpec = toml::from_str("preset = \"ys\"").unwrap();
+        let mut m = Module::from_spec(&spec).unwrap();
+        let (lx, mass) = (m.unit.params.lx_m, m.mass);
+        // Closed: the rows one facet apart, and the facets' mass that of a
+        // square sheet of side 2 Lx.
+        assert_eq!(m.row_spacing(), lx);
+        let square = mass * (2.0 * lx).powi(2) / 6.0;
+        assert!((m.yaw_inertia() - square).abs() < 1e-12 * square);
+        assert!((m.turning_lever() - lx / 2f64.sqrt()).abs() < 1e-15);
+        // Open to 82°: each row has moved half the extension 2 Lx sin θa.
+        m.tilt.theta_a = 82f64.to_radians();
+        let spacing = lx * (1.0 + 2.0 * m.tilt.theta_a.sin());
+        assert!((m.row_spacing() - spacing).abs() < 1e-15);
+        assert!((m.turning_lever() - 0.5 * lx.hypot(spacing)).abs() < 1e-15);
+        // The four facets (side Lx, a quarter of the mass each) at
+        // (±Lx/2, ±spacing/2): about four times the closed inertia.
+        let facets = 4.0 * 0.25 * mass * (lx * lx / 6.0 + 0.25 * (lx * lx + spacing * spacing));
+        assert!((m.yaw_inertia() - facets).abs() < 1e-12 * facets);
+        assert!((3.5..4.5).contains(&(m.yaw_inertia() / square)));
+        assert_eq!(m.sheet().row_spacing, m.row_spacing());
+    }
 }

@@ -3,9 +3,16 @@
 //!
 //! Reduced model (project convention, docs/robot-model.md "Swimming"):
 //!
-//! * The paddles hang under disks 1 and 2 (body `(−a, +b)` and `(−a, −b)`,
-//!   `a = b = arm`), blades facing body X: only the body-X component `u` of a
-//!   paddle's velocity through the water makes drag, `−½ ρ C A |u| u`.
+//! * The sheet the water sees is the open unit's ([`Sheet`]): four facets
+//!   of side `Lx` in two rows along body Y, as far apart as the unit's
+//!   kinematics put them (`Lx + Δ`, `Δ = 2 Lx sin θa`: the rows move `±Δ/2`
+//!   about the centre as the unit opens). In State \[1\] that sheet is
+//!   about twice as long as the closed one, which changes the paddles'
+//!   levers, the yaw's inertia and the drag of the sheet's edges.
+//! * The paddles hang under disks 1 and 2, at the left facets' centres
+//!   (body `(−Lx/2, ±(Lx + Δ)/2)`), blades facing body X: only the body-X
+//!   component `u` of a paddle's velocity through the water makes drag,
+//!   `−½ ρ C A |u| u`.
 //! * The in-plane field yaws the robot (rigid rotation, as on land); the yaw
 //!   rate sweeps the two paddles in opposite X directions, so yaw alone
 //!   makes no net thrust.
@@ -13,17 +20,21 @@
 //!   lifts one paddle out of the water, with the same load sharing as the
 //!   feet on land ([`super::feet::support`]): a paddle's immersion is its
 //!   side's share of the weight over half the weight, at most one.
-//! * The body has its mass in its plane and quadratic drag; it floats, so
-//!   ground friction does not act in the water.
-//! * Its yaw has its inertia (a square sheet of side `2 Lx`) and the water's
-//!   drag: the paddles' (above) and the sheet's edges'. A square of half
-//!   side `h` turning about its centre moves the point `s` along an edge
-//!   (from the edge's middle) normal to that edge at `ω s`, so an edge face
-//!   of thickness `t` takes the torque `∫ ½ ρ C t (ω s)² s ds` over
-//!   `s` in `[−h, h]`, `ρ C t h⁴ ω²/4`; the four edges (frontal area
-//!   `A = 2 h t` each) resist with `k ω|ω|`, `k = ½ ρ C A h³`. On the
-//!   ground the yaw is overdamped against the ground instead
-//!   (docs/robot-model.md "Rigid rotation").
+//! * The body has its mass in its plane and quadratic drag on the sheet's
+//!   edge faces (thickness `t`): moving along body X it shows the water
+//!   an edge as long as the sheet, along body Y one as wide as it. It
+//!   floats, so ground friction does not act in the water.
+//! * Its yaw has its inertia (the module's: its mass in the four facets)
+//!   and the water's drag: the paddles' (above) and the sheet's edges'.
+//!   The drag coefficient is taken on the projected area, as for the
+//!   body's translation: a strip of the sheet across it, at `s` from the
+//!   centre, moves normal to its two end faces at `ω s` and makes
+//!   `½ ρ C (t ds) (ω s)²` (front face and wake together). A rectangle of
+//!   half sides `hx`, `hy` therefore takes `∫ ½ ρ C t ω² s² |s| ds` over
+//!   `s` in `[−hy, hy]` on the strips along X and the same over
+//!   `[−hx, hx]` on those along Y: it resists with `k ω|ω|`,
+//!   `k = ¼ ρ C t (hx⁴ + hy⁴)`. On the ground the yaw is overdamped
+//!   against the ground instead (docs/robot-model.md "Rigid rotation").
 
 /// Water and paddle parameters (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,14 +47,37 @@ pub struct Water {
     pub density: f64,
     /// Drag coefficient of the body.
     pub body_cd: f64,
-    /// Frontal area of the body (m²).
-    pub body_area: f64,
+    /// Thickness of the sheet, the height of its edge faces (m).
+    pub sheet_thickness: f64,
     /// Drag coefficient of a paddle.
     pub paddle_cd: f64,
     /// Area of one paddle (m²).
     pub paddle_area: f64,
-    /// Offset of each paddle from the body's centre along −X and ±Y (m).
-    pub paddle_arm: f64,
+}
+
+/// The unit's sheet as the water sees it: four facets of side `facet` in
+/// two rows `row_spacing` apart (centre to centre) along body Y.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sheet {
+    /// Side of a facet, `Lx` (m).
+    pub facet: f64,
+    /// Distance between the rows' centres along body Y (m).
+    pub row_spacing: f64,
+}
+
+impl Sheet {
+    /// Half sides `[hx, hy]` (m) of the sheet's outline: two facets wide
+    /// along body X, the rows' spacing plus a facet long along body Y.
+    pub fn half_sides(&self) -> [f64; 2] {
+        [self.facet, 0.5 * (self.row_spacing + self.facet)]
+    }
+
+    /// Body-frame positions of the paddles (m), under disks 1 and 2: the
+    /// left facets' centres.
+    pub fn paddles(&self) -> [[f64; 2]; 2] {
+        let (a, b) = (0.5 * self.facet, 0.5 * self.row_spacing);
+        [[-a, b], [-a, -b]]
+    }
 }
 
 impl Water {
@@ -53,35 +87,40 @@ impl Water {
             && (self.y_range[0]..=self.y_range[1]).contains(&y)
     }
 
-    /// Drag force (N, body frame) on the body moving at body-frame velocity `v` (m/s).
-    pub fn body_drag(&self, v: [f64; 2]) -> [f64; 2] {
+    /// Drag force (N, body frame) on the sheet moving at body-frame
+    /// velocity `v` (m/s): each component against the edge faces normal to
+    /// it, `2 hy t` along X and `2 hx t` along Y.
+    pub fn body_drag(&self, sheet: &Sheet, v: [f64; 2]) -> [f64; 2] {
+        let [hx, hy] = sheet.half_sides();
         let speed = v[0].hypot(v[1]);
-        let k = -0.5 * self.density * self.body_cd * self.body_area * speed;
-        [k * v[0], k * v[1]]
+        let k = -0.5 * self.density * self.body_cd * self.sheet_thickness * speed;
+        [k * 2.0 * hy * v[0], k * 2.0 * hx * v[1]]
     }
 
     /// Coefficient `k` (N m s²) of the sheet's quadratic yaw drag
-    /// `−k ω|ω|` for a sheet of half side `half_side` (m): four edge faces
-    /// of the body's frontal area, each point of a face moving normal to
-    /// it at `ω s`, `s` its distance from the face's middle, so
-    /// `k = ½ ρ C A h³` (the module's doc).
-    pub fn yaw_drag_coefficient(&self, half_side: f64) -> f64 {
-        0.5 * self.density * self.body_cd * self.body_area * half_side.powi(3)
-    }
-
-    /// Body-frame positions of the paddles under disks 1 and 2 (m).
-    pub fn paddles(&self) -> [[f64; 2]; 2] {
-        let a = self.paddle_arm;
-        [[-a, a], [-a, -a]]
+    /// `−k ω|ω|`: each strip across the sheet, at `s` from the centre,
+    /// moves normal to its end faces at `ω s` and takes the drag of its
+    /// projected area `t ds`, so `k = ¼ ρ C t (hx⁴ + hy⁴)` (the module's
+    /// doc).
+    pub fn yaw_drag_coefficient(&self, sheet: &Sheet) -> f64 {
+        let [hx, hy] = sheet.half_sides();
+        0.25 * self.density * self.body_cd * self.sheet_thickness * (hx.powi(4) + hy.powi(4))
     }
 
     /// Thrust along body X (N) and the yaw torque about the centre (N m) of
-    /// the two paddles, for body-frame velocity `v` (m/s), yaw rate `omega`
-    /// (rad/s) and immersion `[front, rear]` (0 out of the water .. 1 in it).
-    pub fn paddle_force(&self, v: [f64; 2], omega: f64, immersion: [f64; 2]) -> (f64, f64) {
+    /// the two paddles under `sheet`, for body-frame velocity `v` (m/s),
+    /// yaw rate `omega` (rad/s) and immersion `[front, rear]` (0 out of the
+    /// water .. 1 in it).
+    pub fn paddle_force(
+        &self,
+        sheet: &Sheet,
+        v: [f64; 2],
+        omega: f64,
+        immersion: [f64; 2],
+    ) -> (f64, f64) {
         let mut thrust = 0.0;
         let mut torque = 0.0;
-        for (r, depth) in self.paddles().iter().zip(immersion) {
+        for (r, depth) in sheet.paddles().iter().zip(immersion) {
             // Velocity of the paddle: v + omega ẑ × r, its X component.
             let u = v[0] - omega * r[1];
             let f = -0.5 * self.density * self.paddle_cd * self.paddle_area * depth * u.abs() * u;
@@ -111,46 +150,121 @@ mod tests {
             y_range: [-1.0, 1.0],
             density: 1000.0,
             body_cd: 1.2,
-            body_area: 1e-4,
+            sheet_thickness: 0.004,
             paddle_cd: 1.2,
             paddle_area: 1e-4,
-            paddle_arm: 0.0073,
         }
+    }
+
+    /// The unit of Lx = 14.6 mm open to 82°: rows `Lx + 2 Lx sin θa` apart.
+    fn open_sheet() -> Sheet {
+        let lx = 0.0146;
+        Sheet {
+            facet: lx,
+            row_spacing: lx + 2.0 * lx * 82f64.to_radians().sin(),
+        }
+    }
+
+    /// The drag on the sheet's four edge faces, cut into short pieces: a
+    /// piece at `p` on a face of outward normal `n` moves at `v + ω ẑ × p`;
+    /// only the part normal to its face makes pressure drag, and only on
+    /// a face moving into the water, `½ ρ C (t ds) u²`, at the piece's own
+    /// lever: the coefficient is the projected area's, which counts the
+    /// wake behind the opposite face. Returns the force (body frame) and
+    /// the torque.
+    fn edge_drag_summed(w: &Water, sheet: &Sheet, v: [f64; 2], omega: f64) -> ([f64; 2], f64) {
+        let [hx, hy] = sheet.half_sides();
+        let n = 20_000;
+        let (mut force, mut torque) = ([0.0; 2], 0.0);
+        // Each face: its middle, its outward normal and its half length; a
+        // point of it lies at `middle + s ẑ × normal`.
+        let faces = [
+            ([hx, 0.0], [1.0, 0.0], hy),
+            ([-hx, 0.0], [-1.0, 0.0], hy),
+            ([0.0, hy], [0.0, 1.0], hx),
+            ([0.0, -hy], [0.0, -1.0], hx),
+        ];
+        for (middle, normal, half) in faces {
+            let ds = 2.0 * half / n as f64;
+            for k in 0..n {
+                let s = -half + (k as f64 + 0.5) * ds;
+                let p = [middle[0] - s * normal[1], middle[1] + s * normal[0]];
+                let vel = [v[0] - omega * p[1], v[1] + omega * p[0]];
+                let u = vel[0] * normal[0] + vel[1] * normal[1];
+                if u <= 0.0 {
+                    continue; // the face moves away from the water: its wake
+                }
+                let f = -0.5 * w.density * w.body_cd * w.sheet_thickness * ds * u * u;
+                let fv = [f * normal[0], f * normal[1]];
+                force[0] += fv[0];
+                force[1] += fv[1];
+                torque += p[0] * fv[1] - p[1] * fv[0];
+            }
+        }
+        (force, torque)
     }
 
     #[test]
     fn the_yaw_drag_is_the_edge_faces_drag_summed_along_them() {
-        // Each of the four edges of a square of half side h, cut into short
-        // pieces: a piece at (x, y) moves at ω ẑ × (x, y); only the part
-        // normal to its edge face makes pressure drag, ½ ρ C (t ds) u², at
-        // the piece's own lever. A face of area A = 2 h t.
         let w = water();
-        let (h, omega) = (0.0146, 3.0);
-        let t = w.body_area / (2.0 * h);
-        let n = 20_000;
-        let ds = 2.0 * h / n as f64;
-        let mut torque = 0.0;
-        for k in 0..n {
-            let s = -h + (k as f64 + 0.5) * ds;
-            // The edge at x = h (normal x): velocity (−ω s, ω h), normal
-            // part −ω s, force along x at (h, s): torque −s F_x.
-            let u = -omega * s;
-            let f = -0.5 * w.density * w.body_cd * t * ds * u.abs() * u;
-            torque += -s * f;
+        for sheet in [
+            Sheet {
+                facet: 0.0146,
+                row_spacing: 0.0146,
+            },
+            open_sheet(),
+        ] {
+            let omega = 3.0;
+            let (_, summed) = edge_drag_summed(&w, &sheet, [0.0; 2], omega);
+            let model = -w.yaw_drag_coefficient(&sheet) * omega * omega.abs();
+            assert!(
+                (summed - model).abs() < 1e-6 * model.abs(),
+                "{summed} against {model}"
+            );
         }
-        // Four edges alike by symmetry.
-        let summed = 4.0 * torque;
-        let k = w.yaw_drag_coefficient(h);
-        let model = -k * omega * omega.abs();
-        assert!(
-            (summed - model).abs() < 1e-6 * model.abs(),
-            "{summed} against {model}"
-        );
+        // The open sheet, twice as long, resists a turn about eight times
+        // as much: (1 + 2⁴) / 2 for a 1:2 rectangle.
+        let closed = Sheet {
+            facet: 0.0146,
+            row_spacing: 0.0146,
+        };
+        let ratio = w.yaw_drag_coefficient(&open_sheet()) / w.yaw_drag_coefficient(&closed);
+        assert!((7.0..9.0).contains(&ratio), "{ratio}");
+    }
+
+    #[test]
+    fn the_body_drag_is_the_edge_faces_drag_along_either_axis() {
+        let w = water();
+        let sheet = open_sheet();
+        for v in [[0.1, 0.0], [0.0, -0.1]] {
+            let (summed, _) = edge_drag_summed(&w, &sheet, v, 0.0);
+            let model = w.body_drag(&sheet, v);
+            for (a, b) in summed.iter().zip(model) {
+                assert!(
+                    (a - b).abs() <= 1e-9 * b.abs().max(1e-12),
+                    "{summed:?} against {model:?}"
+                );
+            }
+        }
+        // Moving along body X it shows the long edge.
+        let along_x = w.body_drag(&sheet, [0.1, 0.0])[0];
+        let along_y = w.body_drag(&sheet, [0.0, 0.1])[1];
+        assert!(along_x < along_y && along_y < 0.0);
+    }
+
+    #[test]
+    fn the_paddles_sit_under_the_left_disks_of_the_open_rows() {
+        let sheet = open_sheet();
+        let [front, rear] = sheet.paddles();
+        assert_eq!(front, [-0.0073, 0.5 * sheet.row_spacing]);
+        assert_eq!(rear, [-0.0073, -0.5 * sheet.row_spacing]);
+        // Open to 82°, the rows are nearly three facets apart.
+        assert!((front[1] / 0.0146 - 1.49).abs() < 0.01, "{front:?}");
     }
 
     #[test]
     fn yaw_with_both_paddles_in_makes_no_thrust() {
-        let (t, q) = water().paddle_force([0.0, 0.0], 3.0, [1.0, 1.0]);
+        let (t, q) = water().paddle_force(&open_sheet(), [0.0, 0.0], 3.0, [1.0, 1.0]);
         assert!(t.abs() < 1e-18);
         // It resists the yaw.
         assert!(q < 0.0);
@@ -158,14 +272,14 @@ mod tests {
 
     #[test]
     fn one_paddle_lifted_makes_thrust_whose_sign_follows_the_yaw() {
-        let w = water();
+        let (w, sheet) = (water(), open_sheet());
         let front_only = immersion(1.0, support(1.0, -1.0, 1.0));
         assert_eq!(front_only, [1.0, 0.0]);
-        let (t1, _) = w.paddle_force([0.0, 0.0], 3.0, front_only);
-        let (t2, _) = w.paddle_force([0.0, 0.0], -3.0, front_only);
+        let (t1, _) = w.paddle_force(&sheet, [0.0, 0.0], 3.0, front_only);
+        let (t2, _) = w.paddle_force(&sheet, [0.0, 0.0], -3.0, front_only);
         assert!(t1 > 0.0 && t2 < 0.0 && (t1 + t2).abs() < 1e-18);
         // Drag opposes motion.
-        let d = w.body_drag([0.1, 0.0]);
+        let d = w.body_drag(&sheet, [0.1, 0.0]);
         assert!(d[0] < 0.0 && d[1] == 0.0);
     }
 }
