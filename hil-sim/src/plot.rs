@@ -1005,8 +1005,31 @@ fn draw_heading<DB: DrawingBackend>(
     lanes_panel(&bottom, "State", &t, &state_lanes(samples, scenery), false)
 }
 
-/// Module 0's position across the water's edge nearest its start and along
-/// it, with the edge, above its state and immersion.
+/// The edge of the water `wx` × `wy` (mm) a robot starting at `start` (mm)
+/// crosses on its way in, as (the coordinate that crosses it, its
+/// position): of the edges the start lies beyond, the nearest; the nearest
+/// of all for a start in the water.
+fn crossed_edge(start: [f64; 2], wx: [f64; 2], wy: [f64; 2]) -> (usize, f64) {
+    // Each edge: (coordinate, position, the side that is dry: -1 below).
+    let edges = [
+        (0usize, wx[0], -1.0),
+        (0, wx[1], 1.0),
+        (1, wy[0], -1.0),
+        (1, wy[1], 1.0),
+    ];
+    let distance = |e: &(usize, f64, f64)| (start[e.0] - e.1).abs();
+    let nearest = |it: &mut dyn Iterator<Item = (usize, f64, f64)>| {
+        it.min_by(|a, b| distance(a).total_cmp(&distance(b)))
+    };
+    let beyond = |e: &(usize, f64, f64)| e.2 * (start[e.0] - e.1) > 0.0;
+    let (k, e, _) = nearest(&mut edges.into_iter().filter(beyond))
+        .or_else(|| nearest(&mut edges.into_iter()))
+        .unwrap_or((0, wx[0], -1.0));
+    (k, e)
+}
+
+/// Module 0's position across the water's edge it crosses and along it,
+/// with the edge, above its state and immersion.
 fn draw_swim<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     samples: &[Sample],
@@ -1016,16 +1039,7 @@ fn draw_swim<DB: DrawingBackend>(
     let [wx, wy] = scenery.water_mm.ok_or(PlotError::NotApplicable("swim"))?;
     let m0 = |s: &Sample| s.modules.first().map(|m| [m.x_m * 1e3, m.y_m * 1e3]);
     let start = m0(&samples[0]).unwrap_or([0.0; 2]);
-    // The edge nearest the start: the coordinate that crosses it.
-    let edges = [(0usize, wx[0]), (0, wx[1]), (1, wy[0]), (1, wy[1])];
-    let (across, edge) = edges
-        .into_iter()
-        .min_by(|a, b| {
-            (start[a.0] - a.1)
-                .abs()
-                .total_cmp(&(start[b.0] - b.1).abs())
-        })
-        .unwrap_or((0, wx[0]));
+    let (across, edge) = crossed_edge(start, wx, wy);
     let along = 1 - across;
     let name = ["x", "y"];
     let coord = |k: usize| -> Vec<(f64, f64)> {
@@ -1256,6 +1270,19 @@ pub fn draw_fields<DB: DrawingBackend>(
 mod tests {
     use super::*;
     use crate::robot::world::ModuleSample;
+
+    #[test]
+    fn the_swim_plot_shows_the_edge_the_robot_crosses() {
+        let (wx, wy) = ([0.0, 60.0], [-40.0, 40.0]);
+        // Closer to the pool's lower edge than to x = 0, but dry only
+        // across x = 0: the robot walks in across it.
+        assert_eq!(crossed_edge([-30.0, -22.0], wx, wy), (0, 0.0));
+        assert_eq!(crossed_edge([30.0, 55.0], wx, wy), (1, 40.0));
+        // Beyond two edges (a corner): the nearer.
+        assert_eq!(crossed_edge([70.0, 45.0], wx, wy), (1, 40.0));
+        // In the water: the nearest edge.
+        assert_eq!(crossed_edge([55.0, 0.0], wx, wy), (0, 60.0));
+    }
 
     /// Two modules: the first crawls down, turns a quarter turn and crawls
     /// left, switching on the way; the second stays; a wall, a cylinder and
