@@ -226,6 +226,9 @@ pub struct WaterSpec {
     pub paddle_area_mm2: f64,
     /// Drag coefficient of a paddle moving flat-on.
     pub paddle_drag_coefficient: f64,
+    /// Added mass of a paddle moving flat-on, over `density A^1.5` (A its
+    /// area): 0.48 for a square plate in open water, 0 to leave it out.
+    pub paddle_added_mass_coefficient: f64,
 }
 
 impl Default for WaterSpec {
@@ -239,6 +242,8 @@ impl Default for WaterSpec {
             sheet_thickness_mm: 4.0,
             paddle_area_mm2: 10.0 * 10.0,
             paddle_drag_coefficient: 1.2,
+            // A square plate in open water (the disk of the same area).
+            paddle_added_mass_coefficient: 0.48,
         }
     }
 }
@@ -555,6 +560,10 @@ impl Scene {
             (
                 "water.paddle_drag_coefficient",
                 self.water.paddle_drag_coefficient,
+            ),
+            (
+                "water.paddle_added_mass_coefficient",
+                self.water.paddle_added_mass_coefficient,
             ),
             ("wall.stiffness_n_per_m", self.wall.stiffness_n_per_m),
             ("wall.mu", self.wall.mu),

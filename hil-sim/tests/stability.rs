@@ -557,16 +557,21 @@ fn the_rolling_cylinder_goes_as_far_from_tiny_to_large_steps() {
 fn the_swimming_yaw_stays_finite_from_tiny_to_large_steps_under_every_limit() {
     // The open unit floating, its yaw inertial with the water's quadratic
     // drag: every field at its limits switched on at once, at the smallest
-    // and the largest steps RK4 takes here.
+    // and the largest steps RK4 takes here, without the paddles' added
+    // mass, with the scene's and with ten times it.
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/swim.toml");
-    for dt in [1e-6, 1e-4, 1.5e-4] {
+    for (dt, added) in [1e-6, 1e-4, 1.5e-4]
+        .into_iter()
+        .flat_map(|dt| [0.0, 1.0, 10.0].map(|k| (dt, k)))
+    {
         for mt in limit_combinations() {
             let mut scene = Scene::from_file(std::path::Path::new(path)).unwrap();
             scene.dt_s = dt;
+            scene.water.paddle_added_mass_coefficient *= added;
             scene.robot[0].state = helmsman_sim::scene::StableState::Open;
             scene.robot[0].position_mm = [30.0, 0.0];
             let mut world = World::from_scene(&scene).unwrap();
-            let what = format!("dt {dt:e}, {mt:?}");
+            let what = format!("dt {dt:e}, added mass x{added}, {mt:?}");
             let b = mt.map(|v| v * 1e-3);
             world
                 .step(0.02, &|_| b)

@@ -128,6 +128,9 @@ pub struct Module {
     /// inertia and hydrodynamic damping ([`swim`]); on the ground it is
     /// overdamped and this stays zero.
     pub yaw_rate: f64,
+    /// Immersion `[front, rear]` of the paddles during the last step (0
+    /// unless swimming): the water they carried along ([`swim::Water::advance`]).
+    pub paddles_in: [f64; 2],
 }
 
 impl Module {
@@ -170,6 +173,7 @@ impl Module {
             field: [0.0; 3],
             in_water: false,
             yaw_rate: 0.0,
+            paddles_in: [0.0; 2],
         })
     }
 
@@ -355,6 +359,7 @@ impl World {
                 sheet_thickness: w.sheet_thickness_mm * 1e-3,
                 paddle_cd: w.paddle_drag_coefficient,
                 paddle_area: w.paddle_area_mm2 * 1e-6,
+                paddle_added_mass_coefficient: w.paddle_added_mass_coefficient,
             }
         });
         let wall = scene.has(Model::Wall).then(|| {
@@ -609,6 +614,8 @@ impl World {
         let mn = m.unit.net_moment(m.tilt.theta_a);
         let tau = torque_of(mn, b);
         let mut yaw_hold = 0.0;
+        // The paddles carry water only while the module swims.
+        let paddles_before = std::mem::take(&mut m.paddles_in);
         if let Some(d) = push_shift {
             m.pose.translate_body([0.0, d]);
             m.velocity = [0.0; 2];
@@ -619,27 +626,24 @@ impl World {
             let load = feet::support(m.weight(), tau[0], m.row_spacing());
             let immersion = swim::immersion(m.weight(), load);
             let v_body = m.pose.to_body([m.velocity[0], m.velocity[1], 0.0]);
-            let omega = m.yaw_rate;
-            let sheet = m.sheet();
-            let (thrust, torque) = w.paddle_force(&sheet, [v_body[0], v_body[1]], omega, immersion);
-            let drag = w.body_drag(&sheet, [v_body[0], v_body[1]]);
-            let f = m.pose.to_global([drag[0] + thrust, drag[1], 0.0]);
-            m.velocity[0] += h * f[0] / m.mass;
-            m.velocity[1] += h * f[1] / m.mass;
-            m.pose.x += h * m.velocity[0];
-            m.pose.y += h * m.velocity[1];
-            // Floating, the body turns with its own inertia against the
-            // water's drag (paddles and the sheet's edges), not the ground's
-            // Coulomb hold and viscous drag. The drag is quadratic in the
-            // rate; it is taken implicitly in its linearisation, so the
-            // step stays stable however fast the field swings the body.
-            let inertia = m.yaw_inertia();
-            let tau = tau[2] + torque;
-            let k = w.yaw_drag_coefficient(&sheet);
-            let r1 = (omega + h * (tau + k * omega * omega.abs()) / inertia)
-                / (1.0 + 2.0 * h * k * omega.abs() / inertia);
-            m.yaw_rate = r1;
-            m.pose.psi += h * r1;
+            // Floating, the body turns with its own inertia and the water
+            // its paddles carry, against the water's drag (paddles and the
+            // sheet's edges), not the ground's Coulomb hold and viscous drag.
+            let body = swim::Floating {
+                mass: m.mass,
+                inertia: m.yaw_inertia(),
+                velocity: [v_body[0], v_body[1]],
+                yaw_rate: m.yaw_rate,
+            };
+            m.paddles_in = immersion;
+            let next = w.advance(&m.sheet(), body, tau[2], immersion, paddles_before, h);
+            m.yaw_rate = next.yaw_rate;
+            m.pose.psi += h * next.yaw_rate;
+            // The new body-frame velocity in the new heading.
+            let g = m.pose.to_global([next.velocity[0], next.velocity[1], 0.0]);
+            m.velocity = [g[0], g[1]];
+            m.pose.x += h * g[0];
+            m.pose.y += h * g[1];
             return Ok(());
         } else if let Some(fr) = self.friction {
             m.yaw_rate = 0.0;

@@ -53,6 +53,22 @@ pub struct Water {
     pub paddle_cd: f64,
     /// Area of one paddle (m²).
     pub paddle_area: f64,
+    /// Added mass of a paddle moving flat-on, over `ρ A^{3/2}`.
+    pub paddle_added_mass_coefficient: f64,
+}
+
+/// A floating body's in-plane motion (body frame) and the inertia it has
+/// of its own.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Floating {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Yaw inertia about the centre (kg m²).
+    pub inertia: f64,
+    /// Velocity of the centre, body frame (m/s).
+    pub velocity: [f64; 2],
+    /// Yaw rate (rad/s).
+    pub yaw_rate: f64,
 }
 
 /// The unit's sheet as the water sees it: four facets of side `facet` in
@@ -132,6 +148,75 @@ impl Water {
     }
 }
 
+impl Water {
+    /// Added mass (kg) of one paddle, blade flat-on to its motion: the
+    /// water it carries along, `K ρ A^{3/2}` (for a square plate in open
+    /// water K = 0.48, that of the disk of the same area, `8/3 ρ R³`).
+    pub fn paddle_added_mass(&self) -> f64 {
+        self.paddle_added_mass_coefficient * self.density * self.paddle_area.powf(1.5)
+    }
+
+    /// The body and the water its paddles carry, `[m_XX, c, m_ψψ]`: the
+    /// mass matrix `[[m_XX, −c], [−c, m_ψψ]]` of body-X velocity and yaw
+    /// rate. A paddle at `(·, ±b)` moves along body X at `v_X ∓ ω b`, so
+    /// its added mass `a` (times its immersion) adds `a` to `m_XX`, `a b²`
+    /// to `m_ψψ` and `±a b` to `c`. Body Y is edge-on to the blades: no
+    /// added mass.
+    fn mass_matrix(&self, sheet: &Sheet, body: &Floating, immersion: [f64; 2]) -> [f64; 3] {
+        let a = self.paddle_added_mass();
+        let b = 0.5 * sheet.row_spacing;
+        let (sum, diff) = (immersion[0] + immersion[1], immersion[0] - immersion[1]);
+        [
+            body.mass + a * sum,
+            a * b * diff,
+            body.inertia + a * b * b * sum,
+        ]
+    }
+
+    /// The floating body's velocity and yaw rate after a step `h` (s)
+    /// under the magnetic yaw torque `torque` (N m), with the paddles
+    /// immersed by `immersion` now and by `before` during the last step.
+    ///
+    /// Semi-implicit Euler on the body-frame momenta of the body and the
+    /// water its paddles carry (Kirchhoff's equations: the frame turns
+    /// with the body, and a body whose mass differs along its axes feels
+    /// the Munk moment `v × P`). A paddle entering the water takes up water
+    /// at rest (the momentum is kept, the body slows); one leaving it
+    /// leaves its water's momentum behind (the velocity is kept): the
+    /// momenta start from the smaller immersion of the two. The sheet's
+    /// quadratic yaw drag is taken implicitly in its linearisation; the
+    /// caller turns the body by `h` times the new yaw rate and takes the
+    /// new body-frame velocity in the new heading.
+    pub fn advance(
+        &self,
+        sheet: &Sheet,
+        body: Floating,
+        torque: f64,
+        immersion: [f64; 2],
+        before: [f64; 2],
+        h: f64,
+    ) -> Floating {
+        let ([vx, vy], w) = (body.velocity, body.yaw_rate);
+        let kept = [before[0].min(immersion[0]), before[1].min(immersion[1])];
+        let [mxx, c, mww] = self.mass_matrix(sheet, &body, kept);
+        let (px, py, l) = (mxx * vx - c * w, body.mass * vy, mww * w - c * vx);
+        let (thrust, paddle_torque) = self.paddle_force(sheet, [vx, vy], w, immersion);
+        let drag = self.body_drag(sheet, [vx, vy]);
+        let k = self.yaw_drag_coefficient(sheet);
+        let px1 = px + h * (drag[0] + thrust + w * py);
+        let py1 = py + h * (drag[1] - w * px);
+        let l1 = l + h * (torque + paddle_torque + vy * px - vx * py + k * w * w.abs());
+        let [mxx, c, mww] = self.mass_matrix(sheet, &body, immersion);
+        let mww = mww + 2.0 * h * k * w.abs();
+        let det = mxx * mww - c * c;
+        Floating {
+            velocity: [(mww * px1 + c * l1) / det, py1 / body.mass],
+            yaw_rate: (c * px1 + mxx * l1) / det,
+            ..body
+        }
+    }
+}
+
 /// Immersion of the front and rear paddles from the weight shares of the
 /// two sides ([`super::feet::support`]).
 pub fn immersion(weight: f64, load: super::feet::Support) -> [f64; 2] {
@@ -153,6 +238,7 @@ mod tests {
             sheet_thickness: 0.004,
             paddle_cd: 1.2,
             paddle_area: 1e-4,
+            paddle_added_mass_coefficient: 0.48,
         }
     }
 
@@ -281,5 +367,88 @@ mod tests {
         // Drag opposes motion.
         let d = w.body_drag(&sheet, [0.1, 0.0]);
         assert!(d[0] < 0.0 && d[1] == 0.0);
+    }
+
+    /// Drag-free water: only the paddles' added mass acts.
+    fn inviscid() -> Water {
+        Water {
+            body_cd: 0.0,
+            paddle_cd: 0.0,
+            paddle_added_mass_coefficient: 0.48,
+            ..water()
+        }
+    }
+
+    fn body() -> Floating {
+        Floating {
+            mass: 0.5e-3,
+            inertia: 2.8e-7,
+            velocity: [0.1, 0.03],
+            yaw_rate: 4.0,
+        }
+    }
+
+    #[test]
+    fn without_drag_the_body_and_its_water_keep_their_energy_and_momentum() {
+        // One paddle in (the coupled case): Kirchhoff's equations keep the
+        // kinetic energy ½ vᵀ M v and the momentum's size in the global
+        // frame, whatever the frame's turning.
+        let (w, sheet) = (inviscid(), open_sheet());
+        let immersion = [1.0, 0.0];
+        let energy = |b: &Floating| {
+            let [mxx, c, mww] = w.mass_matrix(&sheet, b, immersion);
+            let [vx, vy] = b.velocity;
+            let om = b.yaw_rate;
+            0.5 * (mxx * vx * vx + b.mass * vy * vy + mww * om * om) - c * vx * om
+        };
+        let momentum = |b: &Floating| {
+            let [mxx, c, _] = w.mass_matrix(&sheet, b, immersion);
+            (mxx * b.velocity[0] - c * b.yaw_rate).hypot(b.mass * b.velocity[1])
+        };
+        let mut b = body();
+        let (e0, p0) = (energy(&b), momentum(&b));
+        let h = 1e-6;
+        for _ in 0..200_000 {
+            b = w.advance(&sheet, b, 0.0, immersion, immersion, h);
+        }
+        assert!(
+            (energy(&b) - e0).abs() < 1e-3 * e0,
+            "{} against {e0}",
+            energy(&b)
+        );
+        assert!(
+            (momentum(&b) - p0).abs() < 1e-3 * p0,
+            "{} against {p0}",
+            momentum(&b)
+        );
+    }
+
+    #[test]
+    fn a_paddle_entering_takes_up_water_at_rest_and_one_leaving_leaves_it() {
+        let (w, sheet) = (inviscid(), open_sheet());
+        let still = Floating {
+            yaw_rate: 0.0,
+            velocity: [0.1, 0.0],
+            ..body()
+        };
+        let a = w.paddle_added_mass();
+        assert!((a - 0.48 * 1000.0 * 1e-6).abs() < 1e-12, "{a}");
+        // Both paddles enter: the momentum m v is shared with 2 a of water.
+        let entered = w.advance(&sheet, still, 0.0, [1.0, 1.0], [0.0, 0.0], 1e-6);
+        let want = still.mass * 0.1 / (still.mass + 2.0 * a);
+        assert!((entered.velocity[0] - want).abs() < 1e-9, "{entered:?}");
+        assert!(entered.yaw_rate.abs() < 1e-12);
+        // They leave again: the water keeps its momentum, the body its velocity.
+        let left = w.advance(&sheet, entered, 0.0, [0.0, 0.0], [1.0, 1.0], 1e-6);
+        assert!((left.velocity[0] - entered.velocity[0]).abs() < 1e-12);
+        // Without added mass the step is the plain one: m dv = F dt.
+        let bare = Water {
+            paddle_added_mass_coefficient: 0.0,
+            ..water()
+        };
+        let next = bare.advance(&sheet, still, 0.0, [1.0, 0.0], [1.0, 0.0], 1e-4);
+        let drag = bare.body_drag(&sheet, still.velocity)[0]
+            + bare.paddle_force(&sheet, still.velocity, 0.0, [1.0, 0.0]).0;
+        assert!((next.velocity[0] - (0.1 + 1e-4 * drag / still.mass)).abs() < 1e-15);
     }
 }
