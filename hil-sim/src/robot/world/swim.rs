@@ -451,4 +451,33 @@ mod tests {
             + bare.paddle_force(&sheet, still.velocity, 0.0, [1.0, 0.0]).0;
         assert!((next.velocity[0] - (0.1 + 1e-4 * drag / still.mass)).abs() < 1e-15);
     }
+
+    #[test]
+    fn a_torque_turns_the_body_with_its_paddles_water_and_one_paddle_couples_the_yaw_to_body_x() {
+        // At rest in drag-free water, one step of a yaw torque with only the
+        // front paddle in: the mass matrix [[m + a, −a b], [−a b, I + a b²]]
+        // (b half the rows' spacing) takes the impulse h τ on the yaw.
+        let (w, sheet) = (inviscid(), open_sheet());
+        let rest = Floating {
+            velocity: [0.0; 2],
+            yaw_rate: 0.0,
+            ..body()
+        };
+        let (h, tau) = (1e-4, 1e-3);
+        let (a, b) = (0.48 * 1000.0 * 1e-6, 0.5 * sheet.row_spacing);
+        let (mxx, c, mww) = (rest.mass + a, a * b, rest.inertia + a * b * b);
+        let det = mxx * mww - c * c;
+        let next = w.advance(&sheet, rest, tau, [1.0, 0.0], [1.0, 0.0], h);
+        let (omega, vx) = (h * tau * mxx / det, h * tau * c / det);
+        assert!((next.yaw_rate - omega).abs() < 1e-12 * omega, "{next:?}");
+        assert!((next.velocity[0] - vx).abs() < 1e-12 * vx, "{next:?}");
+        // The other paddle in instead: the coupling changes sign.
+        let other = w.advance(&sheet, rest, tau, [0.0, 1.0], [0.0, 1.0], h);
+        assert!((other.velocity[0] + vx).abs() < 1e-12 * vx, "{other:?}");
+        // Both in: no coupling, twice the paddles' inertia.
+        let both = w.advance(&sheet, rest, tau, [1.0, 1.0], [1.0, 1.0], h);
+        let omega = h * tau / (rest.inertia + 2.0 * a * b * b);
+        assert!((both.yaw_rate - omega).abs() < 1e-12 * omega, "{both:?}");
+        assert!(both.velocity[0].abs() < 1e-18);
+    }
 }
