@@ -480,4 +480,34 @@ mod tests {
         assert!((both.yaw_rate - omega).abs() < 1e-12 * omega, "{both:?}");
         assert!(both.velocity[0].abs() < 1e-18);
     }
+
+    #[test]
+    fn the_yaw_drag_of_the_paddles_and_the_edges_slows_the_turn_implicitly() {
+        // Without added mass, a turning body with both paddles in: the
+        // paddles' torque taken at the step's start, the sheet's edge drag
+        // `−k ω|ω|` in its linearisation about it,
+        // ω₁ = (I ω₀ + h (τ_p + k ω₀|ω₀|)) / (I + 2 h k |ω₀|).
+        let w = Water {
+            paddle_added_mass_coefficient: 0.0,
+            ..water()
+        };
+        let sheet = open_sheet();
+        let turning = Floating {
+            velocity: [0.0; 2],
+            yaw_rate: 30.0,
+            ..body()
+        };
+        let h = 1e-4;
+        let k = w.yaw_drag_coefficient(&sheet);
+        let (_, paddles) = w.paddle_force(&sheet, [0.0; 2], 30.0, [1.0, 1.0]);
+        assert!(paddles < 0.0);
+        let (i, w0) = (turning.inertia, 30.0);
+        let want = (i * w0 + h * (paddles + k * w0 * w0)) / (i + 2.0 * h * k * w0);
+        let next = w.advance(&sheet, turning, 0.0, [1.0, 1.0], [1.0, 1.0], h);
+        assert!(
+            (next.yaw_rate - want).abs() < 1e-12 * want,
+            "{next:?} against {want}"
+        );
+        assert!(next.yaw_rate < w0);
+    }
 }
