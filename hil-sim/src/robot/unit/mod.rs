@@ -115,6 +115,13 @@ impl Unit {
         2.0 * self.params.lx_m * theta_a.sin()
     }
 
+    /// Distance between the centres of the two rows of facets along the
+    /// extension (m): one facet side closed, plus the extension as the
+    /// unit opens (each row moves half of it from the centre).
+    pub fn row_spacing(&self, theta_a: f64) -> f64 {
+        self.params.lx_m + self.extension(theta_a)
+    }
+
     /// Axial strain (1), ε = 2 Lx sin θa / L, with L = 2 Lx the length of the
     /// closed unit across its two facets (the slits between them are
     /// neglected, as the study's rigid-facet model does), so ε = sin θa.

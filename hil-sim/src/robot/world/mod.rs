@@ -193,10 +193,9 @@ impl Module {
     }
 
     /// Spacing of the two rows of facets along body Y (m) at tilt angle
-    /// `theta_a`: one facet side closed, plus the extension as the unit
-    /// opens (each row moves half of it from the centre).
+    /// `theta_a` ([`Unit::row_spacing`]).
     pub fn row_spacing_at(&self, theta_a: f64) -> f64 {
-        self.unit.params.lx_m + self.unit.extension(theta_a)
+        self.unit.row_spacing(theta_a)
     }
 
     /// Spacing of the two rows at the module's tilt angle now (m).
@@ -551,7 +550,7 @@ impl World {
             ];
             let unit = m.unit;
             // The centre, half a row spacing ahead of the rear row.
-            let centre = |x: &[f64; 7]| x[2] + 0.5 * (unit.params.lx_m + unit.extension(x[0]));
+            let centre = |x: &[f64; 7]| x[2] + 0.5 * unit.row_spacing(x[0]);
             let c0 = centre(&x0);
             // As for a lone unit: a snap ends a sub-step early, located as
             // an event, and the rest of the step follows.
@@ -623,7 +622,8 @@ impl World {
             // Swimming needs the open unit's moment; the closed unit rests
             // on the bottom and crawls as on land.
             let w = self.water.expect("in_water implies a water model");
-            let load = feet::support(m.weight(), tau[0], m.row_spacing());
+            let sheet = m.sheet();
+            let load = feet::support(m.weight(), tau[0], sheet.row_spacing);
             let immersion = swim::immersion(m.weight(), load);
             let v_body = m.pose.to_body([m.velocity[0], m.velocity[1], 0.0]);
             // Floating, the body turns with its own inertia and the water
@@ -636,7 +636,7 @@ impl World {
                 yaw_rate: m.yaw_rate,
             };
             m.paddles_in = immersion;
-            let next = w.advance(&m.sheet(), body, tau[2], immersion, paddles_before, h);
+            let next = w.advance(&sheet, body, tau[2], immersion, paddles_before, h);
             m.yaw_rate = next.yaw_rate;
             m.pose.psi += h * next.yaw_rate;
             // The new body-frame velocity in the new heading.

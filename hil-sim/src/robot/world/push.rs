@@ -86,7 +86,7 @@ pub struct PushOde<'a> {
 impl PushOde<'_> {
     /// The front row's position (m) for tilt `theta` and rear row `y_rear`.
     pub fn front(&self, theta: f64, y_rear: f64) -> f64 {
-        y_rear + self.unit.params.lx_m + self.unit.extension(theta)
+        y_rear + self.unit.row_spacing(theta)
     }
 
     /// Contact force between front row and cylinder (N).

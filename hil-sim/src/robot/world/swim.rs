@@ -146,31 +146,12 @@ impl Water {
         }
         (thrust, torque)
     }
-}
 
-impl Water {
     /// Added mass (kg) of one paddle, blade flat-on to its motion: the
     /// water it carries along, `K ρ A^{3/2}` (for a square plate in open
     /// water K = 0.48, that of the disk of the same area, `8/3 ρ R³`).
     pub fn paddle_added_mass(&self) -> f64 {
         self.paddle_added_mass_coefficient * self.density * self.paddle_area.powf(1.5)
-    }
-
-    /// The body and the water its paddles carry, `[m_XX, c, m_ψψ]`: the
-    /// mass matrix `[[m_XX, −c], [−c, m_ψψ]]` of body-X velocity and yaw
-    /// rate. A paddle at `(·, ±b)` moves along body X at `v_X ∓ ω b`, so
-    /// its added mass `a` (times its immersion) adds `a` to `m_XX`, `a b²`
-    /// to `m_ψψ` and `±a b` to `c`. Body Y is edge-on to the blades: no
-    /// added mass.
-    fn mass_matrix(&self, sheet: &Sheet, body: &Floating, immersion: [f64; 2]) -> [f64; 3] {
-        let a = self.paddle_added_mass();
-        let b = 0.5 * sheet.row_spacing;
-        let (sum, diff) = (immersion[0] + immersion[1], immersion[0] - immersion[1]);
-        [
-            body.mass + a * sum,
-            a * b * diff,
-            body.inertia + a * b * b * sum,
-        ]
     }
 
     /// The floating body's velocity and yaw rate after a step `h` (s)
@@ -197,8 +178,9 @@ impl Water {
         h: f64,
     ) -> Floating {
         let ([vx, vy], w) = (body.velocity, body.yaw_rate);
+        let a = self.paddle_added_mass();
         let kept = [before[0].min(immersion[0]), before[1].min(immersion[1])];
-        let [mxx, c, mww] = self.mass_matrix(sheet, &body, kept);
+        let [mxx, c, mww] = mass_matrix(a, sheet, &body, kept);
         let (px, py, l) = (mxx * vx - c * w, body.mass * vy, mww * w - c * vx);
         let (thrust, paddle_torque) = self.paddle_force(sheet, [vx, vy], w, immersion);
         let drag = self.body_drag(sheet, [vx, vy]);
@@ -206,7 +188,7 @@ impl Water {
         let px1 = px + h * (drag[0] + thrust + w * py);
         let py1 = py + h * (drag[1] - w * px);
         let l1 = l + h * (torque + paddle_torque + vy * px - vx * py + k * w * w.abs());
-        let [mxx, c, mww] = self.mass_matrix(sheet, &body, immersion);
+        let [mxx, c, mww] = mass_matrix(a, sheet, &body, immersion);
         let mww = mww + 2.0 * h * k * w.abs();
         let det = mxx * mww - c * c;
         Floating {
@@ -215,6 +197,21 @@ impl Water {
             ..body
         }
     }
+}
+
+/// The body and the water its paddles carry, `[m_XX, c, m_ψψ]`: the mass
+/// matrix `[[m_XX, −c], [−c, m_ψψ]]` of body-X velocity and yaw rate. A
+/// paddle at `(·, ±b)` moves along body X at `v_X ∓ ω b`, so its added
+/// mass `a` (kg, times its immersion) adds `a` to `m_XX`, `a b²` to `m_ψψ`
+/// and `±a b` to `c`. Body Y is edge-on to the blades: no added mass.
+fn mass_matrix(a: f64, sheet: &Sheet, body: &Floating, immersion: [f64; 2]) -> [f64; 3] {
+    let b = 0.5 * sheet.row_spacing;
+    let (sum, diff) = (immersion[0] + immersion[1], immersion[0] - immersion[1]);
+    [
+        body.mass + a * sum,
+        a * b * diff,
+        body.inertia + a * b * b * sum,
+    ]
 }
 
 /// Immersion of the front and rear paddles from the weight shares of the
@@ -396,13 +393,13 @@ mod tests {
         let (w, sheet) = (inviscid(), open_sheet());
         let immersion = [1.0, 0.0];
         let energy = |b: &Floating| {
-            let [mxx, c, mww] = w.mass_matrix(&sheet, b, immersion);
+            let [mxx, c, mww] = mass_matrix(w.paddle_added_mass(), &sheet, b, immersion);
             let [vx, vy] = b.velocity;
             let om = b.yaw_rate;
             0.5 * (mxx * vx * vx + b.mass * vy * vy + mww * om * om) - c * vx * om
         };
         let momentum = |b: &Floating| {
-            let [mxx, c, _] = w.mass_matrix(&sheet, b, immersion);
+            let [mxx, c, _] = mass_matrix(w.paddle_added_mass(), &sheet, b, immersion);
             (mxx * b.velocity[0] - c * b.yaw_rate).hypot(b.mass * b.velocity[1])
         };
         let mut b = body();
