@@ -10,13 +10,15 @@
 //! not inferred. On QEMU nothing is visible while the port is closed; there
 //! the latch tick is checked against the watchdog bound and the field found
 //! at zero on reconnect. All times are device ticks; the wall clock only
-//! paces the trials.
+//! paces the trials. A reconnect that reaches the device before its
+//! watchdog could expire (a guest slower than the wait assumed) shows
+//! nothing either way, so the trial closes the port and waits again.
 
 mod common;
 
 use std::time::Duration;
 
-use anyhow::{ensure, Context, Result};
+use anyhow::{ensure, Result};
 use helmsman_protocol::{DeviceMessage, Fault, HostMessage, Info, Segment, Start, State, Waveform};
 use helmsman_tests::{Backend, Client, Qemu};
 
@@ -75,14 +77,38 @@ fn start_then_close(mut client: Client, trial: u32, run_for: Duration) -> Result
     Ok((st.tick, rate))
 }
 
+/// What a host that opens the port again finds.
+enum Reconnect {
+    /// `LinkLost` latched, checked against the bound: the client and the
+    /// tick it latched on.
+    Latched(Client, u64),
+    /// Still running, no fault, and fewer device ticks since the last frame
+    /// than twice the bound: the guest may have run slower than the wait
+    /// assumed, so that the reconnect's own frames fed the watchdog before
+    /// it could expire. Nothing was shown either way; the tick of the reply,
+    /// the new last frame, is returned so the trial can close the port and
+    /// wait again (longer). A watchdog that never fires runs past twice the
+    /// bound on a longer wait and fails there.
+    Early(Client, u64),
+}
+
 /// After the device must have ramped down: reopen and read what it says
 /// once it has run the bound's ticks since the last frame.
-fn reconnect_and_check(port: &str, trial: u32, last_frame: u64) -> Result<(Client, u64)> {
+fn reconnect_and_check(port: &str, trial: u32, last_frame: u64) -> Result<Reconnect> {
     let (mut client, info) = Client::connect(port)?;
     let mut st = client.status()?;
-    let fault = st
-        .fault
-        .with_context(|| format!("trial {trial}: no fault latched: {st:?}"))?;
+    let allowed = bound_ticks(&info);
+    let Some(fault) = st.fault else {
+        // The handshake's ticks are not known, only that they came before
+        // this reply. A device whose watchdog does not fire is caught here
+        // once a wait has let it run twice the bound.
+        ensure!(
+            st.state == State::Running && st.tick < last_frame + 2 * allowed,
+            "trial {trial}: no fault latched, {} ticks after the last frame (bound {allowed}): {st:?}",
+            st.tick.saturating_sub(last_frame)
+        );
+        return Ok(Reconnect::Early(client, st.tick));
+    };
     ensure!(
         fault.fault == Fault::LinkLost,
         "trial {trial}: latched {fault:?}"
@@ -91,7 +117,6 @@ fn reconnect_and_check(port: &str, trial: u32, last_frame: u64) -> Result<(Clien
     // the wait assumed may be reached before the bound: then ask again
     // until the device has run that long (the wall clock only limits the
     // asking).
-    let allowed = bound_ticks(&info);
     let bound = last_frame + allowed;
     let asked = std::time::Instant::now();
     while st.tick < bound && asked.elapsed() < Duration::from_secs(10) {
@@ -129,7 +154,37 @@ fn reconnect_and_check(port: &str, trial: u32, last_frame: u64) -> Result<(Clien
             }),
         "trial {trial}: a field command while latched got {reply:?}"
     );
-    Ok((client, fault.tick))
+    Ok(Reconnect::Latched(client, fault.tick))
+}
+
+/// Waits with the port closed and reconnects until the device is found
+/// latched: an early reconnect (see [`Reconnect::Early`]) closes the port
+/// again and waits twice as long, a few times at most. Returns the client,
+/// the last frame the latch counts from and the latch tick.
+fn wait_for_latch(
+    port: &str,
+    info: &Info,
+    trial: u32,
+    mut last: u64,
+    rate: f64,
+) -> Result<(Client, u64, u64)> {
+    const TRIES: u32 = 4;
+    for attempt in 0..TRIES {
+        std::thread::sleep(closed_for(info, rate) * 2u32.pow(attempt));
+        match reconnect_and_check(port, trial, last)? {
+            Reconnect::Latched(client, latched) => return Ok((client, last, latched)),
+            Reconnect::Early(client, tick) => {
+                println!(
+                    "trial {trial}: no fault yet {} ticks after the last frame: the reconnect \
+                     may have come before the watchdog expired; closing again",
+                    tick - last
+                );
+                last = tick;
+                drop(client);
+            }
+        }
+    }
+    anyhow::bail!("trial {trial}: reconnected early {TRIES} times; the guest barely ran")
 }
 
 /// How long each trial lets the program run before the port closes.
@@ -155,9 +210,8 @@ fn hil_sim_ramps_down_after_every_link_loss() {
     for trial in 0..TRIALS {
         let (last, rate) =
             start_then_close(client, trial, run_for(trial)).unwrap_or_else(|e| panic!("{e:#}"));
-        std::thread::sleep(closed_for(&info, rate));
-        let (c, latched) =
-            reconnect_and_check(&port, trial, last).unwrap_or_else(|e| panic!("{e:#}"));
+        let (c, last, latched) =
+            wait_for_latch(&port, &info, trial, last, rate).unwrap_or_else(|e| panic!("{e:#}"));
         client = c;
         trials.push((last, latched));
     }
@@ -217,8 +271,7 @@ fn qemu_ramps_down_after_every_link_loss() {
         let (mut client, info) = Client::connect(&port)?;
         for trial in 0..TRIALS {
             let (last, rate) = start_then_close(client, trial, run_for(trial))?;
-            std::thread::sleep(closed_for(&info, rate));
-            let (c, latched) = reconnect_and_check(&port, trial, last)?;
+            let (c, last, latched) = wait_for_latch(&port, &info, trial, last, rate)?;
             println!(
                 "link loss on qemu, trial {trial}: LinkLost latched {} ticks after the last frame",
                 latched - last
