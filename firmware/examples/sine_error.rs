@@ -1,5 +1,5 @@
 //! Worst-case error of each sine method against `f64`, for the table in
-//! `BENCHMARKS.md`. Run with
+//! `docs/benchmarks/sine.md`. Run with
 //! `cargo run --release -p helmsman-firmware --example sine_error`.
 
 use helmsman_firmware::sine::{worst_error, Method, ERROR_BUDGET};

@@ -4,7 +4,7 @@
 //! `1 << 31` is half a turn) and returns `sin(2 pi phase / 2^32)` as `f32`.
 //! The methods trade speed for accuracy; their worst-case errors against an
 //! `f64` reference and their costs are measured by `benches/sine.rs` and the
-//! `sine_error` example, and tabulated in `BENCHMARKS.md` ("Sine methods").
+//! `sine_error` example, and tabulated in `docs/benchmarks/sine.md`.
 //!
 //! The budget is half an LSB of a 16-bit DAC over full scale, 7.6e-6 of full
 //! scale ([`ERROR_BUDGET`]); it is applied to the unit sine, which is the
@@ -71,7 +71,7 @@ impl Method {
 }
 
 /// The method the waveform engine uses. Chosen from the measurements in
-/// `BENCHMARKS.md`: the degree-7 polynomial meets the error budget with a
+/// `docs/benchmarks/sine.md`: the degree-7 polynomial meets the error budget with a
 /// margin of ten (the 1024-entry table only by 1.6) and needs no table in
 /// flash. It is not the cheapest: per 3-axis sample it takes 46
 /// instructions on the Cortex-M4F against a table's 31, and 1804 against
@@ -209,7 +209,7 @@ fn libm_sin(phase: u32) -> f32 {
 /// Worst-case absolute error of `method` against an `f64` reference over
 /// `samples` phases spread evenly over the turn (plus the quarter points),
 /// with `reference(phase)` the exact sine in `f64`. Used by the tests and by
-/// the `sine_error` example that fills the table in `BENCHMARKS.md`.
+/// the `sine_error` example that fills the table in `docs/benchmarks/sine.md`.
 pub fn worst_error(method: Method, samples: u32, reference: impl Fn(u32) -> f64) -> f64 {
     let step = (u32::MAX / samples.max(1)).max(1);
     let mut worst = 0f64;
