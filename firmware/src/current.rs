@@ -89,6 +89,7 @@ impl CurrentLoop {
     }
 
     /// Forgets the integrator and the last setpoint.
+    #[inline]
     pub fn reset(&mut self) {
         self.integral = 0.0;
         self.prev_ref = 0.0;
@@ -105,6 +106,7 @@ impl CurrentLoop {
 
     /// One tick: the voltage to apply for current setpoint `i_ref` A given
     /// the measured current `measured` A, clipped to `±v_max`.
+    #[inline]
     pub fn step(&mut self, i_ref: f32, measured: f32) -> f32 {
         let error = i_ref - measured;
         let ff = self.feed_forward(i_ref);
@@ -128,6 +130,7 @@ impl CurrentLoop {
     }
 
     /// Feed-forward only, for a device without current sensing.
+    #[inline]
     pub fn open_loop(&mut self, i_ref: f32) -> f32 {
         let ff = self.feed_forward(i_ref);
         self.prev_ref = i_ref;

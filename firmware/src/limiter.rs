@@ -85,11 +85,13 @@ impl Limiter {
     }
 
     /// Whether every axis is at exactly zero.
+    #[inline]
     pub fn is_zero(&self) -> bool {
         self.setpoint == [0.0; 3]
     }
 
     /// Sets zero at once, without slewing: for emergency stop and faults.
+    #[inline]
     pub fn zero(&mut self) {
         self.setpoint = [0.0; 3];
     }
@@ -103,6 +105,7 @@ impl Limiter {
     /// only the axes whose magnitude shrinks move this tick, unless the
     /// moved point is the (scaled) target itself; since the setpoint
     /// starts inside the limit, it never leaves it.
+    #[inline]
     pub fn step(&mut self, target: [f32; 3]) -> [f32; 3] {
         let mut t = [0f32; 3];
         for ((t, v), &limit) in t.iter_mut().zip(target).zip(&self.limits) {

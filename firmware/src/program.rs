@@ -72,6 +72,7 @@ impl<const N: usize> ProgramStore<N> {
     }
 
     /// The committed program's segments (empty if none).
+    #[inline]
     pub fn committed(&self) -> &[Segment] {
         let len = self.committed.map_or(0, |(_, len)| len as usize);
         self.banks

@@ -28,11 +28,13 @@ impl Watchdog {
     }
 
     /// Host traffic arrived at `now`.
+    #[inline]
     pub fn feed(&mut self, now: u64) {
         self.last_fed = self.last_fed.max(now);
     }
 
     /// Whether more than the timeout has passed since the last feed.
+    #[inline]
     pub fn expired(&self, now: u64) -> bool {
         now.saturating_sub(self.last_fed) > self.timeout_ticks
     }
@@ -62,6 +64,7 @@ impl Thermal {
     }
 
     /// One tick at current `i` A; returns whether the limit is exceeded.
+    #[inline]
     pub fn update(&mut self, i: f32) -> bool {
         let steady = i * i * self.k_per_a2;
         if steady.is_finite() {
@@ -120,6 +123,7 @@ impl Supervisor {
     /// Returns the first fault found, axis by axis: a non-finite
     /// measurement counts as a tracking error (the sensor is not to be
     /// believed), then overcurrent, over-temperature, tracking error.
+    #[inline]
     pub fn check(
         &mut self,
         current_a: [f32; 3],

@@ -124,6 +124,7 @@ impl Sequencer {
     /// most [`MAX_ADVANCES`] play or segment boundaries are crossed per call
     /// (every play lasts at least one tick, so a caller that steps every
     /// tick crosses at most one).
+    #[inline]
     pub fn step(&mut self, now: u64, program: &[Segment]) -> Step {
         if let State::Armed { start } = self.state {
             let start = start.unwrap_or(now);

@@ -102,6 +102,7 @@ impl Generator {
     }
 
     /// The phase (fraction of a turn times 2^64) `n` ticks after the start.
+    #[inline]
     pub fn phase_at(&self, n: u64) -> u64 {
         self.phase0.wrapping_add(self.increment.wrapping_mul(n))
     }
@@ -116,6 +117,7 @@ impl Generator {
     /// A square wave shows at tick `n` the level the exact wave has half a
     /// tick later, so each edge lands on the tick nearest its exact time.
     /// A ramp is exact at the tick: `offset + amplitude * min(1, f n / tick_hz)`.
+    #[inline]
     pub fn value(&self, n: u64) -> f32 {
         match self.kind {
             Kind::Constant => self.offset,
@@ -162,6 +164,7 @@ pub fn generators(axes: &[Waveform; 3], tick_hz: u32) -> [Generator; 3] {
 }
 
 /// The three axes' values `n` ticks after their common start.
+#[inline]
 pub fn values(gens: &[Generator; 3], n: u64) -> [f32; 3] {
     [gens[0].value(n), gens[1].value(n), gens[2].value(n)]
 }
