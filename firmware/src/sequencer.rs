@@ -139,18 +139,21 @@ impl Sequencer {
                 plays,
                 play_start,
                 ticks,
-                gens,
+                ref gens,
             } = self.state
             else {
                 break;
             };
             let elapsed = now.saturating_sub(play_start);
             if elapsed < ticks {
+                // Read in place: this is every tick's path, and the three
+                // generators are copied only when a boundary is crossed.
                 return Step::Playing {
                     index,
-                    target_mt: waveform::values(&gens, elapsed),
+                    target_mt: waveform::values(gens, elapsed),
                 };
             }
+            let gens = *gens;
             let end = play_start.saturating_add(ticks);
             let repeat = program.get(index as usize).map_or(1, |s| s.repeat);
             let plays = plays.saturating_add(1);
