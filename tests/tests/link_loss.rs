@@ -87,8 +87,9 @@ enum Reconnect {
     /// assumed, so that the reconnect's own frames fed the watchdog before
     /// it could expire. Nothing was shown either way; the tick of the reply,
     /// the new last frame, is returned so the trial can close the port and
-    /// wait again (longer). A watchdog that never fires runs past twice the
-    /// bound on a longer wait and fails there.
+    /// wait again (longer). At a steady pace a watchdog that never fires
+    /// runs past twice the bound on the longer wait and fails there; on a
+    /// guest that stays slow it fails when the tries run out.
     Early(Client, u64),
 }
 
@@ -184,7 +185,10 @@ fn wait_for_latch(
             }
         }
     }
-    anyhow::bail!("trial {trial}: reconnected early {TRIES} times; the guest barely ran")
+    anyhow::bail!(
+        "trial {trial}: no LinkLost after {TRIES} closes of the port: the watchdog did not \
+         fire, or the guest barely ran"
+    )
 }
 
 /// How long each trial lets the program run before the port closes.

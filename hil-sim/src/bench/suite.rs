@@ -543,7 +543,7 @@ pub fn run_scene(name: &str, plan: &Plan) -> anyhow::Result<SceneReport> {
     // The shipped path: firmware, plant and world per control tick, at the
     // scene's own tick and the plan's others. They are measured, not put on
     // a front: a slower tick's error against the reference does not shrink
-    // with the tick (BENCHMARKS.md), so a slower tick that lands closer does
+    // with the tick (docs/benchmarks/history.md), so a slower tick that lands closer does
     // so by chance.
     let mut ticks = plan.tick_rates.clone();
     if !ticks.contains(&scene.tick_hz) {

@@ -26,7 +26,7 @@
 //! step: one more evaluation of the right-hand side per step, for an error
 //! estimate that sees the field change (without it, the estimate read about
 //! half the true local error while the field ramped, and the steps were
-//! half as long for the same error, BENCHMARKS.md).
+//! half as long for the same error, docs/benchmarks/history.md).
 
 use crate::integrate::axpy;
 use crate::robot::unit::dynamics::{acceleration_jacobian, acceleration_with};
@@ -242,7 +242,7 @@ impl Stepper {
                 // short by the end of the interval. It may grow again right
                 // after a refusal: holding it there, as is common, left the
                 // mean step as it was and moved the L path's final position
-                // by 0.04 mm (BENCHMARKS.md).
+                // by 0.04 mm (docs/benchmarks/history.md).
                 if h_try == h.min(tol.max_step_s) {
                     h = h_try * grow.clamp(0.2, 5.0);
                 }
