@@ -147,13 +147,12 @@ impl Sequencer {
             let elapsed = now.saturating_sub(play_start);
             if elapsed < ticks {
                 // Read in place: this is every tick's path, and the three
-                // generators are copied only when a boundary is crossed.
+                // generators are copied only into the next play's state.
                 return Step::Playing {
                     index,
                     target_mt: waveform::values(gens, elapsed),
                 };
             }
-            let gens = *gens;
             let end = play_start.saturating_add(ticks);
             let repeat = program.get(index as usize).map_or(1, |s| s.repeat);
             let plays = plays.saturating_add(1);
@@ -163,7 +162,7 @@ impl Sequencer {
                     plays,
                     play_start: end,
                     ticks,
-                    gens,
+                    gens: *gens,
                 };
             } else {
                 self.start_segment(program, index.saturating_add(1), end);

@@ -15,14 +15,7 @@ fn main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
     let scene = args.next().unwrap_or_else(|| "l-path".into());
     let runs: usize = args.next().map(|s| s.parse()).transpose()?.unwrap_or(20);
-    let text = suite::SCENES
-        .iter()
-        .find(|(n, _)| *n == scene)
-        .map(|(_, t)| *t)
-        .ok_or_else(|| anyhow::anyhow!("no example script for scene {scene:?}"))?;
-    let segments = helmsman_gait::parse_str(text, &scene)
-        .map_err(|e| anyhow::anyhow!("{e}"))?
-        .segments;
+    let segments = suite::program(&scene)?;
     let (mut path_ns, mut core_ns) = (f64::INFINITY, f64::INFINITY);
     let mut checksum = 0.0;
     for _ in 0..runs.max(1) {

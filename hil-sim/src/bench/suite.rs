@@ -241,14 +241,19 @@ pub struct Report {
 }
 
 fn scene_and_program(name: &str) -> anyhow::Result<(Scene, Vec<helmsman_protocol::Segment>)> {
-    let scene = crate::scenes::load(name)?;
+    Ok((crate::scenes::load(name)?, program(name)?))
+}
+
+/// The segments of the example script of the demonstration scene `name`
+/// (one of [`SCENES`]).
+pub fn program(name: &str) -> anyhow::Result<Vec<helmsman_protocol::Segment>> {
     let text = SCENES
         .iter()
         .find(|(n, _)| *n == name)
         .map(|(_, t)| *t)
         .ok_or_else(|| anyhow::anyhow!("no example script for scene {name}"))?;
     let program = helmsman_gait::parse_str(text, name).map_err(|e| anyhow::anyhow!("{e}"))?;
-    Ok((scene, program.segments))
+    Ok(program.segments)
 }
 
 /// Records the firmware path of `segments` with the tick budget `hil-sim
