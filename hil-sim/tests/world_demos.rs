@@ -140,8 +140,18 @@ fn demo1_xs_switches_under_bx_and_not_under_by() {
     let mut w = world("switching");
     run(&mut w, 1.0, |t| [0.0, ramp(t, 30.0, 0.75), 0.0]);
     assert_eq!(state(&w, 1), 0, "By is along the XS magnetisation");
-    // Close the YS unit again (the Bx ramps below would turn it open).
-    run(&mut w, 1.0, |t| [0.0, ramp(t, -30.0, 0.75), 0.0]);
+    // Close the YS unit again (the Bx ramps below would turn it open), and
+    // let the field off in 0.25 s as a rig's slew limit does. Nothing holds
+    // a heading in this scene, and a closed YS unit under Bx is at an
+    // unstable one: turned by ψ it feels Bx sin ψ along body Y, opens a
+    // little, and its net moment turns it further. A step from −30 mT to
+    // zero seeds that: it releases the closed stop's spring, and the closed
+    // unit (underdamped about State [0], ζ ≈ 0.35) rings open by half a
+    // degree just as Bx begins.
+    run(&mut w, 1.0, |t| {
+        let release = ((1.0 - t) / 0.25).min(1.0);
+        [0.0, ramp(t, -30.0, 0.75) * release, 0.0]
+    });
     assert_eq!((state(&w, 0), state(&w, 1)), (0, 0));
     run(&mut w, 1.0, |t| [ramp(t, 30.0, 0.75), 0.0, 0.0]);
     assert_eq!((state(&w, 0), state(&w, 1)), (0, 1));

@@ -275,11 +275,13 @@ fn blocks_through(
 
 /// docs/robot-parameters.md: a robot whose disks fit its 0.5 g (moment
 /// 1/119 of the printed one, the modulus scaled alike so that every
-/// switching field stays) crawls by the study's own gait, By and Bz in
-/// phase toward +Y and in antiphase toward -Y, through the default rig and
-/// the rigs a user may have; By alone and Bz alone go nowhere.
+/// switching field stays) does not crawl by the study's own gait, By and Bz
+/// in phase, through the rigs a user may have either: the slewed field
+/// retraces its path, and what the robot's lag leaves of a stroke is a few
+/// per cent of the extension, its sign set by the rig. By alone and Bz
+/// alone go nowhere, and antiphase mirrors in phase.
 #[test]
-fn a_robot_whose_disks_fit_its_mass_crawls_by_the_studys_gait_through_every_rig() {
+fn a_robot_whose_disks_fit_its_mass_crawls_by_the_studys_gait_only_by_its_lag() {
     let mut scene = scenes::load("crawl").unwrap();
     let unit = &mut scene.robot[0].unit;
     unit.v_cm3 = Some(0.79 / 119.0);
@@ -290,6 +292,7 @@ fn a_robot_whose_disks_fit_its_mass_crawls_by_the_studys_gait_through_every_rig(
         "By alone",
         "Bz alone",
     ];
+    let mut signs = Vec::new();
     let variants = user_rigs();
     for (what, (rig, config)) in variants {
         let [forward, back, by_alone, bz_alone] = blocks_through(&scene, &labels, rig, config)[..]
@@ -300,19 +303,24 @@ fn a_robot_whose_disks_fit_its_mass_crawls_by_the_studys_gait_through_every_rig(
             "{what}: in phase {forward:.3}, antiphase {back:.3}, By alone {by_alone:.4}, \
              Bz alone {bz_alone:.4} mm per period"
         );
-        // A tenth of a millimetre per period is a third of what the
-        // printed robot's in-phase gait does under ideal steps, and ten
-        // times what any one axis alone does here.
-        assert!(forward > 0.1, "{what}: in phase {forward} mm/period");
+        // Under 0.5 mm a period: a tenth of the 4.72 mm extension, and a
+        // seventh of what the quarter-period gait crawls on any rig.
+        assert!(forward.abs() < 0.5, "{what}: in phase {forward} mm/period");
         assert!(
-            (forward + back).abs() < 0.1 * forward,
+            (forward + back).abs() < 0.2 * forward.abs(),
             "{what}: antiphase {back} against in phase {forward}"
         );
         for (axis, alone) in [("By", by_alone), ("Bz", bz_alone)] {
             assert!(
-                alone.abs() < 0.05 * forward,
+                alone.abs() < 1e-3,
                 "{what}: {axis} alone {alone} mm/period against {forward}"
             );
         }
+        signs.push(forward.signum());
     }
+    // The rig decides the direction: it is not the gait's.
+    assert!(
+        signs.contains(&1.0) && signs.contains(&-1.0),
+        "the in-phase gait went one way through every rig: {signs:?}"
+    );
 }

@@ -54,7 +54,10 @@ struct Unit1 {
     /// Σ cos φ0, Σ sin φ0, Σ s cos φ0, Σ s sin φ0, times the disk moment.
     sums: [f64; 4],
     damping: f64,
+    /// The facets' spin (kg m²) and the rows' m Lx² (kg m²): the tilt
+    /// inertia is `inertia + rows cos² θa`.
     inertia: f64,
+    rows: f64,
     stop: f64,
     drag: f64,
     pinned: bool,
@@ -88,6 +91,7 @@ impl Unit1 {
             sums: sums.map(|v| v * md),
             damping: p.damping,
             inertia: p.inertia,
+            rows: p.row_term(),
             stop: p.contact_stiffness,
             drag,
             pinned: m.pinned,
@@ -125,7 +129,8 @@ impl Unit1 {
         };
         let [sc, ss, sgc, sgs] = self.sums;
         let mag = c * (sgc * by - sgs * bx) - s * (ss * by + sc * bx);
-        (-du + stop - self.damping * om + mag) / self.inertia
+        let rows = self.rows * c;
+        (-du + stop - self.damping * om + mag + rows * s * om * om) / (self.inertia + rows * c)
     }
 
     /// One RK4 step of `h` from (θ, ω).

@@ -35,11 +35,14 @@ struct Problem {
     field: fn(f64) -> [f64; 2],
 }
 
-/// A smooth drive that never snaps: By = 5 mT (1 − cos 2π 5t), 0.4 s. The
-/// unit wobbles inside State \[0\] off both end stops (θa > 0 from the first
-/// instant), so nothing limits the order but the method.
+/// A smooth drive that never snaps: By = 5 mT (1.5 − cos 2π 5t), 0.4 s.
+/// The unit wobbles inside State \[0\] off both end stops (θa > 0 from the
+/// first instant), so nothing limits the order but the method. The 2.5 mT
+/// at t = 0 keeps it off the closed stop: without it the closed unit,
+/// underdamped about State \[0\], rings back onto the stop, whose kink
+/// takes RK4 down to about third order.
 fn smooth(t: f64) -> [f64; 2] {
-    [0.0, 0.005 * (1.0 - (std::f64::consts::TAU * 5.0 * t).cos())]
+    [0.0, 0.005 * (1.5 - (std::f64::consts::TAU * 5.0 * t).cos())]
 }
 
 /// The switching ramp of demonstration 1, By 0 → 30 mT in 0.75 s, through
@@ -50,7 +53,7 @@ fn snap(t: f64) -> [f64; 2] {
 
 const PROBLEMS: [Problem; 2] = [
     Problem {
-        name: "smooth: By = 5 mT (1 - cos 2 pi 5 t), 0.4 s",
+        name: "smooth: By = 5 mT (1.5 - cos 2 pi 5 t), 0.4 s",
         t_end: 0.4,
         field: smooth,
     },

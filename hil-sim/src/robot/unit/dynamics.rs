@@ -1,10 +1,13 @@
 //! Internal dynamics of one unit:
 //!
 //! ```text
-//! I θa'' = −dU/dθa + T_stop(θa) − c θa' + Q(θa, B) + Q_ext
+//! I(θa) θa'' = −dU/dθa + T_stop(θa) − c θa' + Q(θa, B) + Q_ext
+//!              + m Lx² cos θa sin θa θa'²
 //! ```
 //!
-//! with I the generalised inertia, c the damping, Q the generalised force of
+//! with I(θa) = I_f + m Lx² cos² θa the generalised inertia (the facets'
+//! spin and the rows moving apart at ±Lx cos θa θa', Lagrange's equation of
+//! `½ I(θa) θa'²` giving the last term), c the damping, Q the generalised force of
 //! the body-frame field and Q_ext any generalised force the world adds
 //! (a wall pressing on the unit, friction). T_stop is a stiff one-sided
 //! spring at θa = 0 (the closed facets touch) and at θa = 90° (the end of
@@ -103,14 +106,24 @@ pub fn acceleration_with(
         k.denergy(s.theta_a, sn, cs),
         magnet::generalised_force_sc(&unit.magnetisation, p.disk_moment(), sn, cs, b_body_t),
         q_ext,
+        (sn, cs),
     )
 }
 
-/// θa'' from the energy's slope `du` and the magnetic force `q` at θa.
-fn acceleration_of(unit: &Unit, s: UnitState, du: f64, q: f64, q_ext: f64) -> f64 {
+/// The generalised force on θa (N m), the centripetal term of the rows
+/// included, from the energy's slope `du` and the magnetic force `q`.
+fn force_of(unit: &Unit, s: UnitState, du: f64, q: f64, q_ext: f64, (sn, cs): (f64, f64)) -> f64 {
     let p = &unit.params;
-    let f = -du + stop_torque(unit, s.theta_a) - p.damping * s.omega + q + q_ext;
-    f / p.inertia
+    -du + stop_torque(unit, s.theta_a) - p.damping * s.omega
+        + q
+        + q_ext
+        + p.row_term() * cs * sn * s.omega * s.omega
+}
+
+/// θa'' from the energy's slope `du` and the magnetic force `q` at θa, whose
+/// sine and cosine are `sc`.
+fn acceleration_of(unit: &Unit, s: UnitState, du: f64, q: f64, q_ext: f64, sc: (f64, f64)) -> f64 {
+    force_of(unit, s, du, q, q_ext, sc) / unit.params.tilt_inertia(sc.1)
 }
 
 /// [`acceleration`] and [`acceleration_jacobian`] at once (`k` the energy's
@@ -130,9 +143,10 @@ pub fn acceleration_and_jacobian(
     let q = magnet::generalised_force_sc(mag, p.disk_moment(), sn, cs, b_body_t);
     let n = magnet::net_moment_sc(mag, p.disk_moment(), sn, cs);
     let dq = -(n[0] * b_body_t[0] + n[1] * b_body_t[1]);
+    let f = force_of(unit, s, du, q, q_ext, (sn, cs));
     (
-        acceleration_of(unit, s, du, q, q_ext),
-        jacobian_of(unit, s, d2u, dq),
+        f / p.tilt_inertia(cs),
+        jacobian_of(unit, s, d2u, dq, f, (sn, cs)),
     )
 }
 
@@ -147,24 +161,35 @@ pub fn derivative(unit: &Unit, s: UnitState, b_body_t: [f64; 2], q_ext: f64) -> 
 /// ∂θa''/∂θa and ∂θa''/∂ω, analytic, for implicit integrators and for the
 /// world's own Jacobians.
 pub fn acceleration_jacobian(unit: &Unit, s: UnitState, b_body_t: [f64; 2]) -> [f64; 2] {
-    jacobian_of(
-        unit,
-        s,
-        unit.d2energy(s.theta_a),
-        unit.dmagnetic_force(s.theta_a, b_body_t),
-    )
+    acceleration_and_jacobian(unit, &Stiffness::of(&unit.params), s, b_body_t, 0.0).1
 }
 
-/// The Jacobian row from the energy's curvature `d2u` and dQ/dθa `dq`.
-fn jacobian_of(unit: &Unit, s: UnitState, d2u: f64, dq: f64) -> [f64; 2] {
+/// The Jacobian row from the energy's curvature `d2u`, dQ/dθa `dq` and the
+/// generalised force `f` at θa, whose sine and cosine are `(sn, cs)`.
+fn jacobian_of(
+    unit: &Unit,
+    s: UnitState,
+    d2u: f64,
+    dq: f64,
+    f: f64,
+    (sn, cs): (f64, f64),
+) -> [f64; 2] {
     let p = &unit.params;
     let stop = if (0.0..=FRAC_PI_2).contains(&s.theta_a) {
         0.0
     } else {
         p.contact_stiffness
     };
-    let k = -d2u - stop + dq;
-    [k / p.inertia, -p.damping / p.inertia]
+    let rows = p.row_term();
+    let w2 = s.omega * s.omega;
+    // d(cos θ sin θ)/dθ = cos 2θ; dI/dθ = −2 m Lx² cos θ sin θ.
+    let k = -d2u - stop + dq + rows * (cs * cs - sn * sn) * w2;
+    let inertia = p.tilt_inertia(cs);
+    let di = -2.0 * rows * cs * sn;
+    [
+        (k - f * di / inertia) / inertia,
+        (-p.damping + 2.0 * rows * cs * sn * s.omega) / inertia,
+    ]
 }
 
 /// Mechanical energy: U_total + stop energy + kinetic energy (J). Without a
@@ -172,7 +197,7 @@ fn jacobian_of(unit: &Unit, s: UnitState, d2u: f64, dq: f64) -> [f64; 2] {
 pub fn mechanical_energy(unit: &Unit, s: UnitState) -> f64 {
     unit.energy(s.theta_a).total
         + stop_energy(unit, s.theta_a)
-        + 0.5 * unit.params.inertia * s.omega * s.omega
+        + 0.5 * unit.params.tilt_inertia(s.theta_a.cos()) * s.omega * s.omega
 }
 
 /// The unit alone as an ODE in `[θa, ω]`, under a body-frame field given as

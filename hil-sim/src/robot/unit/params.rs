@@ -17,11 +17,15 @@ pub const DEFAULT_E_PA: f64 = 0.53e6;
 /// the study's 25 mm robot weighs 0.5 g (demonstration 6).
 pub const ROBOT_MASS_KG: f64 = 0.5e-3;
 
-/// Default damping ratio of the tilt-angle motion about State \[0\].
+/// Default damping ratio of the tilt-angle motion about State \[1\].
 ///
 /// The study gives no damping; EVA foam and silicone are lossy, and the
-/// unit is seen to snap without ringing, so the default is critical damping
-/// about the closed state (see [`UnitParams::with_damping_ratio`]).
+/// unit is seen to snap open without ringing, so the default is critical
+/// damping about the open state, where every snap the study shows lands
+/// (see [`UnitParams::with_damping_ratio`]). The closed state, whose tilt
+/// inertia the rows make seven times larger, is then underdamped (ζ ≈ 0.35);
+/// critical damping there instead (2.9 times the damping) dissipates the
+/// push's snap (docs/robot-model.md §4).
 pub const DEFAULT_DAMPING_RATIO: f64 = 1.0;
 
 /// Default stiffness of the end stops, as a multiple of the elastic
@@ -62,9 +66,16 @@ pub struct UnitParams {
     pub theta_e_factor: f64,
     /// Viscous damping c of the tilt angle (N m s/rad).
     pub damping: f64,
-    /// Generalised inertia I of the tilt angle (kg m²): four facets, each
-    /// spinning about its centre, I = m_robot Lx² / 6.
+    /// Inertia of the four facets spinning about their own centres (kg m²),
+    /// m Lx² / 6 for a mass m in four uniform squares: the part of the tilt
+    /// angle's generalised inertia that does not depend on θa (see
+    /// [`UnitParams::tilt_inertia`]).
     pub inertia: f64,
+    /// Mass (kg) that moves with the two rows of facets as the unit opens:
+    /// the whole robot's, which is all in its facets. The rows move half the
+    /// extension `2 Lx sin θa` each from the centre, so they add
+    /// `mass Lx² cos² θa` to the tilt angle's inertia.
+    pub mass_kg: f64,
     /// Stiffness of the end stops at θ = 0 and θ = 90° (N m/rad): the
     /// closed facets touch at 0, and the model is defined up to 90°.
     pub contact_stiffness: f64,
@@ -88,28 +99,49 @@ impl UnitParams {
             theta_e_factor: 3.0,
             damping: 0.0,
             inertia: 0.0,
+            mass_kg: ROBOT_MASS_KG,
             contact_stiffness: 0.0,
         };
         p.with_derived_dynamics()
     }
 
-    /// Recomputes the inertia (for [`ROBOT_MASS_KG`]), the end-stop
+    /// Recomputes the facets' inertia (for `mass_kg`), the end-stop
     /// stiffness ([`DEFAULT_CONTACT_FACTOR`]) and the damping
-    /// ([`DEFAULT_DAMPING_RATIO`]) from the geometry and modulus, as
-    /// [`Default`] derives them. Call it after changing Lx, E or the hinges.
+    /// ([`DEFAULT_DAMPING_RATIO`]) from the geometry, mass and modulus, as
+    /// [`Default`] derives them. Call it after changing Lx, the mass, E or
+    /// the hinges.
     pub fn with_derived_dynamics(mut self) -> Self {
-        self.inertia = ROBOT_MASS_KG * self.lx_m * self.lx_m / 6.0;
+        self.inertia = self.mass_kg * self.lx_m * self.lx_m / 6.0;
         self.contact_stiffness = DEFAULT_CONTACT_FACTOR * energy::d2energy(&self, 0.0);
         self.with_damping_ratio(DEFAULT_DAMPING_RATIO)
     }
 
-    /// Sets the damping so that small motions about State \[0\] have damping
-    /// ratio `zeta`: c = 2 ζ sqrt(I d²U/dθ²(0)). Call it after changing the
-    /// stiffness or the inertia to keep the same ratio.
+    /// Sets the damping so that small motions about State \[1\] have damping
+    /// ratio `zeta`: c = 2 ζ sqrt(I(θ1) d²U/dθ²(θ1)), I(θ1) the tilt inertia
+    /// of the open unit (about State \[0\] where the unit is not bistable).
+    /// Call it after changing the stiffness, the mass or the inertia to keep
+    /// the same ratio.
     pub fn with_damping_ratio(mut self, zeta: f64) -> Self {
-        let k0 = energy::d2energy(&self, 0.0).max(0.0);
-        self.damping = 2.0 * zeta * (self.inertia * k0).sqrt();
+        let at = super::landscape::open_minimum(&self).unwrap_or(0.0);
+        let k = energy::d2energy(&self, at).max(0.0);
+        self.damping = 2.0 * zeta * (self.tilt_inertia(at.cos()) * k).sqrt();
         self
+    }
+
+    /// The tilt angle's generalised inertia (kg m²) where cos θa = `cos`:
+    /// the facets' spin and the rows' motion apart, `I + m Lx² cos² θa`
+    /// (from the kinetic energy `½ I θa'² + ½ m (Δ'/2)²` of rows moving at
+    /// ±Δ'/2 about the centre, Δ = 2 Lx sin θa). Seven times the facets'
+    /// spin alone at State \[0\], 1.1 times at State \[1\].
+    #[inline]
+    pub fn tilt_inertia(&self, cos: f64) -> f64 {
+        self.inertia + self.row_term() * cos * cos
+    }
+
+    /// `m Lx²` (kg m²): the rows' contribution to the tilt inertia at θa = 0.
+    #[inline]
+    pub fn row_term(&self) -> f64 {
+        self.mass_kg * self.lx_m * self.lx_m
     }
 
     /// Magnetic moment of one disk, m = M V (A m²).

@@ -736,7 +736,7 @@ impl ModuleOde<'_, '_> {
         let p = &self.m.unit.params;
         // u on the scale of the rows' speed when the unit opens at ω's
         // scale: the facet side times the damping rate.
-        let rate = p.damping / p.inertia;
+        let rate = p.damping / p.tilt_inertia(1.0);
         let scale = [1.0, rate, p.lx_m, p.lx_m, 1.0, p.lx_m * rate];
         err.iter()
             .zip(scale)

@@ -279,11 +279,10 @@ fn unit_params(spec: &RobotSpec) -> Result<UnitParams, String> {
     if all.iter().any(|v| !(v.is_finite() && *v > 0.0)) || !(0.0..0.5).contains(&p.nu) {
         return Err("unit parameters must be positive and 0 <= nu < 0.5".into());
     }
-    // Stops and damping as the unit model derives them, with the inertia of
-    // this module's own mass (four facets spinning about their centres).
-    let mut p = p.with_derived_dynamics();
-    p.inertia = spec.mass_g * 1e-3 * p.lx_m * p.lx_m / 6.0;
-    Ok(p.with_damping_ratio(crate::robot::unit::params::DEFAULT_DAMPING_RATIO))
+    // Inertia, stops and damping as the unit model derives them, for this
+    // module's own mass.
+    p.mass_kg = spec.mass_g * 1e-3;
+    Ok(p.with_derived_dynamics())
 }
 
 /// The simulated scene: modules and the objects around them.

@@ -66,7 +66,7 @@ impl System<2> for TiltOde<'_> {
             // exact enough for Newton.
             let h = 1e-7;
             let dq = (self.q_ext(s.theta_a + h) - self.q_ext(s.theta_a - h)) / (2.0 * h);
-            row[0] += dq / self.unit.params.inertia;
+            row[0] += dq / self.unit.params.tilt_inertia(s.theta_a.cos());
         }
         [[0.0, 1.0], row]
     }

@@ -218,3 +218,73 @@ fn unit_convergence_orders() {
     assert!((p4 - 4.0).abs() < 0.3, "rk4 order {p4}");
     assert!((p2 - 2.0).abs() < 0.2, "sdirk2 order {p2}");
 }
+
+#[test]
+fn the_rows_inertia_keeps_energy_in_the_closed_well() {
+    // Undamped swing about the tilt By = 10 mT holds (9°), where the rows'
+    // m Lx² cos² θa is six times the facets' spin: energy U − m_net · B +
+    // ½ I(θa) ω² is kept only with the centripetal term of I(θa).
+    let mut u = Unit::ys();
+    u.params.damping = 0.0;
+    let b = [0.0, 0.010];
+    let ode = UnitOde {
+        unit: &u,
+        field: |_| b,
+        q_ext: 0.0,
+    };
+    let h = |s: UnitState| {
+        let n = u.net_moment(s.theta_a);
+        mechanical_energy(&u, s) - (n[0] * b[0] + n[1] * b[1])
+    };
+    let start = UnitState::at_rest(0.28);
+    let (mut t, mut x) = (0.0, start.to_array());
+    let (mut lowest, mut drift) = (f64::INFINITY, 0.0f64);
+    for _ in 0..20_000 {
+        x = Rk4.step(&ode, t, &x, 1e-6).unwrap();
+        t += 1e-6;
+        lowest = lowest.min(x[0]);
+        drift = drift.max((h(UnitState::from_array(x)) - h(start)).abs());
+    }
+    assert!(lowest > 0.0, "the swing stays off the stop: {lowest}");
+    assert!(lowest < 0.1, "it swings through the well: {lowest}");
+    assert!(drift < 1e-9 * h(start).abs(), "{drift} of {}", h(start));
+}
+
+#[test]
+fn the_jacobian_is_the_accelerations_derivative() {
+    let u = Unit::ys();
+    for (theta, omega, b) in [
+        (0.1, 0.0, [0.0, 0.01]),
+        (0.3, 40.0, [0.005, -0.02]),
+        (1.2, -80.0, [0.0, 0.024]),
+        (u.open_angle().unwrap(), 15.0, [-0.01, 0.0]),
+    ] {
+        let s = UnitState {
+            theta_a: theta,
+            omega,
+        };
+        let row = acceleration_jacobian(&u, s, b);
+        let (dt, dw) = (1e-6, 1e-4);
+        let at = |th: f64, w: f64| {
+            acceleration(
+                &u,
+                UnitState {
+                    theta_a: th,
+                    omega: w,
+                },
+                b,
+                0.0,
+            )
+        };
+        let want = [
+            (at(theta + dt, omega) - at(theta - dt, omega)) / (2.0 * dt),
+            (at(theta, omega + dw) - at(theta, omega - dw)) / (2.0 * dw),
+        ];
+        for (got, want) in row.iter().zip(want) {
+            assert!(
+                (got - want).abs() <= 1e-5 * want.abs().max(1.0),
+                "at {theta} rad, {omega} rad/s: {row:?} against {want:?}"
+            );
+        }
+    }
+}
