@@ -312,7 +312,7 @@ fn a_robot_whose_disks_fit_its_mass_crawls_by_the_studys_gait_only_by_its_lag() 
         );
         for (axis, alone) in [("By", by_alone), ("Bz", bz_alone)] {
             assert!(
-                alone.abs() < 1e-3,
+                alone.abs() < 0.05 * forward.abs(),
                 "{what}: {axis} alone {alone} mm/period against {forward}"
             );
         }

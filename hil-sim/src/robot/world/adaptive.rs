@@ -734,9 +734,12 @@ impl ModuleOde<'_, '_> {
     /// component is NaN).
     fn error_norm(&self, err: &[f64; 6], tol: f64) -> f64 {
         let p = &self.m.unit.params;
-        // u on the scale of the rows' speed when the unit opens at ω's
-        // scale: the facet side times the damping rate.
-        let rate = p.damping / p.tilt_inertia(1.0);
+        // ω on the scale of the damping over the facets' spin alone (the
+        // scale the tolerances were set on before the rows entered the tilt
+        // inertia, which would make it seven times tighter), u on the scale
+        // of the rows' speed when the unit opens at ω's scale: the facet
+        // side times that rate.
+        let rate = p.damping / p.inertia;
         let scale = [1.0, rate, p.lx_m, p.lx_m, 1.0, p.lx_m * rate];
         err.iter()
             .zip(scale)
