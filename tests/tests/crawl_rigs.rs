@@ -303,11 +303,13 @@ fn a_robot_whose_disks_fit_its_mass_crawls_by_the_studys_gait_only_by_its_lag() 
             "{what}: in phase {forward:.3}, antiphase {back:.3}, By alone {by_alone:.4}, \
              Bz alone {bz_alone:.4} mm per period"
         );
-        // Under 0.5 mm a period: a tenth of the 4.72 mm extension, and a
-        // seventh of what the quarter-period gait crawls on any rig.
-        assert!(forward.abs() < 0.5, "{what}: in phase {forward} mm/period");
+        // Under 0.3 mm a period: 6 % of the 4.72 mm extension, and a sixth
+        // of what this robot's quarter-period gait crawls on any of these
+        // rigs (1.6 to 2.0 mm); the lightest robot crawled 0.24 to 0.41 mm
+        // by this gait when its closed tilt inertia left out the rows.
+        assert!(forward.abs() < 0.3, "{what}: in phase {forward} mm/period");
         assert!(
-            (forward + back).abs() < 0.2 * forward.abs(),
+            (forward + back).abs() < 0.1 * forward.abs(),
             "{what}: antiphase {back} against in phase {forward}"
         );
         for (axis, alone) in [("By", by_alone), ("Bz", bz_alone)] {

@@ -728,10 +728,8 @@ mod tests {
         let e = errors(&whole, &sim);
         assert!(moved > 1e-3, "the gait crawls: {moved} m");
         assert!(e.pos_err_mm < 0.05, "{e:?} after {moved} m");
-        // Error-controlled steps span several ticks: about 7 100 steps for
-        // the 20 000 ticks at tol 1e-6.
         assert!(
-            sim.steps > 0 && sim.steps < log.currents.len() as u64 / 2,
+            sim.steps > 0 && sim.steps < log.currents.len() as u64 / 4,
             "{}",
             sim.steps
         );

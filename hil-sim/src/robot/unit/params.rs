@@ -118,7 +118,11 @@ impl UnitParams {
 
     /// Sets the damping so that small motions about State \[1\] have damping
     /// ratio `zeta`: c = 2 ζ sqrt(I(θ1) d²U/dθ²(θ1)), I(θ1) the tilt inertia
-    /// of the open unit (about State \[0\] where the unit is not bistable).
+    /// of the open unit. Where State \[1\] is no interior minimum (a unit
+    /// that is not bistable, or whose open state sits on the 90° stop) the
+    /// ratio is taken about θa = 0 instead, with I(0) and the curvature
+    /// there: about 2.9 times the damping at the study's geometry, so the
+    /// damping jumps as a parameter sweep crosses the edge of bistability.
     /// Call it after changing the stiffness, the mass or the inertia to keep
     /// the same ratio.
     pub fn with_damping_ratio(mut self, zeta: f64) -> Self {

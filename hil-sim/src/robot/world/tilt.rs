@@ -4,9 +4,7 @@
 //! relaxed to the local energy minimum.
 
 use crate::integrate::{advance, Error, Integrator, Method, Rk4, System};
-use crate::robot::unit::dynamics::{
-    acceleration_and_jacobian, acceleration_jacobian, acceleration_with, stop_torque,
-};
+use crate::robot::unit::dynamics::{acceleration_and_jacobian, acceleration_with, stop_torque};
 use crate::robot::unit::energy::Stiffness;
 use crate::robot::unit::{PhaseTracker, Snap, Unit, UnitState};
 
@@ -60,7 +58,11 @@ impl System<2> for TiltOde<'_> {
 
     fn jacobian(&self, _t: f64, x: &[f64; 2]) -> [[f64; 2]; 2] {
         let s = UnitState::from_array(*x);
-        let mut row = acceleration_jacobian(self.unit, s, self.b_body);
+        let q_ext = self.q_ext(s.theta_a);
+        // With the wall's force in the generalised force, so that the row
+        // takes its share of dI/dθa.
+        let (_, mut row) =
+            acceleration_and_jacobian(self.unit, &self.stiffness, s, self.b_body, q_ext);
         if self.wall.is_some() {
             // The wall term is piecewise smooth; a central difference is
             // exact enough for Newton.

@@ -288,3 +288,19 @@ fn the_jacobian_is_the_accelerations_derivative() {
         }
     }
 }
+
+#[test]
+fn the_default_damping_is_critical_about_the_open_state() {
+    // From the linearisation at rest, θa'' = a (θa − θ) + b θa': the
+    // damping ratio is −b / (2 √−a).
+    let u = Unit::ys();
+    let zeta = |theta: f64| {
+        let [a, b] = acceleration_jacobian(&u, UnitState::at_rest(theta), [0.0, 0.0]);
+        -b / (2.0 * (-a).sqrt())
+    };
+    let open = zeta(u.open_angle().unwrap());
+    assert!((open - 1.0).abs() < 1e-9, "State [1]: {open}");
+    // The closed state, with the rows' seven-fold inertia, is underdamped.
+    let closed = zeta(0.0);
+    assert!((0.3..0.4).contains(&closed), "State [0]: {closed}");
+}
