@@ -29,7 +29,7 @@
 //! half as long for the same error, docs/benchmarks/history.md).
 
 use crate::integrate::axpy;
-use crate::robot::unit::dynamics::{acceleration_jacobian, acceleration_with};
+use crate::robot::unit::dynamics::{acceleration_and_jacobian, acceleration_with};
 use crate::robot::unit::energy::Stiffness;
 use crate::robot::unit::UnitState;
 use crate::scene::Fidelity;
@@ -576,7 +576,10 @@ impl ModuleOde<'_, '_> {
             theta_a: y[0],
             omega: y[1],
         };
-        let tilt = acceleration_jacobian(&self.m.unit, s, [b[0], b[1]]);
+        // With the energy's constants taken once for the call, as the
+        // derivative takes them.
+        let (_, tilt) =
+            acceleration_and_jacobian(&self.m.unit, &self.stiffness, s, [b[0], b[1]], 0.0);
         if self.m.pinned {
             return Blocks {
                 tilt,
