@@ -554,6 +554,40 @@ impl<const N: usize> Device<N> {
         }
     }
 
+    /// The current loops' voltages for setpoints `current_ref_a`: closed
+    /// on `measured_a` with sensing, feed-forward alone without; zero, and
+    /// the loops reset, when not `driving`. One branch for the three axes,
+    /// taken the same way on every tick of a state, rather than one per
+    /// axis.
+    #[inline]
+    fn drive(
+        &mut self,
+        driving: bool,
+        sense: bool,
+        current_ref_a: [f32; 3],
+        measured_a: [f32; 3],
+    ) -> [f32; 3] {
+        let [x, y, z] = &mut self.loops;
+        if !driving {
+            x.reset();
+            y.reset();
+            z.reset();
+            [0.0; 3]
+        } else if sense {
+            [
+                x.step(current_ref_a[0], measured_a[0]),
+                y.step(current_ref_a[1], measured_a[1]),
+                z.step(current_ref_a[2], measured_a[2]),
+            ]
+        } else {
+            [
+                x.open_loop(current_ref_a[0]),
+                y.open_loop(current_ref_a[1]),
+                z.open_loop(current_ref_a[2]),
+            ]
+        }
+    }
+
     /// One control tick at device tick `now`: measured coil currents in (A),
     /// outputs out. Constant work per call, whatever the state.
     pub fn tick(&mut self, now: u64, measured_a: [f32; 3]) -> Output {
@@ -590,55 +624,41 @@ impl<const N: usize> Device<N> {
         } else {
             self.limiter.step(target)
         };
-        if self.limiter.is_zero() {
-            match self.mode {
-                Mode::RampingDown => self.mode = Mode::Idle,
-                Mode::LinkLossRamp { latched } => self.mode = Mode::Faulted { latched },
-                _ => {}
+        // The two ramps end at zero. The mode is looked at first: on most
+        // ticks it is no ramp, and the setpoint need not be compared.
+        match self.mode {
+            Mode::RampingDown if self.limiter.is_zero() => self.mode = Mode::Idle,
+            Mode::LinkLossRamp { latched } if self.limiter.is_zero() => {
+                self.mode = Mode::Faulted { latched }
             }
+            _ => {}
         }
 
-        let mut out = Output {
-            setpoint_mt: setpoint,
-            ..Output::default()
-        };
-        for ((r, s), k) in out
-            .current_ref_a
-            .iter_mut()
-            .zip(setpoint)
-            .zip(self.a_per_mt)
-        {
-            *r = s * k;
-        }
+        let current_ref_a = [
+            setpoint[0] * self.a_per_mt[0],
+            setpoint[1] * self.a_per_mt[1],
+            setpoint[2] * self.a_per_mt[2],
+        ];
         let sense = self.config.current_sense;
-        let current = if sense { measured_a } else { out.current_ref_a };
+        let current = if sense { measured_a } else { current_ref_a };
         // Idle is only ever entered at zero, and Faulted holds zero: neither
         // drives.
         let driving = matches!(
             self.mode,
             Mode::Holding { .. } | Mode::Program | Mode::RampingDown | Mode::LinkLossRamp { .. }
         );
-        out.drivers_enabled = driving;
-        let axes = out
-            .voltage_v
-            .iter_mut()
-            .zip(self.loops.iter_mut())
-            .zip(out.current_ref_a.iter().zip(measured_a));
-        for ((v, l), (&i_ref, measured)) in axes {
-            *v = if !driving {
-                l.reset();
-                0.0
-            } else if sense {
-                l.step(i_ref, measured)
-            } else {
-                l.open_loop(i_ref)
-            };
-        }
+        let voltage_v = self.drive(driving, sense, current_ref_a, measured_a);
         self.current_a = current;
 
+        let mut out = Output {
+            setpoint_mt: setpoint,
+            current_ref_a,
+            voltage_v,
+            drivers_enabled: driving,
+        };
         if let Some(f) = self
             .supervisor
-            .check(current, out.current_ref_a, driving && sense)
+            .check(current, current_ref_a, driving && sense)
         {
             self.raise(f, now);
             out = Output::default();

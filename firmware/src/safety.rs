@@ -130,14 +130,59 @@ impl Supervisor {
         current_ref_a: [f32; 3],
         tracking: bool,
     ) -> Option<Fault> {
+        let [x, y, z] = &mut self.thermal;
+        // A non-finite reading heats nothing: it is reported instead.
+        let heat = current_a.map(|i| if i.is_finite() { i } else { 0.0 });
+        let hot = [x.update(heat[0]), y.update(heat[1]), z.update(heat[2])];
+        if self.all_clear(current_a, current_ref_a, tracking, hot) {
+            // What the axis-by-axis checks below would find: no fault, and
+            // every axis on track.
+            self.off_track = [0; 3];
+            return None;
+        }
+        self.first_fault(current_a, current_ref_a, tracking, hot)
+    }
+
+    /// Whether every axis passes every check this tick (`hot`: each axis's
+    /// estimate past its limit), the case of nearly every tick. The axes'
+    /// results are combined without short-circuits: no branch per check.
+    #[inline]
+    fn all_clear(
+        &self,
+        current_a: [f32; 3],
+        current_ref_a: [f32; 3],
+        tracking: bool,
+        hot: [bool; 3],
+    ) -> bool {
+        // Sound, not exact: a `false` here only sends the tick through the
+        // exact checks (a NaN trip level, say, fails `<=` but trips nothing).
+        let clear = |i: f32, reference: f32, i_max: f32, hot: bool| {
+            i.is_finite()
+                & (i.abs() <= i_max)
+                & !hot
+                & !(tracking & ((reference - i).abs() > self.tracking_error_a))
+        };
+        clear(current_a[0], current_ref_a[0], self.i_max[0], hot[0])
+            & clear(current_a[1], current_ref_a[1], self.i_max[1], hot[1])
+            & clear(current_a[2], current_ref_a[2], self.i_max[2], hot[2])
+    }
+
+    /// The checks axis by axis, in their order of priority, counting the
+    /// ticks off track; the first fault found is returned.
+    fn first_fault(
+        &mut self,
+        current_a: [f32; 3],
+        current_ref_a: [f32; 3],
+        tracking: bool,
+        hot: [bool; 3],
+    ) -> Option<Fault> {
         let mut found = None;
         let axes = Axis::ALL
             .into_iter()
             .zip(current_a.into_iter().zip(current_ref_a))
-            .zip(self.thermal.iter_mut().zip(&self.i_max))
+            .zip(hot.into_iter().zip(&self.i_max))
             .zip(self.off_track.iter_mut());
-        for (((axis, (measured, reference)), (thermal, &i_max)), off_track) in axes {
-            let hot = thermal.update(if measured.is_finite() { measured } else { 0.0 });
+        for (((axis, (measured, reference)), (hot, &i_max)), off_track) in axes {
             let fault = if !measured.is_finite() {
                 Some(Fault::TrackingError { axis })
             } else if measured.abs() > i_max {
@@ -288,6 +333,55 @@ mod tests {
         // The temperature estimate is reported per axis.
         let t = s.temperature_rise_k();
         assert!(t[0] == 0.0 && t[1] == 0.0 && t[2] > 0.0, "{t:?}");
+    }
+
+    #[test]
+    fn the_fast_path_takes_exactly_the_ticks_every_check_passes() {
+        // Default coils: an 18 A trip; 1 A off track allowed.
+        let s = Supervisor::new(&Config::default());
+        let cool = [false; 3];
+        let ok = [1.0, -2.0, 0.5];
+        assert!(s.all_clear(ok, ok, true, cool));
+        // Off track, but not tracking (sensing off or the loop idle).
+        assert!(s.all_clear(ok, [5.0; 3], false, cool));
+        // At each bound exactly: still clear, as for the exact checks.
+        let [ix, iy, iz] = s.i_max;
+        assert!(s.all_clear([ix, -iy, 0.0], [ix - 1.0, 1.0 - iy, 1.0], true, cool));
+        assert!(s.all_clear([-ix, iy, iz], [1.0 - ix, iy - 1.0, iz], true, cool));
+        for axis in 0..3 {
+            let with = |v: f32| {
+                let mut a = ok;
+                a[axis] = v;
+                a
+            };
+            let mut hot = cool;
+            hot[axis] = true;
+            assert!(!s.all_clear(ok, ok, true, hot), "hot {axis}");
+            let trip = s.i_max[axis] * 1.01;
+            for bad in [f32::NAN, f32::INFINITY, trip, -trip] {
+                assert!(
+                    !s.all_clear(with(bad), with(bad), false, cool),
+                    "{bad} {axis}"
+                );
+            }
+            for off in [1.001, -1.001] {
+                let reference = with(ok[axis] + off);
+                assert!(!s.all_clear(ok, reference, true, cool), "{off} {axis}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_exact_checks_keep_their_bounds_when_another_axis_fails() {
+        // Y off track (not yet for long enough to trip) sends each tick
+        // through the axis-by-axis checks; X sits exactly at its trip and
+        // on track, Z exactly the allowed 1 A off track. Neither counts.
+        let mut s = Supervisor::new(&Config::default());
+        let ix = s.i_max[0];
+        for _ in 0..10 {
+            assert_eq!(s.check([ix, 0.0, 4.0], [ix, 5.0, 5.0], true), None);
+        }
+        assert_eq!(s.off_track, [0, 10, 0]);
     }
 
     #[test]
