@@ -2,12 +2,12 @@
 
 use std::ops::Range;
 
-use helmsman_protocol::limits::MAX_REPEAT;
+use helmsman_protocol::limits::{MAX_FREQUENCY_HZ, MAX_PHASE_DEG, MAX_REPEAT, MIN_FREQUENCY_HZ};
 use helmsman_protocol::{Axis, Field, NackReason, Segment, Shape, Waveform};
 use toml::{Spanned, Value};
 
 use super::error::{Diagnostic, GaitError, Location};
-use super::schema::{AxisSpec, AxisTable, Raw, Script, Step};
+use super::schema::{unknown_keys, AxisSpec, AxisTable, Keys, Raw, Script, Step};
 use super::units::{self, Kind};
 use super::{frame, Program, SegmentSource, MAX_SEGMENTS};
 use crate::{explain, text};
@@ -74,6 +74,27 @@ impl Ctx<'_> {
         }
     }
 
+    /// A `heading`, held to the range a phase has: an angle past it (say
+    /// `1e30 deg`) has lost its meaning in rounding, and would turn the body
+    /// frame in a direction nobody wrote.
+    fn heading(&mut self, value: &Raw) -> Option<f64> {
+        let v = self.quantity(value, Kind::Angle)?;
+        if v.abs() <= MAX_PHASE_DEG as f64 {
+            return Some(v);
+        }
+        // Quoted as written: a number this far out prints as hundreds of
+        // digits.
+        let written = value.get_ref().as_str().unwrap_or_default().trim();
+        self.errors.push(
+            self.diag(
+                value.span(),
+                format!("invalid heading: \"{written}\" is not within +-{MAX_PHASE_DEG} deg"),
+            )
+            .with_limit(Some(format!("MAX_PHASE_DEG = {MAX_PHASE_DEG} deg"))),
+        );
+        None
+    }
+
     /// The text of a value that must be a string (`key` names it).
     fn string<'v>(&mut self, value: &'v Raw, key: &str, example: &str) -> Option<&'v str> {
         match value.get_ref() {
@@ -107,6 +128,13 @@ fn bare(v: f64, kind: Kind) -> String {
     )
 }
 
+/// `v` to six significant digits: the reciprocal of a limit held in an
+/// `f32` (1/0.001 is 999.99994) reads as the round number it stands for.
+fn short(v: f32) -> String {
+    let rounded: f32 = format!("{v:.5e}").parse().unwrap_or(v);
+    rounded.to_string()
+}
+
 /// A TOML value's type, for messages.
 fn type_name(v: &Value) -> &'static str {
     match v {
@@ -137,19 +165,23 @@ pub fn compile(text: &str, origin: &str) -> Result<Program, GaitError> {
         errors: Vec::new(),
         line_starts,
     };
+    // Unknown keys first, all of them: they are problems like any other,
+    // and the reading below ignores them rather than stopping at the first.
+    match toml::from_str::<Keys>(text) {
+        Ok(keys) => {
+            for (span, message) in unknown_keys(&keys) {
+                ctx.error(span, message);
+            }
+        }
+        Err(e) => return Err(toml_error(ctx, &e)),
+    }
     let script: Script = match toml::from_str(text) {
         Ok(s) => s,
-        Err(e) => {
-            let span = e.span().unwrap_or(0..0);
-            ctx.error(span, e.message().trim().to_owned());
-            return Err(GaitError {
-                diagnostics: ctx.errors,
-            });
-        }
+        Err(e) => return Err(toml_error(ctx, &e)),
     };
 
     let mut heading = match &script.heading {
-        Some(h) => ctx.quantity(h, Kind::Angle).unwrap_or(0.0),
+        Some(h) => ctx.heading(h).unwrap_or(0.0),
         None => 0.0,
     };
     let name = ctx.display_text(&script.name, "name");
@@ -168,7 +200,7 @@ pub fn compile(text: &str, origin: &str) -> Result<Program, GaitError> {
         let span = step.span();
         let step = step.get_ref();
         if let Some(h) = &step.heading {
-            if let Some(v) = ctx.quantity(h, Kind::Angle) {
+            if let Some(v) = ctx.heading(h) {
                 heading = v;
             }
         }
@@ -292,6 +324,18 @@ pub fn compile(text: &str, origin: &str) -> Result<Program, GaitError> {
         segments: out.iter().map(|c| c.segment).collect(),
         sources: out.into_iter().map(|c| c.source).collect(),
     })
+}
+
+/// The problems found so far and `e`, an error of the TOML reading that
+/// ends it, in the order of the text.
+fn toml_error(mut ctx: Ctx, e: &toml::de::Error) -> GaitError {
+    let span = e.span().unwrap_or(0..0);
+    ctx.error(span, e.message().trim().to_owned());
+    ctx.errors
+        .sort_by_key(|d| (d.location.line, d.location.column));
+    GaitError {
+        diagnostics: ctx.errors,
+    }
 }
 
 /// The one error of a program with more than [`MAX_SEGMENTS`] segments, at
@@ -585,7 +629,34 @@ fn table(ctx: &mut Ctx, t: &AxisTable, span: Range<usize>, duration_s: f64) -> O
                 Some(o) => ctx.quantity(o, Kind::Time),
                 None => Some(duration_s),
             };
-            Waveform::ramp(from? as f32, to? as f32, over? as f32)
+            let w = Waveform::ramp(from? as f32, to? as f32, over? as f32);
+            // The protocol holds a ramp to the frequency range of a wave
+            // (its frequency is 1/over) and would report the axis and a
+            // frequency; what the script wrote, and must change, is a length.
+            if !(MIN_FREQUENCY_HZ..=MAX_FREQUENCY_HZ).contains(&w.frequency_hz) {
+                let range = format!(
+                    "a ramp lasts between {} s and {} s (its frequency, 1/over, is held to {MIN_FREQUENCY_HZ}..={MAX_FREQUENCY_HZ} Hz)",
+                    short(1.0 / MAX_FREQUENCY_HZ),
+                    short(1.0 / MIN_FREQUENCY_HZ)
+                );
+                let (at, message) = match &t.over {
+                    Some(o) => (o.span(), format!("invalid ramp length `over`: {range}")),
+                    None => (
+                        span,
+                        format!(
+                            "this ramp lasts its segment's duration, {duration_s} s, as it has no `over`: \
+                             {range}; give it an `over`"
+                        ),
+                    ),
+                };
+                let limit = explain::limit_name(&NackReason::InvalidValue {
+                    field: Field::Frequency,
+                    axis: None,
+                });
+                ctx.errors.push(ctx.diag(at, message).with_limit(limit));
+                return None;
+            }
+            w
         }
         periodic => {
             let (amplitude, shape) = if periodic == "square" {

@@ -153,6 +153,21 @@ pub fn baud(text: &str) -> Result<u32, String> {
     integer_in(text, 1u32, u32::MAX, "")
 }
 
+/// A device port for `--port`: a serial port or `tcp://HOST:PORT`, kept as
+/// typed. Only an empty (or all blank) one is refused here: no device is
+/// there, and saying the port does not exist would hide the typo that
+/// made it empty (an unset variable in `--port "$PORT"`).
+pub fn port(text: &str) -> Result<String, String> {
+    if text.trim().is_empty() {
+        return Err(
+            "the port is empty; give a serial port (/dev/ttyACM0), a pty (/dev/pts/3) or \
+             tcp://HOST:PORT, or leave --port out for the default"
+                .to_owned(),
+        );
+    }
+    Ok(text.to_owned())
+}
+
 /// A down-sampling rate for `preview --rate`: a positive number of Hz
 /// (`100`) or a frequency with its unit (`"100 Hz"`, `"1 kHz"`).
 pub fn rate_hz(text: &str) -> Result<f64, String> {

@@ -122,6 +122,35 @@ fn a_busy_port_is_refused_at_once() {
 }
 
 #[test]
+fn a_helmsman_whose_control_socket_comes_up_late_is_not_taken_for_another_program() {
+    use std::os::unix::fs::DirBuilderExt;
+    let dev = PtyDevice::start();
+    let rt = tokio::runtime::Runtime::new().unwrap();
+    let _held = rt
+        .block_on(async { helmsman_host::serial::open(&dev.path, 115_200) })
+        .unwrap();
+    // As a helmsman that has just locked the port: its socket opens only
+    // once its device has answered, a moment after the lock.
+    let child = Command::new(env!("CARGO_BIN_EXE_helmsman"))
+        .args(["status", "--port", &dev.path])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start helmsman");
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    let socket = helmsman_host::control::socket_path(&dev.path);
+    let dir = socket.parent().unwrap();
+    let _ = std::fs::DirBuilder::new().mode(0o700).create(dir);
+    let listener = std::os::unix::net::UnixListener::bind(&socket).expect("bind the socket");
+    let o = child.wait_with_output().unwrap();
+    drop(listener);
+    let _ = std::fs::remove_file(&socket);
+    assert_eq!(o.status.code(), Some(3));
+    let e = stderr(&o);
+    assert!(e.contains("held by another helmsman"), "{e}");
+    assert!(!e.contains("no helmsman"), "{e}");
+}
+
+#[test]
 fn run_over_a_pty_records_the_previewed_setpoints() {
     let dev = PtyDevice::start();
     let dir = std::env::temp_dir().join(format!("helmsman-run-{}", std::process::id()));

@@ -444,6 +444,97 @@ fn a_recording_is_not_overwritten_without_force_and_outputs_are_checked_first() 
 }
 
 #[test]
+fn a_recording_that_cannot_be_written_is_an_error_that_says_where_the_samples_are() {
+    let dev = PtyDevice::start();
+    let d = dir("record-full");
+    let s = write(
+        &d,
+        "s.toml",
+        "[[step]]\nduration = \"0.2 s\"\ny = \"5 mT\"\n",
+    );
+    // A full disk, found when the recording is flushed at the end.
+    let o = helmsman(&["run", &s, "--port", &dev.path, "--record", "/dev/full"]);
+    let e = refused(&o, 1);
+    assert!(
+        e.contains("cannot write the telemetry to /dev/full") && e.contains("free space"),
+        "{e}"
+    );
+    assert!(!e.contains("in the plot"), "no plot was asked for: {e}");
+    assert!(e.contains("no --plot keeps them"), "{e}");
+
+    let plot = d.join("p.svg");
+    let o = helmsman(&[
+        "run",
+        &s,
+        "--port",
+        &dev.path,
+        "--record",
+        "/dev/full",
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    let e = refused(&o, 1);
+    assert!(e.contains("are in the plot and the summary"), "{e}");
+    assert!(plot.exists());
+}
+
+#[test]
+fn preview_names_the_file_it_cannot_write_and_refuses_a_rate_above_the_tick() {
+    let d = dir("preview-out");
+    let s = write(
+        &d,
+        "s.toml",
+        "[[step]]\nduration = \"0.2 s\"\ny = \"5 mT\"\n",
+    );
+    let o = helmsman(&["preview", &s, "--csv", "-o", "/proc/helmsman-no.csv"]);
+    let e = refused(&o, 1);
+    assert!(
+        e.contains("cannot write the preview to /proc/helmsman-no.csv"),
+        "{e}"
+    );
+
+    let out = d.join("p.csv");
+    for (args, tick) in [
+        (vec!["--rate", "1e6"], "10000 Hz"),
+        (vec!["--rate", "101", "--tick-hz", "100"], "100 Hz"),
+    ] {
+        let mut all = vec!["preview", &s, "--csv", "-o", out.to_str().unwrap()];
+        all.extend(args);
+        let o = helmsman(&all);
+        let e = refused(&o, 1);
+        assert!(
+            e.contains("--rate") && e.contains(&format!("at most {tick}")),
+            "{e}"
+        );
+        assert!(!out.exists(), "a refused preview wrote {out:?}");
+    }
+    // The tick rate itself is every tick.
+    let o = helmsman(&["preview", &s, "--csv", "--rate", "10000"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let every = helmsman(&["preview", &s, "--csv"]);
+    assert_eq!(stdout(&o), stdout(&every));
+}
+
+#[test]
+fn an_empty_port_is_a_usage_error_naming_the_flag() {
+    let d = dir("empty-port");
+    let s = write(
+        &d,
+        "s.toml",
+        "[[step]]\nduration = \"0.2 s\"\ny = \"5 mT\"\n",
+    );
+    for args in [
+        vec!["status", "--port", ""],
+        vec!["set", "--port", " ", "--x", "1"],
+        vec!["check", &s, "--port", ""],
+    ] {
+        let o = helmsman(&args);
+        let e = refused(&o, 1);
+        assert!(e.contains("'--port <PORT>'") && e.contains("empty"), "{e}");
+    }
+}
+
+#[test]
 fn a_preview_is_written_as_it_is_computed_and_stops_with_its_reader() {
     use std::io::BufRead as _;
     let d = dir("stream");

@@ -119,6 +119,70 @@ fn limit_violations_point_at_the_value_and_name_the_limit() {
 }
 
 #[test]
+fn a_heading_is_held_to_the_range_of_a_phase() {
+    let text =
+        "heading = \"1e30 deg\"\n[[step]]\nduration = \"1 s\"\nframe = \"body\"\nx = \"20 mT\"\n\
+                [[step]]\nheading = \"-1e300 deg\"\nduration = \"1 s\"\n";
+    let e = errors(text);
+    let at: Vec<(usize, usize)> = e
+        .diagnostics
+        .iter()
+        .map(|d| (d.location.line, d.location.column))
+        .collect();
+    assert_eq!(at, [(1, 11), (7, 11)], "{e}");
+    assert_eq!(
+        e.diagnostics[0].message,
+        "invalid heading: \"1e30 deg\" is not within +-360 deg"
+    );
+    assert_eq!(
+        e.diagnostics[1].limit.as_deref(),
+        Some("MAX_PHASE_DEG = 360 deg")
+    );
+    // The limits themselves are headings.
+    let p = parse_str(
+        "heading = \"-360 deg\"\n[[step]]\nheading = \"360 deg\"\nduration = \"1 s\"\n",
+        "t.toml",
+    )
+    .unwrap();
+    assert_eq!(p.sources[0].heading_deg, 360.0);
+}
+
+#[test]
+fn a_ramp_too_short_or_too_long_points_at_its_length() {
+    for over in ["0 s", "-1 s", "2000 s", "0.5 ms"] {
+        let text = format!(
+            "[[step]]\nduration = \"1 s\"\ny = {{ from = \"0 mT\", to = \"3 mT\", over = \"{over}\" }}\n"
+        );
+        let e = errors(&text);
+        let d = &e.diagnostics[0];
+        assert_eq!(e.diagnostics.len(), 1, "{e}");
+        assert_eq!((d.location.line, d.location.column), (3, 42), "{e}");
+        assert_eq!(
+            d.message,
+            "invalid ramp length `over`: a ramp lasts between 0.001 s and 1000 s \
+             (its frequency, 1/over, is held to 0.001..=1000 Hz)"
+        );
+        assert!(d.limit.as_deref().unwrap().contains("MIN_FREQUENCY_HZ"));
+    }
+    // Without `over`, a ramp lasts its segment, which may be longer.
+    let e = errors("[[step]]\nduration = \"2000 s\"\ny = { from = \"0 mT\", to = \"3 mT\" }\n");
+    assert_eq!(e.diagnostics[0].location.line, 3, "{e}");
+    assert!(
+        e.diagnostics[0]
+            .message
+            .contains("segment's duration, 2000 s"),
+        "{e}"
+    );
+    // The ends of the range are ramps.
+    for over in ["1 ms", "1000 s"] {
+        let text = format!(
+            "[[step]]\nduration = \"1 s\"\ny = {{ from = \"0 mT\", to = \"3 mT\", over = \"{over}\" }}\n"
+        );
+        parse_str(&text, "t.toml").unwrap();
+    }
+}
+
+#[test]
 fn limits_themselves_are_accepted() {
     let p = parse_str(
         "[[step]]\nduration = \"1 s\"\nx = \"30 mT\"\ny = \"-25 mT\"\nz = \"15 mT\"\n",
@@ -148,6 +212,56 @@ fn toml_errors_and_unknown_keys_have_positions() {
     assert!(e.to_string().contains("no unit"), "{e}");
     let e = errors("[[step]\n");
     assert_eq!(e.diagnostics[0].location.line, 1);
+}
+
+#[test]
+fn unknown_keys_are_reported_with_every_other_problem() {
+    let text =
+        "[[step]]\nduration = \"1 s\"\ny = \"40 mT\"\n[[step]]\nduration = \"1 s\"\nbogus = 1\n\
+                [[step]]\nduration = \"1 s\"\nz = \"40 mT\"\n";
+    let e = errors(text);
+    let at: Vec<(usize, usize)> = e
+        .diagnostics
+        .iter()
+        .map(|d| (d.location.line, d.location.column))
+        .collect();
+    assert_eq!(at, [(3, 5), (6, 1), (9, 5)], "{e}");
+    assert_eq!(
+        e.diagnostics[1].message,
+        "unknown field `bogus`, expected one of `block`, `heading`, `repeat`, `label`, \
+         `duration`, `frame`, `x`, `y`, `z`"
+    );
+    assert!(e.diagnostics[2].message.contains("on z"), "{e}");
+
+    // A misspelt key does not hide a later problem, nor a later misspelling,
+    // in a waveform table, a block or at the top.
+    let text = "nmae = \"x\"\n[blocks.b]\ncolour = 1\n[[blocks.b.segment]]\nduration = \"1 s\"\n\
+                y = { sine = \"5 mT\", frequency = \"1 Hz\", phse = \"3 deg\" }\n\
+                [[step]]\nblock = \"b\"\n[[step]]\nduration = \"1 s\"\n\
+                y = { from = \"0 mT\", to = \"3 mT\", phase = \"3 deg\" }\n";
+    let e = errors(text);
+    let found: Vec<(usize, usize, &str)> = e
+        .diagnostics
+        .iter()
+        .map(|d| {
+            let m = d.message.split(',').next().unwrap();
+            (d.location.line, d.location.column, m)
+        })
+        .collect();
+    assert_eq!(
+        found,
+        [
+            (1, 1, "unknown field `nmae`"),
+            (3, 1, "unknown field `colour`"),
+            (6, 42, "unknown field `phse`"),
+            (11, 43, "`phase` does not apply to a ramp"),
+        ],
+        "{e}"
+    );
+    assert!(
+        e.diagnostics[1].message.ends_with("expected `segment`"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -36,7 +36,10 @@ impl<T: tokio::io::AsyncRead + tokio::io::AsyncWrite + Send + Unpin> Line for T 
 async fn open_line(args: &PortArgs) -> Result<Box<dyn Line>, Failure> {
     Ok(match tcp::address(&args.port) {
         Some(addr) => Box::new(tcp::open(&args.port, addr).await.map_err(Failure::open)?),
-        None => Box::new(serial::open(&args.port, args.baud).map_err(|e| busy(args, e))?),
+        None => match serial::open(&args.port, args.baud) {
+            Ok(port) => Box::new(port),
+            Err(e) => return Err(busy(args, e).await),
+        },
     })
 }
 
@@ -75,15 +78,31 @@ async fn emergency_stop_first(args: &PortArgs) -> Result<Stopped, Failure> {
     })
 }
 
+/// How long a port found busy is watched for a helmsman's control socket.
+/// A helmsman locks the port first and opens its socket only once the
+/// device has answered (a monitor, once it has subscribed too): one that
+/// started a moment earlier has no socket yet.
+const SOCKET_WAIT: Duration = Duration::from_secs(2);
+
 /// A port that would not open; when it is busy, whether a helmsman holds
-/// it (its control socket answers) or another program.
-fn busy(args: &PortArgs, e: serial::OpenError) -> Failure {
+/// it (its control socket answers within [`SOCKET_WAIT`]) or another
+/// program.
+async fn busy(args: &PortArgs, e: serial::OpenError) -> Failure {
     if !matches!(e, serial::OpenError::Busy(_)) {
         return Failure::open(e);
     }
     let port = text::printable(&args.port).into_owned();
     let socket = control::socket_path(&args.port);
-    let answers = std::os::unix::net::UnixStream::connect(&socket).is_ok();
+    let deadline = tokio::time::Instant::now() + SOCKET_WAIT;
+    let answers = loop {
+        if std::os::unix::net::UnixStream::connect(&socket).is_ok() {
+            break true;
+        }
+        if tokio::time::Instant::now() >= deadline {
+            break false;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
     Failure::new(
         Code::Link,
         if answers {
@@ -94,9 +113,10 @@ fn busy(args: &PortArgs, e: serial::OpenError) -> Failure {
             )
         } else {
             format!(
-                "serial port {port} is in use by another program, and no helmsman `run` or `set` \
-                 holds it (none answers on {}); close that program and retry",
-                printable_path(&socket)
+                "serial port {port} is in use by another program, and no helmsman holds it (none \
+                 answered on {} within {} s); close that program and retry",
+                printable_path(&socket),
+                SOCKET_WAIT.as_secs()
             )
         },
     )
@@ -889,11 +909,18 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
         (Ok(_), None) => None,
         (Err(e), path) => {
             let path = path.map(printable_path).unwrap_or_default();
+            // Only a plot keeps the samples beyond the summary's count.
+            let kept = if out.plot.is_some() {
+                format!("its {samples} samples are in the plot and the summary")
+            } else {
+                format!(
+                    "its {samples} samples are counted in the summary, and no --plot keeps them"
+                )
+            };
             Some(Failure::new(
                 Code::Usage,
                 format!(
-                    "cannot write the telemetry to {path}: {e}; its {samples} samples are in the \
-                     plot and the summary; {} and rerun to keep a recording",
+                    "cannot write the telemetry to {path}: {e}; {kept}; {} and rerun to keep a recording",
                     output::advice(e)
                 ),
             ))

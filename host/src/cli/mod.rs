@@ -65,7 +65,7 @@ pub struct PortFlags {
     /// Serial port of the device (e.g. /dev/ttyACM0, or a pty like
     /// /dev/pts/3), or tcp://HOST:PORT (e.g. `hil-sim serve --tcp`). Default: $HELMSMAN_PORT, else `port = "..."` in
     /// $XDG_CONFIG_HOME/helmsman/config.toml (~/.config/helmsman/config.toml).
-    #[arg(long, short)]
+    #[arg(long, short, value_parser = flags::port)]
     port: Option<String>,
     #[command(flatten)]
     line: LineFlags,
@@ -90,7 +90,7 @@ pub struct ProbeArgs {
     /// tcp://HOST:PORT; its limits, slew limits, tick
     /// and program capacity, from its `Info`) instead of the firmware's
     /// defaults. Only this flag connects: the default port is not used.
-    #[arg(long, short)]
+    #[arg(long, short, value_parser = flags::port)]
     port: Option<String>,
     #[command(flatten)]
     line: LineFlags,

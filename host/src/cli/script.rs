@@ -192,6 +192,26 @@ pub async fn preview(
     }
     let program = load(path)?;
     let target = target(probe, tick_hz).await?;
+    // Known only now (the device's, with --port): a preview has a row per
+    // tick at most, and a faster rate would be one replaced in silence.
+    if let Some(r) = rate {
+        let tick = target.config.tick_hz;
+        if r > f64::from(tick) {
+            return Err(Failure::new(
+                Code::Usage,
+                format!(
+                    "--rate {r} Hz is above the tick rate previewed, {tick} Hz ({}): a preview has \
+                     at most one row per tick; give --rate at most {tick} Hz, or leave it out for \
+                     every tick",
+                    if tick_hz.is_some() {
+                        "--tick-hz".to_owned()
+                    } else {
+                        target.source.clone()
+                    }
+                ),
+            ));
+        }
+    }
     let mut judge = fidelity::Judge::new(
         &program,
         &target.config,
@@ -205,8 +225,12 @@ pub async fn preview(
     // Written as computed: constant memory, and `| head` ends it early.
     let rows = preview::rows_with(&program, target.config, rate, |s| judge.observe_sample(s))
         .map_err(refused)?;
+    let to = match output {
+        Some(file) => format!(" to {}", shown(file)),
+        None => " to standard output".to_owned(),
+    };
     let io =
-        |e: std::io::Error| Failure::new(Code::Usage, format!("cannot write the preview: {e}"));
+        |e: std::io::Error| Failure::new(Code::Usage, format!("cannot write the preview{to}: {e}"));
     let complete = match output {
         Some(file) => {
             let mut f = std::io::BufWriter::new(std::fs::File::create(file).map_err(io)?);
