@@ -50,8 +50,14 @@ fn main() -> std::process::ExitCode {
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
+        // A reader that stopped early (`| head -1`) took what it wanted:
+        // that is no failure, and there is no one to tell.
+        Err(e) if cli::is_stdout_closed(&e) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("hil-sim: {e:#}");
+            // Written without `eprintln!`, which panics when standard error
+            // is a closed pipe too.
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stderr(), "hil-sim: {e:#}");
             std::process::ExitCode::FAILURE
         }
     }

@@ -10,6 +10,50 @@ use crate::plot::{self, ModuleInfo, Plot, Scenery, Switch};
 use crate::robot::world::{Sample, World};
 use crate::sim::Record;
 
+/// Checks, before the work whose outputs go there, that [`write`] can put
+/// its files in `dir` (an `--out` directory): that `dir` is a directory, or
+/// can be created in the nearest directory above it that exists, and that
+/// this process may write there. Refusing up front keeps a run, a sweep or
+/// a served session from ending in an error with its results lost. Creates
+/// nothing, so that a command refused later leaves nothing behind.
+pub fn check_dir(dir: &Path) -> anyhow::Result<()> {
+    let shown = |p: &Path| crate::cli::shown(&p.display().to_string());
+    let refuse = |why: String| anyhow::anyhow!("--out {}: {why}", shown(dir));
+    let mut at = dir;
+    loop {
+        match fs::metadata(at) {
+            Ok(m) if m.is_dir() => break,
+            Ok(_) if at == dir => return Err(refuse("is a file, not a directory".into())),
+            Ok(_) => return Err(refuse(format!("{} is a file, not a directory", shown(at)))),
+            // Missing (or under a file, which the next pass names): the
+            // directory is created from the one above it.
+            Err(e)
+                if e.kind() == std::io::ErrorKind::NotFound
+                    || e.raw_os_error() == Some(nix::libc::ENOTDIR) =>
+            {
+                match at.parent() {
+                    Some(up) if !up.as_os_str().is_empty() => at = up,
+                    // A relative path's first component is created in the
+                    // working directory.
+                    _ => {
+                        at = Path::new(".");
+                        break;
+                    }
+                }
+            }
+            Err(e) => return Err(refuse(format!("cannot examine {} ({e})", shown(at)))),
+        }
+    }
+    use nix::unistd::AccessFlags;
+    nix::unistd::access(at, AccessFlags::W_OK | AccessFlags::X_OK).map_err(|e| {
+        refuse(format!(
+            "cannot create files in {} ({})",
+            shown(at),
+            e.desc()
+        ))
+    })
+}
+
 /// Writes into `dir`: `coils.csv` (per sample: tick, state, setpoints,
 /// currents and the centre field); when the scene has a world,
 /// `trajectory.csv`; with a robot, `switches.csv` (every change of state

@@ -129,6 +129,38 @@ pub struct UnitOverrides {
     pub v_cm3: Option<f64>,
 }
 
+impl UnitOverrides {
+    /// The first override out of its range, named by its key as the scene
+    /// writes it (`unit.lt_mm`) with the value given: every length, the
+    /// modulus, magnetisation and volume positive, Poisson's ratio in
+    /// [0, 0.5).
+    pub fn problem(&self) -> Option<String> {
+        let positive = [
+            ("le_mm", self.le_mm),
+            ("lx_mm", self.lx_mm),
+            ("lc_mm", self.lc_mm),
+            ("lt_mm", self.lt_mm),
+            ("h_mm", self.h_mm),
+            ("beam_width_mm", self.beam_width_mm),
+            ("e_mpa", self.e_mpa),
+            ("m_a_per_m", self.m_a_per_m),
+            ("v_cm3", self.v_cm3),
+        ];
+        let show = crate::sweep::format_value;
+        for (key, v) in positive {
+            if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
+                return Some(format!("unit.{key} must be positive, got {}", show(v)));
+            }
+        }
+        match self.nu {
+            Some(nu) if !(0.0..0.5).contains(&nu) => {
+                Some(format!("unit.nu must lie in [0, 0.5), got {}", show(nu)))
+            }
+            _ => None,
+        }
+    }
+}
+
 /// One kirigami module.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -327,6 +359,13 @@ pub const BOARD_TICK_HZ: u32 = helmsman_firmware::config::DEFAULT_TICK_HZ;
 /// 5 ms rise time is still five ticks, and the 10 ms sample ten.
 pub const MIN_TICK_HZ: u32 = 1_000;
 
+/// The shortest world step `dt_s` a scene may ask for, s: over a hundred
+/// times finer than the finest step the benchmark's references take
+/// (12.5 µs, an eighth of a 10 kHz tick), and already ten million steps per
+/// simulated second. A shorter one resolves nothing the references do not,
+/// and makes a run of a few seconds one that seems never to end.
+pub const MIN_DT_S: f64 = 1e-7;
+
 /// A scene: the models a demonstration needs and their parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -350,7 +389,8 @@ pub struct Scene {
     #[serde(default)]
     pub integrator: Integrator,
     /// World time step, s (of the fixed-step world; unused with
-    /// `adaptive`).
+    /// `adaptive`): from [`MIN_DT_S`] to [`crate::robot::world::MAX_STEP_S`],
+    /// and with `sdirk2` no longer than its `max_dt`.
     #[serde(default = "defaults::dt_s")]
     pub dt_s: f64,
     /// Step the world under error control instead of at `dt_s`
@@ -406,16 +446,19 @@ pub struct AdaptiveSpec {
 #[non_exhaustive]
 pub enum SceneError {
     /// The file could not be read.
-    #[error("cannot read scene {path}: {source}")]
+    // The underlying error is part of the message and deliberately not the
+    // error's source: a report that prints the chain would show it twice.
+    #[error("cannot read scene {path}: {error}")]
     Io {
         /// The file.
         path: String,
         /// The underlying error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The TOML does not describe a scene (syntax, unknown key, wrong type).
+    /// The parser's message is the whole message (not a source, as above).
     #[error("invalid scene: {0}")]
-    Parse(#[from] toml::de::Error),
+    Parse(toml::de::Error),
     /// The scene is well-formed but inconsistent.
     #[error("invalid scene `{scene}`: {reason}")]
     Invalid {
@@ -424,6 +467,12 @@ pub enum SceneError {
         /// What is wrong.
         reason: String,
     },
+}
+
+impl From<toml::de::Error> for SceneError {
+    fn from(e: toml::de::Error) -> Self {
+        SceneError::Parse(e)
+    }
 }
 
 impl Scene {
@@ -436,9 +485,9 @@ impl Scene {
 
     /// Reads, parses and validates a scene file.
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| SceneError::Io {
             path: path.display().to_string(),
-            source,
+            error,
         })?;
         Scene::from_toml(&text)
     }
@@ -469,6 +518,40 @@ impl Scene {
         self.models.contains(&model)
     }
 
+    /// What is wrong with the world's step `dt_s` (and the integrator's
+    /// largest step), if anything: it must lie in [`MIN_DT_S`] to
+    /// [`crate::robot::world::MAX_STEP_S`], and with `sdirk2` be no longer
+    /// than the step the method accepts, which it would otherwise refuse at
+    /// the first step of a run. With `adaptive` the world takes its own steps
+    /// and `dt_s` is unused, but still has to be a step.
+    fn step_problem(&self) -> Option<String> {
+        let max = crate::robot::world::MAX_STEP_S;
+        let dt = self.dt_s;
+        if !(dt.is_finite() && (MIN_DT_S..=max).contains(&dt)) {
+            return Some(format!(
+                "dt_s must lie in [{}, {max}] s, got {}",
+                crate::sweep::format_value(MIN_DT_S),
+                crate::sweep::format_value(dt)
+            ));
+        }
+        if let Integrator::Sdirk2(m) = self.integrator {
+            if !(m.max_dt.is_finite() && m.max_dt > 0.0 && m.max_dt <= max) {
+                return Some(format!(
+                    "integrator.max_dt must lie in (0, {max}] s, got {}",
+                    crate::sweep::format_value(m.max_dt)
+                ));
+            }
+            if self.adaptive.is_none() && dt > m.max_dt {
+                return Some(format!(
+                    "dt_s = {} s is longer than the sdirk2 integrator's largest step, integrator.max_dt = {} s",
+                    crate::sweep::format_value(dt),
+                    crate::sweep::format_value(m.max_dt)
+                ));
+            }
+        }
+        None
+    }
+
     /// Checks the scene for consistency: models that need a robot have one,
     /// at most two modules, positive step and physical parameters.
     pub fn validate(&self) -> Result<(), SceneError> {
@@ -478,8 +561,8 @@ impl Scene {
                 reason,
             })
         };
-        if !(self.dt_s.is_finite() && self.dt_s > 0.0) {
-            return bad(format!("dt_s must be positive, got {}", self.dt_s));
+        if let Some(reason) = self.step_problem() {
+            return bad(reason);
         }
         if !(MIN_TICK_HZ..=BOARD_TICK_HZ).contains(&self.tick_hz) || self.tick_hz % 100 != 0 {
             return bad(format!(
@@ -528,6 +611,9 @@ impl Scene {
             let finite = r.position_mm.iter().all(|v| v.is_finite()) && r.heading_deg.is_finite();
             if !finite {
                 return bad(format!("robot {i}: position and heading must be finite"));
+            }
+            if let Some(reason) = r.unit.problem() {
+                return bad(format!("robot {i}: {reason}"));
             }
         }
         let positive = [
@@ -659,6 +745,11 @@ mod tests {
             Scene::from_toml("name = \"x\"\ndt_s = 0.0\n"),
             Err(SceneError::Invalid { .. })
         ));
+        // A parse error's message holds the parser's text once: it is not
+        // also the error's source, which a report would print again.
+        let e = Scene::from_toml("name = \"x\"\nheading = 1\n").unwrap_err();
+        assert!(e.to_string().contains("unknown field `heading`"), "{e}");
+        assert!(std::error::Error::source(&e).is_none());
         let three = "name = \"x\"\nmodels = [\"robot\"]\n[[robot]]\n[[robot]]\n[[robot]]\n";
         assert!(matches!(
             Scene::from_toml(three),
@@ -750,6 +841,47 @@ mod tests {
         ] {
             assert!(names.iter().any(|n| n == want), "missing scene {want}");
         }
+    }
+
+    #[test]
+    fn the_world_step_is_checked_against_the_range_the_world_accepts() {
+        let base = "name = \"t\"\nmodels = [\"robot\"]\n[[robot]]\n";
+        let with = |extra: &str| Scene::from_toml(&format!("{extra}\n{base}"));
+        for ok in [
+            "dt_s = 1e-7",
+            "dt_s = 1e-2",
+            "dt_s = 0.5\nintegrator = { method = \"rk4\" }",
+        ] {
+            with(ok).unwrap_or_else(|e| panic!("{ok}: {e}"));
+        }
+        for (bad, says) in [
+            ("dt_s = 1e6", "dt_s must lie in [1e-7, 1] s, got 1000000"),
+            ("dt_s = 1e-12", "dt_s must lie in [1e-7, 1] s, got 1e-12"),
+            ("dt_s = 0.0", "got 0"),
+            ("dt_s = nan", "got NaN"),
+            ("dt_s = 2.0\nintegrator = { method = \"rk4\" }", "got 2"),
+            (
+                "dt_s = 0.5",
+                "dt_s = 0.5 s is longer than the sdirk2 integrator's largest step, integrator.max_dt = 0.01 s",
+            ),
+            (
+                "integrator = { method = \"sdirk2\", max_dt = -1.0 }",
+                "integrator.max_dt must lie in (0, 1] s, got -1",
+            ),
+        ] {
+            let e = with(bad).unwrap_err().to_string();
+            assert!(e.contains(says), "{bad}: {e}");
+        }
+        // A unit override out of its range is named by its key.
+        let e = Scene::from_toml(&format!("{base}unit = {{ lt_mm = -1.0 }}\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("robot 0: unit.lt_mm must be positive, got -1"),
+            "{e}"
+        );
+        // With adaptive stepping `dt_s` is unused: only its range counts.
+        with("dt_s = 0.5\nadaptive = { tol = 1e-4 }").unwrap();
     }
 
     #[test]

@@ -58,14 +58,32 @@ pub enum SweepError {
         /// The placeholder.
         name: String,
     },
-    /// A grid too large to run.
+    /// A grid too large to run in one part.
     #[error(
         "the grid has {0} points; at most {MAX_POINTS} are run at once (split it with --shard)"
     )]
     TooLarge(usize),
+    /// A part of a grid (`--shard K/N`) too large to run.
+    #[error("part {part}/{parts} of the grid has {points} of its {total} points; at most {MAX_POINTS} are run at once (split it into more parts)")]
+    ShardTooLarge {
+        /// The part, 1-based as `--shard` writes it.
+        part: usize,
+        /// How many parts.
+        parts: usize,
+        /// The points of this part.
+        points: usize,
+        /// The points of the whole grid.
+        total: usize,
+    },
+    /// A grid whose number of points does not fit in a machine word.
+    #[error(
+        "the grid has more points than can be counted (more than {})",
+        usize::MAX
+    )]
+    Uncountable,
 }
 
-/// The most points one sweep runs.
+/// The most points one sweep (or one part of a sharded one) runs.
 pub const MAX_POINTS: usize = 100_000;
 
 impl Param {
@@ -125,20 +143,43 @@ pub struct Grid {
 }
 
 impl Grid {
-    /// A grid of `params`; refuses a name given twice or a grid of more
-    /// than [`MAX_POINTS`].
+    /// A grid of `params`; refuses a name given twice or a grid whose
+    /// points cannot be counted. [`MAX_POINTS`] applies to what one run
+    /// takes of it ([`Grid::shard`]), so a grid of a job array's many parts
+    /// may be far larger.
     pub fn new(params: Vec<Param>) -> Result<Grid, SweepError> {
         for (i, p) in params.iter().enumerate() {
             if params[..i].iter().any(|q| q.name == p.name) {
                 return Err(SweepError::Twice(p.name.clone()));
             }
         }
-        let grid = Grid { params };
-        let n = grid.len();
-        if n > MAX_POINTS {
-            return Err(SweepError::TooLarge(n));
+        params
+            .iter()
+            .try_fold(1usize, |a, p| a.checked_mul(p.values.len()))
+            .ok_or(SweepError::Uncountable)?;
+        Ok(Grid { params })
+    }
+
+    /// The indices of part `part` (0-based) of `parts` interleaved parts:
+    /// every `parts`-th point from `part`. Refuses a part of more than
+    /// [`MAX_POINTS`], naming the part when there are several.
+    pub fn shard(&self, part: usize, parts: usize) -> Result<Vec<usize>, SweepError> {
+        let total = self.len();
+        let parts = parts.max(1);
+        let points = total.saturating_sub(part).div_ceil(parts);
+        if points > MAX_POINTS {
+            return Err(if parts == 1 {
+                SweepError::TooLarge(total)
+            } else {
+                SweepError::ShardTooLarge {
+                    part: part + 1,
+                    parts,
+                    points,
+                    total,
+                }
+            });
         }
-        Ok(grid)
+        Ok((part..total).step_by(parts).collect())
     }
 
     /// Number of points (1 for a grid of no parameters).
@@ -308,6 +349,20 @@ pub struct Point {
     pub program: Option<helmsman_gait::Program>,
 }
 
+impl Point {
+    /// A point of `scene` and `program`, refused now if the scene's world
+    /// cannot be built (a unit parameter out of its range, say), as
+    /// `hil-sim run` would refuse it: every point is checked so before any
+    /// runs, and a point that is in the grid is one that runs.
+    pub fn new(
+        scene: Scene,
+        program: Option<helmsman_gait::Program>,
+    ) -> Result<Point, crate::scene::SceneError> {
+        crate::robot::world::World::from_scene(&scene)?;
+        Ok(Point { scene, program })
+    }
+}
+
 impl fmt::Debug for Point {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("Point")
@@ -339,7 +394,12 @@ pub fn run(point: &Point, settle_s: f64) -> anyhow::Result<Metrics> {
     };
     let start = world.sample();
     let mut sim = Simulator::new(&point.scene)?;
-    sim.start_program(&program.segments)?;
+    // A refusal by the device (a program longer than it stores) is this
+    // point's result, as a fault is.
+    if let Err(e) = sim.start_program(&program.segments) {
+        metrics.failure = Some(crate::cli::run::start_error(&e));
+        return Ok(metrics);
+    }
     let hz = f64::from(sim.tick_hz());
     let budget = ((program.duration_s() + 10.0) * hz) as u64;
     if !sim.run_until_idle(budget) {
@@ -435,10 +495,32 @@ mod tests {
             Param::parse("a=0:1:10000").unwrap(),
             Param::parse("b=0:1:10000").unwrap(),
         );
-        assert!(matches!(
-            Grid::new(vec![a, b]),
-            Err(SweepError::TooLarge(100_000_000))
-        ));
+        let big = Grid::new(vec![a.clone(), b]).unwrap();
+        assert_eq!(big.shard(0, 1), Err(SweepError::TooLarge(100_000_000)));
+        // The limit is on what one part runs: a thousand parts of 100 000.
+        let part = big.shard(999, 1000).unwrap();
+        assert_eq!(part.len(), MAX_POINTS);
+        assert_eq!(part[..2], [999, 1999]);
+        assert_eq!(
+            big.shard(0, 999),
+            Err(SweepError::ShardTooLarge {
+                part: 1,
+                parts: 999,
+                points: 100_101,
+                total: 100_000_000
+            })
+        );
+        let e = big.shard(0, 999).unwrap_err().to_string();
+        assert!(e.contains("part 1/999") && e.contains("100101"), "{e}");
+        assert_eq!(grid.shard(1, 4).unwrap(), [1, 5]);
+        assert_eq!(grid.shard(0, 1).unwrap(), [0, 1, 2, 3, 4, 5]);
+        let five = (0..5)
+            .map(|i| Param {
+                name: format!("p{i}"),
+                values: a.values.clone(),
+            })
+            .collect();
+        assert_eq!(Grid::new(five), Err(SweepError::Uncountable));
     }
 
     #[test]

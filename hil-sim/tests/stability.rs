@@ -256,9 +256,13 @@ fn steps_from_tiny_to_the_largest_accepted_and_a_clear_error_past_it() {
         world.step(f64::NAN, &field),
         Err(StepError::InvalidStep(_))
     ));
+    // A scene cannot ask for a step longer than sdirk2 accepts (the scene
+    // is refused at load); a world given one still refuses the step.
     let mut coarse = crawl_scene("1");
     coarse.dt_s = 0.5;
-    let mut world = World::from_scene(&coarse).unwrap();
+    assert!(World::from_scene(&coarse).is_err());
+    let mut world = World::from_scene(&crawl_scene("1")).unwrap();
+    world.dt = 0.5;
     assert!(matches!(
         world.step(0.5, &field),
         Err(StepError::Integrator {

@@ -96,3 +96,106 @@ fn what_a_sweep_cannot_run_is_refused_before_anything_runs() {
         assert!(!out.exists(), "{params:?} wrote {}", out.display());
     }
 }
+
+#[test]
+fn a_point_whose_scene_is_invalid_is_refused_before_anything_runs() {
+    let dir = out_dir("unit-template");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("unit.toml");
+    std::fs::write(
+        &scene,
+        "name = \"u\"\nmodels = [\"robot\"]\n[[robot]]\nunit = { lc_mm = {lc}, lt_mm = {lt} }\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let run = hil_sim()
+        .arg("sweep")
+        .arg("--scene")
+        .arg(&scene)
+        .args(["--param", "lc=0.1:0.7:3", "--param", "lt=0.5,-1"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("at lc=0.1, lt=-1: ")
+            && stderr.contains("unit.lt_mm must be positive, got -1"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "wrote {}", out.display());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_sweep_whose_every_point_fails_exits_with_an_error_and_keeps_its_rows() {
+    let dir = out_dir("all-fail");
+    std::fs::create_dir_all(&dir).unwrap();
+    // More segments than the device stores: each point is refused at its
+    // upload, a result of the run.
+    let mut gait = String::from("name = \"long\"\n");
+    for _ in 0..1025 {
+        gait.push_str("[[step]]\nduration = \"1 ms\"\ny = \"{a} mT\"\n");
+    }
+    let path = dir.join("long.toml");
+    std::fs::write(&path, gait).unwrap();
+    let out = dir.join("out");
+    let run = hil_sim()
+        .args(["sweep", "--scene", "crawl", "--gait"])
+        .arg(&path)
+        .args(["--param", "a=1,2", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("every point ended in a fault or an error"),
+        "{stderr}"
+    );
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert!(
+        csv.contains("the device stores at most 1024 segments"),
+        "{csv}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_point_limit_applies_to_the_part_a_shard_runs() {
+    let run_shard = |shard: &str, out: &Path| {
+        hil_sim()
+            .args(["sweep", "--scene", "crawl", "--gait"])
+            .arg(template())
+            .args([
+                "--param",
+                "frequency=1:10:400",
+                "--param",
+                "amplitude=1:10:400",
+                "--shard",
+                shard,
+                "--out",
+            ])
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    // 160 000 points in 40 000 parts: this part has four.
+    let out = out_dir("shard");
+    let run = run_shard("1/40000", &out);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5, "{csv}");
+    let _ = std::fs::remove_dir_all(&out);
+    let whole = out_dir("whole");
+    let run = run_shard("1/1", &whole);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("the grid has 160000 points"), "{stderr}");
+    assert!(!whole.exists());
+}

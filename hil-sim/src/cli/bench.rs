@@ -52,11 +52,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             tail_markdown(&report)
         );
         std::fs::write(dir.join("integrators.md"), text)?;
-        print!("{}", summary(&report));
+        crate::cli::print(format_args!("{}", summary(&report)))?;
     } else if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        say!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        print!("{}", markdown(&report));
+        crate::cli::print(format_args!("{}", markdown(&report)))?;
     }
     Ok(())
 }

@@ -136,9 +136,9 @@ pub fn table(rig: &Rig) -> String {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let rig = Rig::default();
     if args.json {
-        println!("{}", serde_json::to_string(&RigJson::new(&rig))?);
+        say!("{}", serde_json::to_string(&RigJson::new(&rig))?);
     } else {
-        print!("{}", table(&rig));
+        crate::cli::print(format_args!("{}", table(&rig)))?;
     }
     Ok(())
 }

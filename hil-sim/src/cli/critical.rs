@@ -61,16 +61,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bistable_above: is_bistable(&args.param.set(&p, c * (1.0 + 1e-9))),
     };
     if args.json {
-        println!("{}", serde_json::to_string(&r)?);
+        say!("{}", serde_json::to_string(&r)?);
     } else {
         let how = if r.bistable_above {
             "appears"
         } else {
             "disappears"
         };
-        println!(
+        say!(
             "{:?} = {:.6} mm: bistability {how} above it",
-            r.param, r.critical_mm
+            r.param,
+            r.critical_mm
         );
     }
     Ok(())

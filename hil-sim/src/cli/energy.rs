@@ -70,19 +70,32 @@ impl ModelArgs {
         if let Some(v) = self.v_cm3 {
             p.v_m3 = v * 1e-6;
         }
+        // Each flag as written (mm, MPa, cm³) and as converted: a refusal
+        // quotes the value the user typed, not its SI form.
         let positive = [
-            ("--le", p.le_m),
-            ("--lx", p.lx_m),
-            ("--lc", p.lc_m),
-            ("--lt", p.lt_m),
-            ("--h", p.h_m),
-            ("--beam-width", p.beam_width_m),
-            ("--e-mpa", p.e_pa),
-            ("--m-a-per-m", p.m_a_per_m),
-            ("--v-cm3", p.v_m3),
+            ("--le", self.le, p.le_m),
+            ("--lx", self.lx, p.lx_m),
+            ("--lc", self.lc, p.lc_m),
+            ("--lt", self.lt, p.lt_m),
+            ("--h", self.h, p.h_m),
+            ("--beam-width", self.beam_width, p.beam_width_m),
+            ("--e-mpa", self.e_mpa, p.e_pa),
+            ("--m-a-per-m", self.m_a_per_m, p.m_a_per_m),
+            ("--v-cm3", self.v_cm3, p.v_m3),
         ];
-        for (flag, v) in positive {
-            anyhow::ensure!(v.is_finite() && v > 0.0, "{flag} must be positive, got {v}");
+        for (flag, given, si) in positive {
+            if let Some(v) = given {
+                let v_text = crate::sweep::format_value(v);
+                anyhow::ensure!(
+                    v.is_finite() && v > 0.0,
+                    "{flag} must be positive, got {v_text}"
+                );
+                // Positive as written, but zero or infinite once in SI units.
+                anyhow::ensure!(
+                    si.is_finite() && si > 0.0,
+                    "{flag} {v_text} is out of the range a number can hold in SI units"
+                );
+            }
         }
         anyhow::ensure!(
             p.nu.is_finite() && p.nu > -1.0 && p.nu < 0.5,
@@ -100,8 +113,8 @@ pub struct Args {
     /// The unit's parameters.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Grid spacing over 0..90 degrees.
-    #[arg(long, default_value_t = 0.5)]
+    /// Grid spacing over 0..90 degrees, from 0.001 (90 001 rows) to 90.
+    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
     pub step_deg: f64,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -125,6 +138,22 @@ struct Report {
     u_h2_j: Vec<f64>,
     stationary_points: Vec<Point>,
     stiffness_ratio: Option<f64>,
+}
+
+/// The finest `--step-deg`: 90 001 rows, a table still printed in well under
+/// a second; a finer one would only hold more of the same smooth curves
+/// (and at 1e-300 more rows than memory holds).
+pub const MIN_STEP_DEG: f64 = 1e-3;
+
+/// Checks `--step-deg` against [`MIN_STEP_DEG`]..=90.
+fn check_step(step_deg: f64) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        step_deg.is_finite() && (MIN_STEP_DEG..=90.0).contains(&step_deg),
+        "--step-deg must lie in [{MIN_STEP_DEG}, 90] degrees (at most {} rows), got {}",
+        (90.0 / MIN_STEP_DEG).round() as u64 + 1,
+        crate::sweep::format_value(step_deg)
+    );
+    Ok(())
 }
 
 fn report(unit: &Unit, step_deg: f64) -> Report {
@@ -154,32 +183,33 @@ fn report(unit: &Unit, step_deg: f64) -> Report {
 
 /// Runs `hil-sim energy`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        args.step_deg.is_finite() && args.step_deg > 0.0 && args.step_deg <= 90.0,
-        "--step-deg must lie in (0, 90]"
-    );
+    check_step(args.step_deg)?;
     let unit = Unit {
         params: args.model.params()?,
         ..Unit::ys()
     };
     let r = report(&unit, args.step_deg);
     if args.json {
-        println!("{}", serde_json::to_string(&r)?);
+        say!("{}", serde_json::to_string(&r)?);
         return Ok(());
     }
-    println!("theta_deg  U_total_J  U_b_J  U_H1_J  U_H2_J (per element)");
+    say!("theta_deg  U_total_J  U_b_J  U_H1_J  U_H2_J (per element)");
     for i in 0..r.theta_deg.len() {
-        println!(
+        say!(
             "{:7.2} {:.6e} {:.6e} {:.6e} {:.6e}",
-            r.theta_deg[i], r.u_total_j[i], r.u_b_j[i], r.u_h1_j[i], r.u_h2_j[i]
+            r.theta_deg[i],
+            r.u_total_j[i],
+            r.u_b_j[i],
+            r.u_h1_j[i],
+            r.u_h2_j[i]
         );
     }
     for p in &r.stationary_points {
-        println!("stationary: {:.4} deg {:?}", p.theta_deg, p.kind);
+        say!("stationary: {:.4} deg {:?}", p.theta_deg, p.kind);
     }
     match r.stiffness_ratio {
-        Some(s) => println!("stiffness ratio State [1] / State [0]: {s:.3}"),
-        None => println!("not bistable: no stiffness ratio"),
+        Some(s) => say!("stiffness ratio State [1] / State [0]: {s:.3}"),
+        None => say!("not bistable: no stiffness ratio"),
     }
     Ok(())
 }
@@ -220,6 +250,25 @@ mod tests {
             lt: Some(-1.0),
             ..ModelArgs::default()
         };
-        assert!(bad.params().is_err());
+        let e = bad.params().unwrap_err().to_string();
+        assert!(e.contains("--lt must be positive, got -1"), "{e}");
+        let tiny = ModelArgs {
+            lt: Some(1e-322),
+            ..ModelArgs::default()
+        };
+        let e = tiny.params().unwrap_err().to_string();
+        assert!(e.contains("--lt 1e-322"), "{e}");
+    }
+
+    #[test]
+    fn the_step_keeps_the_table_to_a_sane_size() {
+        for ok in [MIN_STEP_DEG, 0.5, 90.0] {
+            check_step(ok).unwrap();
+        }
+        for bad in [1e-300, 1e-7, 0.0, -1.0, 90.5, f64::NAN, f64::INFINITY] {
+            let e = check_step(bad).unwrap_err().to_string();
+            assert!(e.contains("[0.001, 90]") && e.contains("90001 rows"), "{e}");
+        }
+        assert_eq!(report(&Unit::ys(), MIN_STEP_DEG).theta_deg.len(), 90_001);
     }
 }

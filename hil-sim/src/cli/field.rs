@@ -139,9 +139,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let rig = Rig::default();
     let field = evaluate(&rig, args.current, &args.at, args.model.into());
     if args.json {
-        println!("{}", serde_json::to_string(&field)?);
+        say!("{}", serde_json::to_string(&field)?);
     } else {
-        print!("{}", table(&field));
+        crate::cli::print(format_args!("{}", table(&field)))?;
     }
     Ok(())
 }

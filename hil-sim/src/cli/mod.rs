@@ -1,5 +1,26 @@
 //! The `hil-sim` subcommands, one module each: its clap `Args` and `run`.
 
+use std::io::Write as _;
+
+/// Prints a line to standard output, or returns from the calling command
+/// with [`StdoutClosed`] when no one reads it any more (`| head -1`):
+/// `println!` would panic there. `main` ends such a command quietly.
+macro_rules! say {
+    ($($t:tt)*) => {
+        $crate::cli::print(format_args!("{}\n", format_args!($($t)*)))?
+    };
+}
+
+/// Prints a line to standard error, ignoring a stream that is gone: a
+/// warning that cannot be shown must not end a command (`eprintln!` would
+/// panic).
+macro_rules! note {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
+    }};
+}
+
 pub mod bench;
 pub mod coil;
 pub mod critical;
@@ -10,3 +31,32 @@ pub mod scenes;
 pub mod serve;
 pub mod sweep;
 pub mod threshold;
+
+/// Standard output was closed by its reader (a pipe into `head` or `true`):
+/// the command stops printing, and the program ends with success and no
+/// message, as a reader that takes only the first lines expects.
+#[derive(Debug, thiserror::Error)]
+#[error("standard output is closed")]
+pub struct StdoutClosed;
+
+/// Writes `args` to standard output: a closed pipe is [`StdoutClosed`], any
+/// other failure an error that says what failed.
+pub fn print(args: std::fmt::Arguments<'_>) -> anyhow::Result<()> {
+    match std::io::stdout().lock().write_fmt(args) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(StdoutClosed.into()),
+        Err(e) => Err(anyhow::anyhow!("cannot write to standard output: {e}")),
+    }
+}
+
+/// Whether `e` is (or was caused by) a closed standard output.
+pub fn is_stdout_closed(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| c.is::<StdoutClosed>())
+}
+
+/// `s` with its control characters escaped, for names and paths that come
+/// from the user's files: a scene named with an escape sequence must not
+/// reach the terminal as one.
+pub fn shown(s: &str) -> String {
+    helmsman_gait::text::printable(s).into_owned()
+}

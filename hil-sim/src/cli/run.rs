@@ -6,9 +6,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context as _;
-
-use crate::sim::Simulator;
+use crate::sim::{Simulator, StartError};
 
 /// Arguments of `hil-sim run`.
 #[derive(clap::Args)]
@@ -38,9 +36,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.settle_s
         );
     }
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from(format!("out/run-{}", scene.name)));
+    crate::output::check_dir(&out)?;
     let mut sim = Simulator::new(&scene)?;
-    sim.start_program(&program.segments)
-        .with_context(|| format!("cannot start {}", args.gait.display()))?;
+    sim.start_program(&program.segments).map_err(|e| {
+        anyhow::anyhow!(
+            "cannot start {}: {}",
+            crate::cli::shown(&args.gait.display().to_string()),
+            start_error(&e)
+        )
+    })?;
     let hz = f64::from(sim.tick_hz());
     // The program's own length, plus the ramp-down, plus a margin.
     let budget = ((program.duration_s() + 10.0) * hz) as u64;
@@ -52,15 +59,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     sim.drive((args.settle_s * hz) as u64);
-    let out = args
-        .out
-        .unwrap_or_else(|| PathBuf::from(format!("out/run-{}", scene.name)));
     for p in crate::output::write(&out, sim.records(), sim.tick_hz(), sim.world())? {
-        println!("wrote {}", p.display());
+        say!("wrote {}", crate::cli::shown(&p.display().to_string()));
     }
-    print_switches(&sim);
+    print_switches(&sim)?;
     if let Some(fault) = sim.device().fault() {
-        println!("device fault: {:?} at tick {}", fault.fault, fault.tick);
+        say!(
+            "device fault: {} at tick {}",
+            helmsman_gait::explain::fault(&fault.fault),
+            fault.tick
+        );
     }
     if let Some(e) = sim.world_error() {
         anyhow::bail!("the robot model stopped: {e}");
@@ -70,11 +78,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 /// Prints every switch of the run with the field that made it (the lines of
 /// `switches.csv`, for a person).
-pub fn print_switches(sim: &Simulator) {
-    if let Some(world) = sim.world() {
+pub fn print_switches(sim: &Simulator) -> anyhow::Result<()> {
+    for line in switch_lines(sim) {
+        say!("{line}");
+    }
+    Ok(())
+}
+
+/// The lines [`print_switches`] prints.
+pub fn switch_lines(sim: &Simulator) -> Vec<String> {
+    sim.world().map_or_else(Vec::new, |world| {
         let samples = crate::output::samples(sim.records());
-        for line in crate::output::describe_switches(&crate::output::scenery(world, &samples)) {
-            println!("{line}");
-        }
+        crate::output::describe_switches(&crate::output::scenery(world, &samples))
+    })
+}
+
+/// Why a program could not be started, as a sentence: the device's refusal
+/// in words (a `ProgramTooLarge` says how many segments the device stores).
+pub fn start_error(e: &StartError) -> String {
+    match e {
+        StartError::Refused { request, reason } => format!(
+            "the device refused {request}: {}",
+            helmsman_gait::explain::nack(reason)
+        ),
+        other => other.to_string(),
     }
 }

@@ -43,10 +43,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         });
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&entries)?);
+        say!("{}", serde_json::to_string_pretty(&entries)?);
     } else {
         for e in &entries {
-            println!("{:<10} {}", e.name, e.description);
+            say!("{:<10} {}", e.name, e.description);
         }
     }
     Ok(())

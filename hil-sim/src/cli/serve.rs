@@ -62,6 +62,11 @@ fn seconds(text: &str) -> Result<f64, String> {
 /// without `--stdin-stop`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let scene = crate::scenes::load(args.scene.as_deref().unwrap_or("coil-only"))?;
+    // Checked before serving: a session's outputs are only written when it
+    // ends, and a directory that cannot take them must not be found then.
+    if let Some(dir) = &args.out {
+        crate::output::check_dir(dir)?;
+    }
     let mut sim = Simulator::new(&scene)?;
     let mut link: Box<dyn Link> = match &args.tcp {
         Some(addr) => {
@@ -86,15 +91,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         });
     }
     let what = if args.tcp.is_some() { "tcp" } else { "serial" };
-    println!("{what}: {}", link.address());
-    println!("scene: {}", scene.name);
+    show(format_args!("{what}: {}", link.address()));
+    show(format_args!("scene: {}", super::shown(&scene.name)));
     let how = match (args.for_s, args.stdin_stop) {
         (Some(s), _) => format!("after {s} s, or on Ctrl-C / SIGTERM"),
         (None, true) => "on Ctrl-C / SIGTERM or at the end of standard input".into(),
         (None, false) => "on Ctrl-C / SIGTERM".into(),
     };
-    println!("stops: {how}");
-    std::io::stdout().flush()?;
+    show(format_args!("stops: {how}"));
 
     let until = args
         .for_s
@@ -104,11 +108,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(dir) = &args.out {
         let written = crate::output::write(dir, sim.records(), sim.tick_hz(), sim.world())?;
         for p in written {
-            println!("wrote {}", p.display());
+            show(format_args!(
+                "wrote {}",
+                super::shown(&p.display().to_string())
+            ));
         }
-        super::run::print_switches(&sim);
+        for line in super::run::switch_lines(&sim) {
+            show(format_args!("{line}"));
+        }
     }
     Ok(())
+}
+
+/// Prints a line to standard output and flushes it (a parent reads the
+/// address as soon as it is printed), ignoring a closed stream: the rig
+/// serves on, and writes its outputs, whether or not anyone reads what it
+/// prints.
+fn show(args: std::fmt::Arguments<'_>) {
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_fmt(args);
+    let _ = out.write_all(b"\n");
+    let _ = out.flush();
 }
 
 /// Most simulated time the loop runs behind the wall clock before it lets
@@ -175,7 +195,7 @@ fn serve(
             }
         }
         if let (Some(e), false) = (sim.world_error(), reported) {
-            eprintln!("hil-sim: the robot model stopped (the rig goes on without it): {e}");
+            note!("hil-sim: the robot model stopped (the rig goes on without it): {e}");
             reported = true;
         }
         while let Some(n) = sim.pop_tx(&mut tx) {
@@ -194,7 +214,7 @@ fn serve(
         }
     }
     if slipped > 0 {
-        eprintln!(
+        note!(
             "hil-sim: simulated time slipped {:.0} ms behind the wall clock (the simulation could not keep up)",
             slipped as f64 / tick_hz * 1e3
         );

@@ -115,13 +115,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .gait
         .as_ref()
         .map_or(String::new(), |p| p.display().to_string());
+    let scene_name = super::shown(&args.scene);
     let point_at = |index: usize| -> anyhow::Result<Point> {
         let values = grid.point(index);
+        let at = || format!("scene {scene_name} at {}", label(&grid, &values));
         let scene = match &scene_text {
             Some(text) => {
                 let text = sweep::substitute(text, &grid.params, &values, &args.scene)?;
-                crate::scene::Scene::from_toml(&text)
-                    .with_context(|| format!("scene {} at {}", args.scene, label(&grid, &values)))?
+                crate::scene::Scene::from_toml(&text).with_context(at)?
             }
             None => crate::scenes::load(&args.scene)?,
         };
@@ -135,11 +136,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
             None => None,
         };
-        Ok(Point { scene, program })
+        Point::new(scene, program).with_context(at)
     };
-    // Every point is built before any runs, so that a template that fails
-    // at one value is reported before the machine spends an hour.
-    let indices: Vec<usize> = (0..grid.len()).filter(|i| i % shards == shard).collect();
+    // Every point is built, its scene's world with it, before any runs, so
+    // that a template that fails at one value is reported before the
+    // machine spends an hour, and before anything is written.
+    let indices = grid.shard(shard, shards)?;
     let points = indices
         .iter()
         .map(|&i| point_at(i).map(|p| (i, p)))
@@ -154,6 +156,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("out/sweep-{name}")));
+    crate::output::check_dir(&out)?;
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let csv = out.join("sweep.csv");
     let mut file = std::io::BufWriter::new(
@@ -198,7 +201,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Ok(m) => m.clone(),
             Err(e) => {
                 failed += 1;
-                eprintln!("point {}: {e:#}", label(&grid, &values));
+                note!("point {}: {e:#}", label(&grid, &values));
                 continue;
             }
         };
@@ -212,11 +215,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     file.flush()?;
-    println!("wrote {}", csv.display());
     let png = out.join("sweep.png");
     picture(&png, &grid.params, &drawn, &metric)?;
-    println!("wrote {}", png.display());
-    println!(
+    // Written before the summary, so that a reader that stops early still
+    // leaves a complete result behind.
+    let every_point_failed = failed > 0 && failed == results.len();
+    say!("wrote {}", super::shown(&csv.display().to_string()));
+    say!("wrote {}", super::shown(&png.display().to_string()));
+    say!(
         "{} points on {} threads in {wall:.1} s{}",
         results.len(),
         pool.current_num_threads(),
@@ -226,6 +232,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             String::new()
         }
     );
+    // A study with no result is a failure to a script that runs it, even
+    // though each point's failure is itself recorded.
+    if every_point_failed {
+        anyhow::bail!(
+            "every point ended in a fault or an error; see the failure column of {}",
+            super::shown(&csv.display().to_string())
+        );
+    }
     Ok(())
 }
 

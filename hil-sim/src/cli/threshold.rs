@@ -48,9 +48,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         step_back_mt: s.back_t * 1e3,
     };
     if args.json {
-        println!("{}", serde_json::to_string(&r)?);
+        say!("{}", serde_json::to_string(&r)?);
     } else {
-        println!(
+        say!(
             "ramp: forward {:.3} mT, back -{:.3} mT; step (undamped): forward {:.3} mT, back -{:.3} mT",
             r.forward_mt, r.back_mt, r.step_forward_mt, r.step_back_mt
         );

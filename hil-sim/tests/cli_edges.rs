@@ -1,0 +1,189 @@
+//! `hil-sim` at the edges of what a user gives it: outputs that cannot be
+//! written are refused before any work, limits that keep a table or a run
+//! sane, a reader that stops early, and messages a person can read.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn hil_sim() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hil-sim"))
+}
+
+fn repo(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(path)
+}
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hil-sim-edges-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// A gait script of `n` one-millisecond steps at `y` (a value or a
+/// placeholder).
+fn steps(n: usize, y: &str) -> String {
+    let mut text = String::from("name = \"many\"\n");
+    for _ in 0..n {
+        text.push_str(&format!("[[step]]\nduration = \"1 ms\"\ny = \"{y} mT\"\n"));
+    }
+    text
+}
+
+#[test]
+fn an_out_that_is_a_file_is_refused_before_serving_or_running() {
+    let dir = scratch("out-file");
+    let file = dir.join("taken.toml");
+    std::fs::write(&file, "kept").unwrap();
+    let started = Instant::now();
+    let serve = hil_sim()
+        .args(["serve", "--for", "20", "--out"])
+        .arg(&file)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(!serve.status.success());
+    // Refused at once, not after the session.
+    assert!(started.elapsed() < Duration::from_secs(10));
+    let e = stderr(&serve);
+    assert!(
+        e.contains(&format!(
+            "--out {}: is a file, not a directory",
+            file.display()
+        )),
+        "{e}"
+    );
+    assert!(!stdout(&serve).contains("serial:"), "it served");
+    let below = hil_sim()
+        .args(["serve", "--for", "20", "--out"])
+        .arg(file.join("sub"))
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(stderr(&below).contains(&format!("{} is a file", file.display())));
+    let run = hil_sim()
+        .args(["run", "--scene", "crawl", "--gait"])
+        .arg(repo("examples/crawl.toml"))
+        .arg("--out")
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(!run.status.success());
+    assert!(
+        stderr(&run).contains("is a file, not a directory"),
+        "{}",
+        stderr(&run)
+    );
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "kept");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_energy_step_too_fine_is_refused_with_its_bound() {
+    for step in ["1e-300", "1e-7", "0", "-1"] {
+        let o = hil_sim()
+            .args(["energy", "--step-deg", step])
+            .output()
+            .unwrap();
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{step}: {e}");
+        assert!(
+            e.contains("--step-deg must lie in [0.001, 90]"),
+            "{step}: {e}"
+        );
+        assert!(!e.contains("panicked"), "{step}: {e}");
+    }
+    let o = hil_sim().args(["energy", "--lt=-1"]).output().unwrap();
+    assert!(
+        stderr(&o).contains("--lt must be positive, got -1\n"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn a_reader_that_stops_early_ends_the_program_quietly() {
+    for args in [
+        &["scenes"][..],
+        &["coil"],
+        &["energy"],
+        &["energy", "--json"],
+        &["field", "--current", "1,1,1", "--at", "0,0,0"],
+    ] {
+        // A pipe whose reader is already gone: the first line fails.
+        let (read, write) = nix::unistd::pipe().unwrap();
+        drop(read);
+        let o = hil_sim()
+            .args(args)
+            .stdout(Stdio::from(write))
+            .stderr(Stdio::piped())
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        assert_eq!(stderr(&o), "", "{args:?}");
+    }
+}
+
+#[test]
+fn a_scene_parse_error_is_printed_once() {
+    let o = hil_sim()
+        .args(["run", "--scene"])
+        .arg(repo("examples/crawl.toml"))
+        .arg("--gait")
+        .arg(repo("examples/crawl.toml"))
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert!(!o.status.success());
+    assert_eq!(e.matches("unknown field `heading`").count(), 1, "{e}");
+}
+
+#[test]
+fn a_program_over_the_device_capacity_is_refused_in_words() {
+    let dir = scratch("capacity");
+    let gait = dir.join("long.toml");
+    std::fs::write(&gait, steps(1025, "1")).unwrap();
+    let o = hil_sim()
+        .args(["run", "--scene", "crawl", "--gait"])
+        .arg(&gait)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert!(!o.status.success());
+    assert!(
+        e.contains("program too large: the device stores at most 1024 segments"),
+        "{e}"
+    );
+    assert!(!e.contains("ProgramTooLarge"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_served_scene_name_is_printed_with_its_control_characters_escaped() {
+    let dir = scratch("ctrl");
+    let scene = dir.join("ctrl.toml");
+    std::fs::write(&scene, "name = \"\\u001b[2Jx\"\n").unwrap();
+    let o = hil_sim()
+        .args(["serve", "--for", "0.2", "--scene"])
+        .arg(&scene)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let out = stdout(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.contains("scene: \\u{1b}[2Jx\n"), "{out}");
+    assert!(!out.contains('\u{1b}'), "{out}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
