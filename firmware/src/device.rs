@@ -276,14 +276,20 @@ impl<const N: usize> Device<N> {
     /// version, of an unknown kind or with a malformed payload is answered
     /// with a `Nack` and does not enter the replay window, except an
     /// emergency stop of another version, which is executed and answered
-    /// `Ack` (outside the window too). Every intact frame feeds the link
-    /// watchdog.
+    /// `Ack` (outside the window too). A frame that commands the device or
+    /// is a `Heartbeat` feeds the link watchdog
+    /// ([`HostMessage::feeds_watchdog`]), refused or not; one that only
+    /// asks does not, nor does a frame that is no message of this version:
+    /// a client that only watches the device must not keep on a field whose
+    /// host has gone.
     pub fn receive(&mut self, now: u64, bytes: &[u8]) {
         for &b in bytes {
             match self.decoder.push::<HostMessage>(b) {
                 None => {}
                 Some(Ok(f)) => {
-                    self.watchdog.feed(now);
+                    if f.message.feeds_watchdog() {
+                        self.watchdog.feed(now);
+                    }
                     self.execute(now, f.seq, f.message);
                 }
                 // An emergency stop is the same lone byte in every
@@ -307,7 +313,6 @@ impl<const N: usize> Device<N> {
                         _ => continue,
                     };
                     if let Some(seq) = e.seq() {
-                        self.watchdog.feed(now);
                         self.outbox.reply(seq, DeviceMessage::Nack(reason));
                     }
                 }

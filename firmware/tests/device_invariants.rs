@@ -454,12 +454,15 @@ proptest! {
             if refusal_may_act(message, reason) {
                 continue;
             }
-            // A Ping of the same version under the same number: refused
-            // frames of another version stay outside the replay window,
-            // and every intact frame feeds the link watchdog.
+            // Under the same number and version, a message that does
+            // nothing but feed the link watchdog as the refused one did: a
+            // Heartbeat for a command, a Ping for a request that only asks
+            // (neither feeds it) and for a frame of another version (which
+            // stays outside the replay window and feeds nothing).
             let mut instead = events.clone();
             instead[k] = match &events[k] {
                 Event::Foreign(version, ..) => Event::Foreign(*version, seq, HostMessage::Ping),
+                _ if message.feeds_watchdog() => Event::Request(seq, HostMessage::Heartbeat),
                 _ => Event::Request(seq, HostMessage::Ping),
             };
             let pinged = play(&instead, start, harsh);

@@ -10,6 +10,7 @@ use helmsman_firmware::{CoilParams, Config};
 use helmsman_protocol::segment::program_checksum;
 use helmsman_protocol::{
     Axis, DeviceMessage as D, Fault, HostMessage as H, NackReason, Segment, Start, State, Waveform,
+    PROTOCOL_VERSION,
 };
 
 fn program() -> Vec<Segment> {
@@ -283,6 +284,55 @@ fn heartbeats_keep_the_watchdog_fed_and_idle_needs_no_feeding() {
     }
     assert_eq!(rig.dev.fault(), None);
     assert_eq!(rig.dev.status().state, State::Holding);
+}
+
+#[test]
+fn a_client_that_only_asks_does_not_keep_a_field_on() {
+    // A field set by a host that then went, with a monitor polling the
+    // status every 10 ms and subscribing, pinging and saying hello, as a
+    // monitor and a status loop do: none of it feeds the watchdog, which
+    // latches LinkLost 500 ms (5000 ticks) after the command.
+    let mut rig = Rig::new(Config::default());
+    rig.ask(&H::SetWaveforms {
+        axes: [Waveform::constant(2.0), Waveform::ZERO, Waveform::ZERO],
+    });
+    let last_command = rig.now;
+    let asks = [
+        H::GetStatus,
+        H::Ping,
+        H::Subscribe { rate_hz: 10 },
+        H::Hello {
+            version: PROTOCOL_VERSION,
+        },
+    ];
+    let mut latched = None;
+    for k in 0..8_000u64 {
+        if k % 100 == 0 {
+            rig.send(&asks[(k / 100) as usize % asks.len()]);
+        }
+        rig.tick();
+        if latched.is_none() {
+            latched = rig.dev.fault();
+        }
+    }
+    let record = latched.expect("the polls kept the field on");
+    assert_eq!(record.fault, Fault::LinkLost);
+    assert_eq!(record.tick, last_command + 5_001);
+    // A refused command is a host that commands: it feeds the watchdog.
+    let mut rig = Rig::new(Config::default());
+    rig.ask(&H::SetWaveforms {
+        axes: [Waveform::constant(2.0), Waveform::ZERO, Waveform::ZERO],
+    });
+    for _ in 0..20_000 {
+        if rig.now % 4_000 == 0 {
+            rig.send(&H::Run {
+                id: 99,
+                start: Start::Now,
+            });
+        }
+        rig.tick();
+    }
+    assert_eq!(rig.dev.fault(), None);
 }
 
 #[test]

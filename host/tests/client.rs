@@ -11,7 +11,7 @@ use helmsman_host::gait;
 use helmsman_host::preview;
 use helmsman_host::run::{run_program, Outcome, RunError, RunOptions};
 use helmsman_protocol::{
-    frame, Axis, DeviceMessage, HostMessage, NackReason, State, Waveform, MAX_FRAME_LEN,
+    frame, Axis, DeviceMessage, Fault, HostMessage, NackReason, State, Waveform, MAX_FRAME_LEN,
 };
 use support::{memory_device, Knobs};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
@@ -70,6 +70,7 @@ fn fast() -> Options {
         retries: 3,
         heartbeat: None,
         silence: Duration::from_millis(600),
+        keeps_fields: true,
     }
 }
 
@@ -371,8 +372,46 @@ async fn an_emergency_stop_first_then_a_session_on_this_version() {
     let s = client.status().await.unwrap();
     assert_eq!(s.state, State::Faulted);
     assert_eq!(s.setpoint_mt, [0.0; 3]);
-    assert_eq!(
-        s.fault.map(|r| r.fault),
-        Some(helmsman_protocol::Fault::EmergencyStop)
-    );
+    assert_eq!(s.fault.map(|r| r.fault), Some(Fault::EmergencyStop));
+}
+
+/// Polls the status for `for_ms` after setting 2 mT on x, as a progress
+/// display or a status loop does; returns the fault latched, if any, and
+/// the kinds of the frames the device saw.
+async fn hold_and_poll(keeps_fields: bool, for_ms: u64) -> (Option<Fault>, Vec<String>) {
+    let knobs = Knobs::default();
+    let seen = knobs.seen.clone();
+    let options = Options {
+        keeps_fields,
+        ..fast()
+    };
+    let client = Client::connect(memory_device(knobs), options)
+        .await
+        .unwrap();
+    client.set_fields([2.0, 0.0, 0.0]).await.unwrap();
+    let until = std::time::Instant::now() + Duration::from_millis(for_ms);
+    let mut fault = None;
+    while std::time::Instant::now() < until && fault.is_none() {
+        fault = client.status().await.unwrap().fault.map(|r| r.fault);
+        tokio::time::sleep(Duration::from_millis(5)).await;
+    }
+    let seen = seen.lock().unwrap().clone();
+    (fault, seen)
+}
+
+#[tokio::test]
+async fn a_client_that_polls_the_status_keeps_its_field_with_heartbeats() {
+    // The device's watchdog is 500 ms; status requests do not feed it.
+    let (fault, seen) = hold_and_poll(true, 1_500).await;
+    assert_eq!(fault, None);
+    let beats = seen.iter().filter(|k| *k == "Heartbeat").count();
+    // A third of the watchdog between heartbeats: about nine in 1.5 s.
+    assert!(beats >= 5, "{beats} heartbeats among {seen:?}");
+}
+
+#[tokio::test]
+async fn a_watching_client_does_not_keep_on_a_field_it_only_looks_at() {
+    let (fault, seen) = hold_and_poll(false, 3_000).await;
+    assert_eq!(fault, Some(Fault::LinkLost));
+    assert!(!seen.iter().any(|k| k == "Heartbeat"), "{seen:?}");
 }

@@ -136,6 +136,7 @@ fn patient() -> Options {
         retries: 12,
         heartbeat: None,
         silence: Duration::from_secs(3),
+        keeps_fields: true,
     }
 }
 

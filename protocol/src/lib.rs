@@ -71,5 +71,8 @@ pub use waveform::{Shape, Waveform};
 /// device hold them, drivers on, under a silent link for ever). Version 4
 /// added the coil constant of each axis to [`Info`]
 /// (`field_per_current_mt_per_a`), so that a host can turn currents into
-/// fields.
-pub const PROTOCOL_VERSION: u8 = 4;
+/// fields. Version 5 feeds the link watchdog only with the frames that
+/// command the device or keep its link ([`HostMessage::feeds_watchdog`]):
+/// in version 4 a client that only asked for the device's status kept the
+/// fields on after the host that set them had gone.
+pub const PROTOCOL_VERSION: u8 = 5;

@@ -27,6 +27,23 @@ impl HostMessage {
     /// so that a device executes an emergency stop from a host of any
     /// version (`docs/protocol.md` §2).
     pub const EMERGENCY_STOP_KIND: u8 = 8;
+
+    /// Whether this message, received intact, feeds the device's link
+    /// watchdog (`docs/protocol.md` §4): the commands and
+    /// [`HostMessage::Heartbeat`] do; the four that only ask
+    /// ([`HostMessage::Hello`], [`HostMessage::Ping`],
+    /// [`HostMessage::GetStatus`], [`HostMessage::Subscribe`]) do not, so
+    /// that a client that only watches the device (a monitor, a status
+    /// poll) does not keep on a field whose host has gone.
+    pub fn feeds_watchdog(&self) -> bool {
+        !matches!(
+            self,
+            HostMessage::Hello { .. }
+                | HostMessage::Ping
+                | HostMessage::GetStatus
+                | HostMessage::Subscribe { .. }
+        )
+    }
 }
 
 impl Kinds for DeviceMessage {

@@ -591,7 +591,10 @@ fn watchdog_ramps_down_when_the_host_goes_silent(s: &mut Session) -> Result<()> 
     })?;
     let rate_hz = 100u16;
     s.client.command(&HostMessage::Subscribe { rate_hz })?;
-    // The last host traffic; the device's tick read from its reply.
+    // The last frame that feeds the watchdog is a heartbeat, between two
+    // status replies: the device's ticks before and after it.
+    let fed_after = s.client.status()?.tick;
+    s.client.command(&HostMessage::Heartbeat)?;
     let silent_from = s.client.status()?.tick;
 
     let tick_hz = f64::from(s.info.tick_hz);
@@ -622,13 +625,13 @@ fn watchdog_ramps_down_when_the_host_goes_silent(s: &mut Session) -> Result<()> 
         match s.client.next_event(left)? {
             Some(DeviceMessage::Telemetry(t)) => {
                 samples += 1;
-                if (t.tick as f64) < silent_from as f64 + watchdog_ticks - slack {
+                if (t.tick as f64) < fed_after as f64 + watchdog_ticks - slack {
                     ensure!(
                         close(t.setpoint_mt, target, 0.05),
                         "the field changed before the watchdog timeout: tick {} \
-                         ({} after the last request), {t:?}",
+                         ({} after the tick before the last heartbeat), {t:?}",
                         t.tick,
-                        t.tick - silent_from
+                        t.tick.saturating_sub(fed_after)
                     );
                 }
                 if zero_at.is_none() && t.setpoint_mt == [0.0; 3] {
@@ -1074,6 +1077,9 @@ fn a_step_is_slewed_and_telemetry_counts_from_zero(s: &mut Session) -> Result<()
 }
 
 fn an_all_zero_hold_is_watched_by_the_link_watchdog(s: &mut Session) -> Result<()> {
+    // The command is the last frame that feeds the watchdog: the device's
+    // ticks before and after it, from status replies (which do not feed it).
+    let fed_after = s.client.status()?.tick;
     s.client.command(&HostMessage::SetWaveforms {
         axes: [Waveform::ZERO; 3],
     })?;
@@ -1089,15 +1095,16 @@ fn an_all_zero_hold_is_watched_by_the_link_watchdog(s: &mut Session) -> Result<(
     };
     ensure!(record.fault == Fault::LinkLost, "fault: {record:?}");
     let watchdog_ticks = u64::from(s.info.watchdog_ms) * u64::from(s.info.tick_hz) / 1000;
-    // The timeout counts device ticks from the last frame (the GetStatus
-    // whose reply gave `silent_from.tick`); 2 ms for that reply's latency.
+    // The timeout counts device ticks from the command, received between
+    // `fed_after` and `silent_from.tick`; 2 ms for the last reply's latency.
     let slack = u64::from(s.info.tick_hz) / 500 + 1;
     ensure!(
-        record.tick >= silent_from.tick + watchdog_ticks
+        record.tick > fed_after + watchdog_ticks
             && record.tick <= silent_from.tick + watchdog_ticks + slack,
-        "LinkLost at tick {}, {} ticks after the last frame; the timeout is {watchdog_ticks}",
+        "LinkLost at tick {}, {} ticks after the tick before the command; the timeout is \
+         {watchdog_ticks}",
         record.tick,
-        record.tick - silent_from.tick
+        record.tick.saturating_sub(fed_after)
     );
     let status = s.client.status()?;
     ensure!(
@@ -1175,6 +1182,9 @@ fn wait_for(s: &mut Session, what: &str, done: impl Fn(&Status) -> bool) -> Resu
     let deadline = Instant::now() + Duration::from_secs(20);
     let mut last = None;
     while Instant::now() < deadline {
+        // A host that waits on what it commanded keeps the link: status
+        // requests do not feed the watchdog (§4), a heartbeat does.
+        s.client.command(&HostMessage::Heartbeat)?;
         let status = s.client.status()?;
         if done(&status) {
             return Ok(status);

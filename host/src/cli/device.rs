@@ -20,10 +20,27 @@ use helmsman_host::{explain, plot, serial, tcp, text};
 use helmsman_protocol::{Info, State, Status};
 use indicatif::{ProgressBar, ProgressStyle};
 
-/// Opens the port (a serial port, or `tcp://HOST:PORT`) and the session.
+/// Opens the port (a serial port, or `tcp://HOST:PORT`) and the session,
+/// for a command that sets or stops fields: its heartbeat keeps them on
+/// while it lives.
 pub async fn connect(args: &PortArgs) -> Result<Client, Failure> {
+    open_session(args, true).await
+}
+
+/// [`connect`] for a command that only reads the device (`info`,
+/// `status`, `monitor`, a probe of its limits): it keeps no field on, so a
+/// field whose command has gone ramps down however often it is looked at.
+pub async fn connect_watching(args: &PortArgs) -> Result<Client, Failure> {
+    open_session(args, false).await
+}
+
+async fn open_session(args: &PortArgs, keeps_fields: bool) -> Result<Client, Failure> {
     let line = open_line(args).await?;
-    Client::connect(line, options(args))
+    let options = Options {
+        keeps_fields,
+        ..options(args)
+    };
+    Client::connect(line, options)
         .await
         .map_err(|e| Failure::client(&args.port, e))
 }
@@ -236,7 +253,7 @@ fn capabilities(caps: u32) -> Vec<&'static str> {
 }
 
 pub async fn info(args: &PortArgs, json: bool) -> Result<Code, Failure> {
-    let client = connect(args).await?;
+    let client = connect_watching(args).await?;
     let i = client.info();
     if json {
         let v = serde_json::json!({
@@ -298,7 +315,7 @@ pub async fn status(args: &PortArgs, json: bool) -> Result<Code, Failure> {
     let (s, via) = match through_holder(args, Request::Status).await? {
         Some((holder, s)) => (s, holder),
         None => {
-            let client = connect(args).await?;
+            let client = connect_watching(args).await?;
             let s = client
                 .status()
                 .await

@@ -26,7 +26,7 @@ use ratatui::widgets::{Axis, Block, Chart, Dataset, Gauge, GraphType, Paragraph,
 use ratatui::Frame;
 use tokio::sync::{broadcast, mpsc};
 
-use super::device::connect;
+use super::device::connect_watching;
 use super::signals::Signals;
 use super::{Code, Failure, PortArgs};
 
@@ -92,7 +92,7 @@ impl Source {
                 )),
             };
         }
-        let client = Arc::new(connect(args).await?);
+        let client = Arc::new(connect_watching(args).await?);
         if client.info().capabilities & Info::CAP_TELEMETRY == 0 {
             return Err(Failure::new(
                 Code::Refused,

@@ -25,7 +25,7 @@ struct Target {
 async fn target(probe: &ProbeArgs, tick_hz: Option<u32>) -> Result<Target, Failure> {
     let mut t = match probe.port() {
         Some(args) => {
-            let client = super::device::connect(&args).await?;
+            let client = super::device::connect_watching(&args).await?;
             let info = client.info().clone();
             Target {
                 config: preview::config(Some(&info)),

@@ -21,7 +21,7 @@
 mod error;
 
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicU16, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU16, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -47,6 +47,13 @@ pub struct Options {
     pub heartbeat: Option<Duration>,
     /// The link is dead when nothing arrives for this long.
     pub silence: Duration,
+    /// Whether this client keeps the device's fields on while it lives: it
+    /// sends a `Heartbeat` whenever no command or heartbeat went out for a
+    /// heartbeat period, however many status requests it sends. A client
+    /// that only watches the device (`false`) pings instead, which tells it
+    /// the link is alive but feeds no watchdog (`docs/protocol.md` §4): a
+    /// field whose host has gone is not kept on by a monitor.
+    pub keeps_fields: bool,
 }
 
 impl Default for Options {
@@ -56,6 +63,7 @@ impl Default for Options {
             retries: 3,
             heartbeat: None,
             silence: Duration::from_millis(1500),
+            keeps_fields: true,
         }
     }
 }
@@ -113,6 +121,10 @@ struct Shared {
     events: broadcast::Sender<Event>,
     last_rx: Mutex<Instant>,
     last_tx: Mutex<Instant>,
+    /// When a frame that feeds the device's link watchdog last went out.
+    last_fed: Mutex<Instant>,
+    /// A heartbeat waits for its turn or is in flight.
+    heartbeat_queued: AtomicBool,
     /// One request at a time: the device answers a retransmission from its
     /// record of the last frame it executed, which only works when that
     /// frame is the one being retransmitted.
@@ -250,6 +262,8 @@ impl Client {
             events,
             last_rx: Mutex::new(Instant::now()),
             last_tx: Mutex::new(Instant::now()),
+            last_fed: Mutex::new(Instant::now()),
+            heartbeat_queued: AtomicBool::new(false),
             inflight: tokio::sync::Mutex::new(()),
             options,
         });
@@ -593,6 +607,9 @@ async fn send_for_reply(
             shared.pending.lock().expect("pending lock").remove(&seq);
             return Err(e.into());
         }
+        if message.feeds_watchdog() {
+            *shared.last_fed.lock().expect("fed lock") = Instant::now();
+        }
         match tokio::time::timeout(timeout, &mut rx).await {
             Ok(Ok(reply)) => return Ok(reply),
             // The sender was dropped: the link closed.
@@ -692,18 +709,32 @@ async fn heartbeat_loop(shared: Arc<Shared>, period: Duration) {
             shared.close(LinkError::Silent(quiet));
             return;
         }
-        let idle = shared.last_tx.lock().expect("tx lock").elapsed();
-        if idle >= period {
-            // Fire and forget: the answer only refreshes `last_rx`, and a
-            // lost one is what the silence check above is for.
-            // Only when no request is in flight: one that is already feeds
-            // the watchdog.
-            if let Ok(turn) = shared.inflight.try_lock() {
-                drop(turn);
+        // Fire and forget: the answer only refreshes `last_rx`, and a lost
+        // one is what the silence check above is for.
+        if shared.options.keeps_fields {
+            // Status requests feed no watchdog: a heartbeat goes out a period
+            // after the last command or heartbeat, in its turn after any
+            // request in flight, one at a time.
+            let unfed = shared.last_fed.lock().expect("fed lock").elapsed();
+            if unfed >= period && !shared.heartbeat_queued.swap(true, Ordering::AcqRel) {
                 let shared = shared.clone();
                 tokio::spawn(async move {
                     let _ = request_on(&shared, HostMessage::Heartbeat, 0).await;
+                    shared.heartbeat_queued.store(false, Ordering::Release);
                 });
+            }
+        } else {
+            // A watcher only needs to hear the device: a ping when nothing
+            // else went out, and none while a request is in flight.
+            let idle = shared.last_tx.lock().expect("tx lock").elapsed();
+            if idle >= period {
+                if let Ok(turn) = shared.inflight.try_lock() {
+                    drop(turn);
+                    let shared = shared.clone();
+                    tokio::spawn(async move {
+                        let _ = request_on(&shared, HostMessage::Ping, 0).await;
+                    });
+                }
             }
         }
     }
