@@ -167,7 +167,9 @@ fn field_range(field: Field) -> String {
 pub fn fault(fault: &Fault) -> String {
     match *fault {
         Fault::EmergencyStop => "emergency stop".into(),
-        Fault::LinkLost => "link lost: no host traffic within the watchdog timeout".into(),
+        Fault::LinkLost => {
+            "link lost: no command or heartbeat from the host within the watchdog timeout".into()
+        }
         Fault::Overcurrent { axis } => format!("overcurrent on {axis}"),
         Fault::OverTemperature { axis } => format!("coil over temperature on {axis}"),
         Fault::TrackingError { axis } => {
