@@ -8,6 +8,14 @@ fn errors(text: &str) -> GaitError {
     parse_str(text, "t.toml").expect_err("the script should be refused")
 }
 
+/// Line and column of each of the errors' diagnostics, in order.
+fn positions(e: &GaitError) -> Vec<(usize, usize)> {
+    e.diagnostics
+        .iter()
+        .map(|d| (d.location.line, d.location.column))
+        .collect()
+}
+
 #[test]
 fn segments_blocks_and_repeats_expand_in_order() {
     let text = r#"
@@ -124,11 +132,7 @@ fn a_heading_is_held_to_the_range_of_a_phase() {
         "heading = \"1e30 deg\"\n[[step]]\nduration = \"1 s\"\nframe = \"body\"\nx = \"20 mT\"\n\
                 [[step]]\nheading = \"-1e300 deg\"\nduration = \"1 s\"\n";
     let e = errors(text);
-    let at: Vec<(usize, usize)> = e
-        .diagnostics
-        .iter()
-        .map(|d| (d.location.line, d.location.column))
-        .collect();
+    let at = positions(&e);
     assert_eq!(at, [(1, 11), (7, 11)], "{e}");
     assert_eq!(
         e.diagnostics[0].message,
@@ -220,11 +224,7 @@ fn unknown_keys_are_reported_with_every_other_problem() {
         "[[step]]\nduration = \"1 s\"\ny = \"40 mT\"\n[[step]]\nduration = \"1 s\"\nbogus = 1\n\
                 [[step]]\nduration = \"1 s\"\nz = \"40 mT\"\n";
     let e = errors(text);
-    let at: Vec<(usize, usize)> = e
-        .diagnostics
-        .iter()
-        .map(|d| (d.location.line, d.location.column))
-        .collect();
+    let at = positions(&e);
     assert_eq!(at, [(3, 5), (6, 1), (9, 5)], "{e}");
     assert_eq!(
         e.diagnostics[1].message,
