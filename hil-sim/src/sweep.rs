@@ -341,12 +341,17 @@ fn csv_text(text: &str) -> String {
 }
 
 /// What a point needs: its scene and, unless only the unit is studied, its
-/// gait program.
+/// gait program; and what the world built from the scene when the point was
+/// checked gives the run, so that the run does not build it again.
 pub struct Point {
     /// The scene at this point.
     pub scene: Scene,
     /// The compiled gait at this point, if a gait was given.
     pub program: Option<helmsman_gait::Program>,
+    /// Whether the first module's unit is bistable.
+    bistable: bool,
+    /// The world at its start.
+    start: crate::robot::world::Sample,
 }
 
 impl Point {
@@ -358,8 +363,13 @@ impl Point {
         scene: Scene,
         program: Option<helmsman_gait::Program>,
     ) -> Result<Point, crate::scene::SceneError> {
-        crate::robot::world::World::from_scene(&scene)?;
-        Ok(Point { scene, program })
+        let world = crate::robot::world::World::from_scene(&scene)?;
+        Ok(Point {
+            bistable: world.modules.first().is_some_and(|m| m.unit.is_bistable()),
+            start: world.sample(),
+            scene,
+            program,
+        })
     }
 }
 
@@ -376,10 +386,8 @@ impl fmt::Debug for Point {
 /// after the program) and reduces it to [`Metrics`]. Without a program
 /// only the unit is looked at.
 pub fn run(point: &Point, settle_s: f64) -> anyhow::Result<Metrics> {
-    let world = crate::robot::world::World::from_scene(&point.scene)?;
-    let bistable = world.modules.first().is_some_and(|m| m.unit.is_bistable());
     let mut metrics = Metrics {
-        bistable,
+        bistable: point.bistable,
         dx_mm: 0.0,
         dy_mm: 0.0,
         forward_mm: 0.0,
@@ -392,7 +400,7 @@ pub fn run(point: &Point, settle_s: f64) -> anyhow::Result<Metrics> {
     let Some(program) = &point.program else {
         return Ok(metrics);
     };
-    let start = world.sample();
+    let start = &point.start;
     let mut sim = Simulator::new(&point.scene)?;
     // A refusal by the device (a program longer than it stores) is this
     // point's result, as a fault is.
@@ -550,28 +558,14 @@ mod tests {
                     y = { square = \"10 mT\", frequency = \"2 Hz\" }\n\
                     z = { square = \"10 mT\", frequency = \"2 Hz\", phase = \"90 deg\" }\n";
         let program = helmsman_gait::parse_str(gait, "t").unwrap();
-        let m = run(
-            &Point {
-                scene: scene.clone(),
-                program: Some(program),
-            },
-            0.0,
-        )
-        .unwrap();
+        let m = run(&Point::new(scene.clone(), Some(program)).unwrap(), 0.0).unwrap();
         assert!(m.bistable && m.failure.is_none(), "{m:?}");
         // The quarter-period gait, 4 periods: about 3 mm a period forward.
         assert!(m.forward_mm > 4.0 && m.speed_mm_s > 2.0, "{m:?}");
         assert_eq!(m.switches, 0);
         let mut thick = scene;
         thick.robot[0].unit.lt_mm = Some(1.5);
-        let m = run(
-            &Point {
-                scene: thick,
-                program: None,
-            },
-            0.0,
-        )
-        .unwrap();
+        let m = run(&Point::new(thick, None).unwrap(), 0.0).unwrap();
         assert!(
             !m.bistable,
             "a 1.5 mm hinge is past the study's bistable range"
