@@ -17,9 +17,11 @@ pub struct AxisPlant {
     applied_v: f64,
     /// `1 / R`: a multiplication per step instead of a division.
     conductance: f64,
-    /// The last step and its weight `1 - e^(-dt/τ)`: a rig steps at one
-    /// control period, so the exponential is taken once, not every tick.
-    last_step: Option<(f64, f64)>,
+    /// The last step (NaN before the first) and its weight `1 - e^(-dt/τ)`:
+    /// a rig steps at one control period, so the exponential is taken once,
+    /// not every tick.
+    last_dt: f64,
+    weight: f64,
 }
 
 impl AxisPlant {
@@ -43,7 +45,8 @@ impl AxisPlant {
             current_a: 0.0,
             applied_v: 0.0,
             conductance: 1.0 / r_ohm,
-            last_step: None,
+            last_dt: f64::NAN,
+            weight: 0.0,
         }
     }
 
@@ -54,26 +57,31 @@ impl AxisPlant {
     /// driver given garbage disables its output rather than passing it on).
     /// A step that is not finite and positive changes nothing.
     pub fn step(&mut self, v_command: f64, dt_s: f64) -> f64 {
+        // Compared rather than `max`/`min`, which also order NaN against
+        // a number on every call: this is every tick's path, and NaN is
+        // taken apart first.
         let v = if v_command.is_nan() {
             0.0
+        } else if v_command > self.v_supply_v {
+            self.v_supply_v
+        } else if v_command < -self.v_supply_v {
+            -self.v_supply_v
         } else {
-            v_command.max(-self.v_supply_v).min(self.v_supply_v)
+            v_command
         };
         self.applied_v = v;
-        // 1 - e^(-x) by expm1 keeps tiny steps exact instead of rounding to 0.
-        // The step is checked when it is new: a cached one was valid.
-        let w = match self.last_step {
-            Some((dt, w)) if dt == dt_s => w,
-            _ => {
-                if !(dt_s.is_finite() && dt_s > 0.0) {
-                    return v;
-                }
-                let w = -(-dt_s / self.tau_s()).exp_m1();
-                self.last_step = Some((dt_s, w));
-                w
+        // The step is checked when it is new (NaN, the first, never equals
+        // one): a cached one was valid.
+        if dt_s != self.last_dt {
+            if !(dt_s.is_finite() && dt_s > 0.0) {
+                return v;
             }
-        };
-        self.current_a += (v * self.conductance - self.current_a) * w;
+            // 1 - e^(-x) by expm1 keeps tiny steps exact instead of
+            // rounding to 0.
+            self.weight = -(-dt_s / self.tau_s()).exp_m1();
+            self.last_dt = dt_s;
+        }
+        self.current_a += (v * self.conductance - self.current_a) * self.weight;
         v
     }
 
