@@ -907,12 +907,14 @@ fn draw_switching<DB: DrawingBackend>(
         for s in scenery.switches.iter().filter(|s| s.module == i) {
             let c = switch_colour(s.to);
             // The snap takes milliseconds, less than a sample period: mark
-            // it half way up the jump (forward above, back below, so two
-            // switches at one field do not overlap), at its field.
+            // it half way along the jump (forward above, back below, so two
+            // switches at one field do not overlap), at its field, with a
+            // head pointing the way the tilt jumps: up into State [1], down
+            // out of it.
             let (theta, dy) = if s.to == 1 { (50.0, -24) } else { (40.0, 10) };
             chart
                 .draw_series([EmptyElement::at((s.b_axis_mt, theta))
-                    + TriangleMarker::new((0, 0), 8, c.filled())
+                    + Polygon::new(arrow_head(s.to == 1, 8), c.filled())
                     + Text::new(
                         format!("[{}] to [{}] at {:+.1} mT", s.from, s.to, s.b_axis_mt),
                         (if s.to == 1 { -175 } else { 12 }, dy),
@@ -930,6 +932,17 @@ fn draw_switching<DB: DrawingBackend>(
             .map_err(backend)?;
     }
     Ok(())
+}
+
+/// A filled triangle of `size` pixels from its centre to its tip, pointing
+/// up or down, in pixels about the point it marks (y grows downwards).
+fn arrow_head(up: bool, size: i32) -> Vec<(i32, i32)> {
+    let (tip, base) = if up {
+        (-size, size / 2)
+    } else {
+        (size, -size / 2)
+    };
+    vec![(0, tip), (-size, base), (size, base)]
 }
 
 /// The in-plane field over time above the modules' states, with the global
@@ -1270,6 +1283,18 @@ pub fn draw_fields<DB: DrawingBackend>(
 mod tests {
     use super::*;
     use crate::robot::world::ModuleSample;
+
+    #[test]
+    fn a_switch_marker_points_the_way_the_tilt_jumps() {
+        // Pixels grow downwards: into State [1] the tip is above the
+        // mark, out of it below, and the base lies across the other side.
+        let up = arrow_head(true, 8);
+        let down = arrow_head(false, 8);
+        assert_eq!(up[0], (0, -8));
+        assert!(up[1..].iter().all(|p| p.1 > 0));
+        assert_eq!(down[0], (0, 8));
+        assert!(down[1..].iter().all(|p| p.1 < 0));
+    }
 
     #[test]
     fn the_swim_plot_shows_the_edge_the_robot_crosses() {
