@@ -459,8 +459,9 @@ pub enum SceneError {
     /// The parser's message is the whole message (not a source, as above).
     #[error("invalid scene: {0}")]
     Parse(toml::de::Error),
-    /// The scene is well-formed but inconsistent.
-    #[error("invalid scene `{scene}`: {reason}")]
+    /// The scene is well-formed but inconsistent. The name is shown with
+    /// its control characters escaped: it comes from the user's file.
+    #[error("invalid scene `{}`: {reason}", crate::cli::shown(scene))]
     Invalid {
         /// Scene name.
         scene: String,

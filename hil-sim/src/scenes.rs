@@ -31,9 +31,10 @@ pub fn load(name_or_path: &str) -> anyhow::Result<Scene> {
             names.join(", ")
         );
     }
+    let shown = || crate::cli::shown(&path.display().to_string());
     let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read scene file {}", path.display()))?;
-    Scene::from_toml(&text).with_context(|| format!("in scene file {}", path.display()))
+        .with_context(|| format!("cannot read scene file {}", shown()))?;
+    Scene::from_toml(&text).with_context(|| format!("in scene file {}", shown()))
 }
 
 #[cfg(test)]

@@ -187,3 +187,51 @@ fn a_served_scene_name_is_printed_with_its_control_characters_escaped() {
     assert!(!out.contains('\u{1b}'), "{out}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_scene_name_with_control_characters_and_separators_is_escaped_and_kept_in_its_directory() {
+    let dir = scratch("ctrl-run");
+    std::fs::write(dir.join("gait.toml"), steps(10, "1")).unwrap();
+    std::fs::write(dir.join("scene.toml"), "name = \"a\\u001b[2J/../\\nb\"\n").unwrap();
+    let o = hil_sim()
+        .args(["run", "--scene", "scene.toml", "--gait", "gait.toml"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The default directory is one component below out/, not the name's
+    // path, and nothing is written outside it.
+    let names = |d: &Path| {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names(&dir), ["gait.toml", "out", "scene.toml"]);
+    assert_eq!(names(&dir.join("out")), ["run-a_[2J_..__b"]);
+    let out = stdout(&o);
+    assert!(out.contains("wrote out/run-a_[2J_..__b/coils.csv"), "{out}");
+    assert!(!out.contains('\u{1b}'), "{out}");
+
+    // An invalid scene's message shows the name escaped, on one line.
+    std::fs::write(
+        dir.join("bad.toml"),
+        "name = \"a\\u001b[2J\\nb\"\nmodels = [\"friction\"]\n",
+    )
+    .unwrap();
+    let o = hil_sim()
+        .args(["run", "--scene", "bad.toml", "--gait", "gait.toml"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("invalid scene `a\\u{1b}[2J\\nb`: model `Friction` needs model `robot`"),
+        "{e}"
+    );
+    assert!(!e.contains('\u{1b}') && e.lines().count() == 1, "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -60,3 +60,51 @@ pub fn is_stdout_closed(e: &anyhow::Error) -> bool {
 pub fn shown(s: &str) -> String {
     helmsman_gait::text::printable(s).into_owned()
 }
+
+/// The longest a scene name may run in a directory name [`path_part`]
+/// makes of it, in bytes: with a prefix such as `run-` it stays well
+/// inside the 255 bytes a file name may have.
+pub const MAX_PATH_PART: usize = 64;
+
+/// `s` made fit to be one component of a path, for a default output
+/// directory named after a scene (`out/run-NAME`): control characters and
+/// path separators become `_` (a name cannot then reach outside the
+/// directory it is put in, nor name a directory below it), a long name is
+/// cut at [`MAX_PATH_PART`] bytes, and an empty one is `unnamed`.
+pub fn path_part(s: &str) -> String {
+    let mut out = String::new();
+    for c in s.chars() {
+        let c = if c.is_control() || c == '/' || c == '\\' {
+            '_'
+        } else {
+            c
+        };
+        if out.len() + c.len_utf8() > MAX_PATH_PART {
+            break;
+        }
+        out.push(c);
+    }
+    if out.is_empty() {
+        out.push_str("unnamed");
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_path_part_is_one_component_of_bounded_length() {
+        assert_eq!(path_part("crawl"), "crawl");
+        assert_eq!(path_part("a\u{1b}[2J\nb"), "a_[2J_b");
+        assert_eq!(path_part("../../x"), ".._.._x");
+        assert_eq!(path_part("a\\b"), "a_b");
+        assert_eq!(path_part(""), "unnamed");
+        let long = path_part(&"µ".repeat(100));
+        assert_eq!(long.len(), MAX_PATH_PART);
+        assert!(long.chars().all(|c| c == 'µ'));
+        let odd = path_part(&format!("x{}", "µ".repeat(100)));
+        assert_eq!(odd.len(), MAX_PATH_PART - 1, "cut at a character's edge");
+    }
+}

@@ -18,7 +18,8 @@ pub struct Args {
     #[arg(long)]
     pub gait: PathBuf,
     /// Where to write coils.csv, trajectory.csv, switches.csv and the plots
-    /// (default: out/run-SCENE).
+    /// (default: out/run-SCENE, the scene's name with its control characters
+    /// and path separators replaced by `_`).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Simulated time after the program's end to keep running, s.
@@ -38,7 +39,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let out = args
         .out
-        .unwrap_or_else(|| PathBuf::from(format!("out/run-{}", scene.name)));
+        .unwrap_or_else(|| PathBuf::from(format!("out/run-{}", super::path_part(&scene.name))));
     crate::output::check_dir(&out)?;
     let mut sim = Simulator::new(&scene)?;
     sim.start_program(&program.segments).map_err(|e| {

@@ -34,7 +34,8 @@ pub struct Args {
     /// bistable without).
     #[arg(long)]
     pub plot: Option<String>,
-    /// Where to write sweep.csv and sweep.png (default: out/sweep-SCENE).
+    /// Where to write sweep.csv and sweep.png (default: out/sweep-SCENE, the
+    /// scene's name made fit for a path as `run` makes it).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Worker threads (default: one per core).
@@ -146,9 +147,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .iter()
         .map(|&i| point_at(i).map(|p| (i, p)))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let name = points
-        .first()
-        .map_or("empty".to_string(), |(_, p)| p.scene.name.clone());
+    let name = points.first().map_or("empty".to_string(), |(_, p)| {
+        super::path_part(&p.scene.name)
+    });
 
     // The output is opened before the grid runs, so that a path that
     // cannot be written is found before the machine spends an hour.
