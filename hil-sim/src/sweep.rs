@@ -284,8 +284,10 @@ pub struct Metrics {
     pub final_state: u8,
     /// How many times module 0 changed state.
     pub switches: u32,
-    /// The device's latched fault or the world's error, if the run ended
-    /// in one.
+    /// Why the run ended in a failure, if it did, as a sentence: the
+    /// device's refusal of the program or its latched fault (in words, with
+    /// the simulated time it latched), a program that did not end, or the
+    /// world's error.
     pub failure: Option<String>,
 }
 
@@ -335,9 +337,10 @@ impl Metrics {
     }
 }
 
-/// `text` as one CSV field: quoted, with quotes doubled.
+/// `text` as one CSV field: quoted, with quotes doubled and control
+/// characters escaped, so that a row stays one line.
 fn csv_text(text: &str) -> String {
-    format!("\"{}\"", text.replace('"', "\"\""))
+    format!("\"{}\"", crate::cli::shown(text).replace('"', "\"\""))
 }
 
 /// What a point needs: its scene and, unless only the unit is studied, its
@@ -415,7 +418,11 @@ pub fn run(point: &Point, settle_s: f64) -> anyhow::Result<Metrics> {
     }
     sim.drive((settle_s * hz) as u64);
     if let Some(fault) = sim.device().fault() {
-        metrics.failure = Some(format!("{:?}", fault.fault));
+        metrics.failure = Some(format!(
+            "{} at {:.3} s",
+            helmsman_gait::explain::fault(&fault.fault),
+            fault.tick as f64 / hz
+        ));
     }
     if let Some(e) = sim.world_error() {
         metrics.failure = Some(e.to_string());
@@ -547,6 +554,25 @@ mod tests {
                 file: "gait.toml".into(),
                 name: "g".into()
             })
+        );
+    }
+
+    #[test]
+    fn a_failure_is_one_quoted_csv_field_on_one_line() {
+        let m = Metrics {
+            bistable: true,
+            dx_mm: 0.0,
+            dy_mm: 0.0,
+            forward_mm: 0.0,
+            speed_mm_s: 0.0,
+            dpsi_deg: 0.0,
+            final_state: 0,
+            switches: 0,
+            failure: Some("the \"x\" axis, then\nthe \u{1b}[2J rest".into()),
+        };
+        assert_eq!(
+            m.csv(),
+            "1,0,0,0,0,0,0,0,\"the \"\"x\"\" axis, then\\nthe \\u{1b}[2J rest\""
         );
     }
 

@@ -199,3 +199,61 @@ fn the_point_limit_applies_to_the_part_a_shard_runs() {
     assert!(stderr.contains("the grid has 160000 points"), "{stderr}");
     assert!(!whole.exists());
 }
+
+/// The fields of one CSV line: a quoted field may hold commas and doubled
+/// quotes.
+fn fields(line: &str) -> Vec<String> {
+    let mut out = vec![String::new()];
+    let (mut quoted, mut chars) = (false, line.chars().peekable());
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                chars.next();
+                out.last_mut().unwrap().push('"');
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(String::new()),
+            (c, _) => out.last_mut().unwrap().push(c),
+        }
+    }
+    out
+}
+
+#[test]
+fn a_device_fault_is_a_sentence_in_the_failure_column() {
+    let dir = out_dir("fault");
+    std::fs::create_dir_all(&dir).unwrap();
+    // Every axis near its limit for ten minutes: the coils' thermal model
+    // trips, the x axis first at its 30 mT.
+    let gait = dir.join("hot.toml");
+    std::fs::write(
+        &gait,
+        "name = \"hot\"\n[[step]]\nduration = \"600 s\"\nx = \"{a} mT\"\ny = \"25 mT\"\nz = \"15 mT\"\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let run = hil_sim()
+        .args(["sweep", "--scene", "coil-only", "--gait"])
+        .arg(&gait)
+        .args(["--param", "a=30", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{stderr}");
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let rows: Vec<Vec<String>> = csv.lines().map(fields).collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    let column = rows[0].iter().position(|c| c == "failure").unwrap();
+    assert_eq!(rows[1].len(), rows[0].len(), "{csv}");
+    let failure = &rows[1][column];
+    assert!(
+        failure.starts_with("coil over temperature on x at ") && failure.ends_with(" s"),
+        "{csv}"
+    );
+    let at: f64 = failure["coil over temperature on x at ".len()..failure.len() - 2]
+        .parse()
+        .unwrap_or_else(|e| panic!("{failure}: {e}"));
+    assert!(at > 0.0 && at < 600.0, "{failure}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
