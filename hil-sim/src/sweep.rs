@@ -118,10 +118,20 @@ impl Param {
                     .filter(|n| (2..=10_000).contains(n))
                     .ok_or_else(|| SweepError::Count(name.to_string()))?;
                 // Rounded to 1e-9 so that 0.1 steps print as 0.3, not
-                // 0.30000000000000004, in the templates and the CSV.
+                // 0.30000000000000004, in the templates and the CSV; a
+                // value too large for its billionths is already whole. The
+                // weighted sum of the ends stays finite where their
+                // difference would not (-1e308:1e308).
                 (0..count)
-                    .map(|i| start + (stop - start) * i as f64 / (count - 1) as f64)
-                    .map(|v| (v * 1e9).round() / 1e9)
+                    .map(|i| {
+                        let t = i as f64 / (count - 1) as f64;
+                        let v = start * (1.0 - t) + stop * t;
+                        if v.abs() < 1e15 {
+                            (v * 1e9).round() / 1e9
+                        } else {
+                            v
+                        }
+                    })
                     .collect()
             }
             [list] => list.split(',').map(number).collect::<Result<_, _>>()?,
@@ -480,6 +490,11 @@ mod tests {
             Err(SweepError::Value { .. })
         ));
         assert!(matches!(Param::parse("f=1:2:1"), Err(SweepError::Count(_))));
+        // A range out to the largest numbers keeps every value finite.
+        let wide = Param::parse("f=-1e308:1e308:3").unwrap();
+        assert_eq!(wide.values, vec![-1e308, 0.0, 1e308]);
+        let far = Param::parse("f=1:1e308:3").unwrap();
+        assert_eq!(far.values, vec![1.0, 5e307, 1e308]);
         assert!(matches!(
             Param::parse("f=1:2:3:4"),
             Err(SweepError::Syntax(_))

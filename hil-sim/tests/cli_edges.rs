@@ -235,3 +235,75 @@ fn a_scene_name_with_control_characters_and_separators_is_escaped_and_kept_in_it
     assert!(!e.contains('\u{1b}') && e.lines().count() == 1, "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_negative_number_is_refused_by_its_range_not_taken_for_a_flag() {
+    let dir = scratch("negative");
+    let gait = dir.join("gait.toml");
+    std::fs::write(&gait, steps(10, "1")).unwrap();
+    let template = dir.join("template.toml");
+    std::fs::write(&template, steps(10, "{a}")).unwrap();
+    let run = |args: &[&str], gait: &Path| {
+        hil_sim()
+            .args(args)
+            .arg("--gait")
+            .arg(gait)
+            .arg("--out")
+            .arg(dir.join("out"))
+            .output()
+            .unwrap()
+    };
+    for (args, gait, says) in [
+        (
+            &["run", "--scene", "coil-only", "--settle-s", "-1"][..],
+            &gait,
+            "--settle-s must be between 0 and 3600 s, got -1\n",
+        ),
+        (
+            &[
+                "sweep",
+                "--scene",
+                "coil-only",
+                "--param",
+                "a=1",
+                "--settle-s",
+                "-1",
+            ],
+            &template,
+            "--settle-s must be between 0 and 3600 s, got -1\n",
+        ),
+        (
+            &[
+                "sweep",
+                "--scene",
+                "coil-only",
+                "--param",
+                "a=1",
+                "--jobs",
+                "-2",
+            ],
+            &template,
+            "invalid value '-2' for '--jobs <JOBS>'",
+        ),
+    ] {
+        let o = run(args, gait);
+        let e = stderr(&o);
+        assert!(!o.status.success(), "{args:?}: {e}");
+        assert!(e.contains(says), "{args:?}: {e}");
+        assert!(!e.contains("unexpected argument"), "{args:?}: {e}");
+        assert!(!dir.join("out").exists(), "{args:?} wrote its output");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_served_time_is_printed_as_a_number_not_hundreds_of_digits() {
+    let o = hil_sim()
+        .args(["serve", "--for", "1e-300"])
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let out = stdout(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.contains("stops: after 1e-300 s, or on"), "{out}");
+}

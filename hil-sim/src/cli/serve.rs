@@ -94,7 +94,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     show(format_args!("{what}: {}", link.address()));
     show(format_args!("scene: {}", super::shown(&scene.name)));
     let how = match (args.for_s, args.stdin_stop) {
-        (Some(s), _) => format!("after {s} s, or on Ctrl-C / SIGTERM"),
+        (Some(s), _) => format!(
+            "after {} s, or on Ctrl-C / SIGTERM",
+            crate::sweep::format_value(s)
+        ),
         (None, true) => "on Ctrl-C / SIGTERM or at the end of standard input".into(),
         (None, false) => "on Ctrl-C / SIGTERM".into(),
     };

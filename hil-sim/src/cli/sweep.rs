@@ -39,14 +39,14 @@ pub struct Args {
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Worker threads (default: one per core).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub jobs: Option<usize>,
     /// Run only the K-th of N interleaved parts of the grid (1-based, K/N),
     /// as one task of a job array; the parts' CSVs concatenate.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
     /// Simulated time after each program's end, s.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub settle_s: f64,
 }
 
