@@ -307,3 +307,54 @@ fn a_served_time_is_printed_as_a_number_not_hundreds_of_digits() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.contains("stops: after 1e-300 s, or on"), "{out}");
 }
+
+#[test]
+fn a_program_longer_than_a_simulated_run_takes_is_refused_before_it_runs() {
+    let dir = scratch("long");
+    // Two hours: the device takes it, a simulated run does not.
+    let two_hours = "name = \"long\"\n[[step]]\nduration = \"3600 s\"\ny = \"1 mT\"\n\
+                     [[step]]\nduration = \"3600 s\"\ny = \"{a} mT\"\n";
+    let gait = dir.join("long.toml");
+    std::fs::write(&gait, two_hours.replace("{a}", "2")).unwrap();
+    let template = dir.join("template.toml");
+    std::fs::write(&template, two_hours).unwrap();
+    let out = dir.join("out");
+    let o = hil_sim()
+        .args(["run", "--scene", "coil-only", "--gait"])
+        .arg(&gait)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains(&format!(
+            "{}: the program lasts 7200 s, longer than the 3600 s a simulated run takes",
+            gait.display()
+        )),
+        "{e}"
+    );
+    let o = hil_sim()
+        .args([
+            "sweep",
+            "--scene",
+            "coil-only",
+            "--param",
+            "a=1,2",
+            "--gait",
+        ])
+        .arg(&template)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("at a=1: ") && e.contains("the program lasts 7200 s"),
+        "{e}"
+    );
+    assert!(!out.exists(), "wrote {}", out.display());
+    let _ = std::fs::remove_dir_all(&dir);
+}

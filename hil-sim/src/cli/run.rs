@@ -27,10 +27,31 @@ pub struct Args {
     pub settle_s: f64,
 }
 
+/// The longest program a simulated run takes (`hil-sim run`, and each
+/// point of `hil-sim sweep`), s: an hour of simulated time. The device
+/// takes programs far longer (a thousand segments of up to an hour), but a
+/// run keeps every sample in memory until it writes them: an hour of a
+/// robot scene is some hundreds of megabytes and a minute or more of work.
+pub const MAX_PROGRAM_S: f64 = 3600.0;
+
+/// Refuses a program longer than [`MAX_PROGRAM_S`], saying how long it is.
+pub fn check_length(program: &helmsman_gait::Program) -> anyhow::Result<()> {
+    let d = program.duration_s();
+    if d > MAX_PROGRAM_S {
+        anyhow::bail!(
+            "the program lasts {} s, longer than the {MAX_PROGRAM_S} s a simulated run takes (its samples are kept in memory)",
+            crate::sweep::format_value(d)
+        );
+    }
+    Ok(())
+}
+
 /// Runs `hil-sim run`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let scene = crate::scenes::load(&args.scene)?;
     let program = helmsman_gait::parse_file(&args.gait).map_err(|e| anyhow::anyhow!("{e}"))?;
+    check_length(&program)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", super::shown(&args.gait.display().to_string())))?;
     if !(args.settle_s.is_finite() && (0.0..=3600.0).contains(&args.settle_s)) {
         anyhow::bail!(
             "--settle-s must be between 0 and 3600 s, got {}",

@@ -130,10 +130,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let program = match &gait_text {
             Some(text) => {
                 let text = sweep::substitute(text, &grid.params, &values, &gait_name)?;
-                Some(
-                    helmsman_gait::parse_str(&text, &gait_name)
-                        .map_err(|e| anyhow::anyhow!("at {}: {e}", label(&grid, &values)))?,
-                )
+                let program = helmsman_gait::parse_str(&text, &gait_name)
+                    .map_err(|e| anyhow::anyhow!("at {}: {e}", label(&grid, &values)))?;
+                super::run::check_length(&program).map_err(|e| {
+                    anyhow::anyhow!(
+                        "at {}: {}: {e}",
+                        label(&grid, &values),
+                        super::shown(&gait_name)
+                    )
+                })?;
+                Some(program)
             }
             None => None,
         };
