@@ -10,13 +10,30 @@ use crate::plot::{self, ModuleInfo, Plot, Scenery, Switch};
 use crate::robot::world::{Sample, World};
 use crate::sim::Record;
 
+/// The names of the files [`write`] may put in its directory.
+pub fn file_names() -> Vec<String> {
+    ["coils.csv", "trajectory.csv", "switches.csv"]
+        .into_iter()
+        .map(String::from)
+        .chain(Plot::ALL.iter().map(|p| format!("{}.png", p.name())))
+        .collect()
+}
+
 /// Checks, before the work whose outputs go there, that [`write`] can put
-/// its files in `dir` (an `--out` directory): that `dir` is a directory, or
-/// can be created in the nearest directory above it that exists, and that
-/// this process may write there. Refusing up front keeps a run, a sweep or
-/// a served session from ending in an error with its results lost. Creates
-/// nothing, so that a command refused later leaves nothing behind.
+/// its files in `dir` (an `--out` directory); see [`check_dir_for`].
 pub fn check_dir(dir: &Path) -> anyhow::Result<()> {
+    check_dir_for(dir, &file_names())
+}
+
+/// Checks, before the work whose outputs go there, that the files `names`
+/// can be written in `dir` (an `--out` directory): that `dir` is a
+/// directory, or can be created in the nearest directory above it that
+/// exists, that this process may write there, and that none of the files
+/// is there already as a directory or as a file it may not write. Refusing
+/// up front keeps a run, a sweep or a served session from ending in an
+/// error with its results lost or half written. Creates nothing, so that a
+/// command refused later leaves nothing behind.
+pub fn check_dir_for(dir: &Path, names: &[String]) -> anyhow::Result<()> {
     let shown = |p: &Path| crate::cli::shown(&p.display().to_string());
     let refuse = |why: String| anyhow::anyhow!("--out {}: {why}", shown(dir));
     let mut at = dir;
@@ -51,7 +68,26 @@ pub fn check_dir(dir: &Path) -> anyhow::Result<()> {
             shown(at),
             e.desc()
         ))
-    })
+    })?;
+    if at != dir {
+        // The directory is still to be made: nothing is in the way.
+        return Ok(());
+    }
+    for name in names {
+        let path = dir.join(name);
+        match fs::metadata(&path) {
+            Ok(m) if m.is_dir() => {
+                return Err(refuse(format!(
+                    "{} is a directory, where the file {name} is written",
+                    shown(&path)
+                )))
+            }
+            Ok(_) => nix::unistd::access(&path, AccessFlags::W_OK)
+                .map_err(|e| refuse(format!("cannot write {} ({})", shown(&path), e.desc())))?,
+            Err(_) => {}
+        }
+    }
+    Ok(())
 }
 
 /// Writes into `dir`: `coils.csv` (per sample: tick, state, setpoints,

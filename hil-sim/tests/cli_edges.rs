@@ -358,3 +358,49 @@ fn a_program_longer_than_a_simulated_run_takes_is_refused_before_it_runs() {
     assert!(!out.exists(), "wrote {}", out.display());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn an_output_file_that_is_a_directory_is_refused_before_anything_runs() {
+    let dir = scratch("in-the-way");
+    let gait = dir.join("gait.toml");
+    std::fs::write(&gait, steps(10, "1")).unwrap();
+    let template = dir.join("template.toml");
+    std::fs::write(&template, steps(10, "{a}")).unwrap();
+    let out = dir.join("out");
+    std::fs::create_dir_all(out.join("trajectory.csv")).unwrap();
+    std::fs::create_dir_all(out.join("sweep.png")).unwrap();
+    let o = hil_sim()
+        .args(["run", "--scene", "crawl", "--gait"])
+        .arg(&gait)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains(&format!(
+            "{} is a directory, where the file trajectory.csv is written",
+            out.join("trajectory.csv").display()
+        )),
+        "{e}"
+    );
+    let o = hil_sim()
+        .args(["sweep", "--scene", "crawl", "--param", "a=1", "--gait"])
+        .arg(&template)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("sweep.png is a directory"), "{e}");
+    // Nothing was written beside what was in the way.
+    let mut left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["sweep.png", "trajectory.csv"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -163,7 +163,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("out/sweep-{name}")));
-    crate::output::check_dir(&out)?;
+    crate::output::check_dir_for(&out, &["sweep.csv".into(), "sweep.png".into()])?;
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let csv = out.join("sweep.csv");
     let mut file = std::io::BufWriter::new(
