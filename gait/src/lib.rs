@@ -137,6 +137,15 @@ pub fn parse_str(text: &str, origin: &str) -> Result<Program, GaitError> {
 /// Reads and parses the script at `path`. A file of more than
 /// [`MAX_SCRIPT_BYTES`] is refused without being read to its end.
 pub fn parse_file(path: &Path) -> Result<Program, GaitError> {
+    let text = read_file(path)?;
+    parse_str(&text, &path.display().to_string())
+}
+
+/// Reads the text of the script at `path` (for a caller that fills in a
+/// template before parsing it): a file of more than [`MAX_SCRIPT_BYTES`]
+/// is refused without being read to its end, and one that is not UTF-8
+/// text is refused.
+pub fn read_file(path: &Path) -> Result<String, GaitError> {
     use std::io::Read;
     let origin = path.display().to_string();
     let refuse = |message: String, limit: Option<String>| GaitError {
@@ -169,5 +178,5 @@ pub fn parse_file(path: &Path) -> Result<Program, GaitError> {
             None,
         )
     })?;
-    parse_str(&text, &origin)
+    Ok(text)
 }

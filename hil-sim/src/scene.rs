@@ -366,6 +366,11 @@ pub const MIN_TICK_HZ: u32 = 1_000;
 /// and makes a run of a few seconds one that seems never to end.
 pub const MIN_DT_S: f64 = 1e-7;
 
+/// The largest scene file read, in bytes: a scene of two modules and every
+/// object is a few kilobytes. It bounds the memory and the time a wrong
+/// file (a log, a device) can take.
+pub const MAX_SCENE_BYTES: u64 = 1 << 20;
+
 /// A scene: the models a demonstration needs and their parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -448,12 +453,22 @@ pub enum SceneError {
     /// The file could not be read.
     // The underlying error is part of the message and deliberately not the
     // error's source: a report that prints the chain would show it twice.
-    #[error("cannot read scene {path}: {error}")]
+    #[error("cannot read scene file {}: {error}", crate::cli::shown(path))]
     Io {
         /// The file.
         path: String,
         /// The underlying error.
         error: std::io::Error,
+    },
+    /// The file is larger than any scene ([`MAX_SCENE_BYTES`]).
+    #[error(
+        "cannot read scene file {}: it is larger than {} MiB, more than any scene; is it the right file?",
+        crate::cli::shown(path),
+        MAX_SCENE_BYTES >> 20
+    )]
+    TooLarge {
+        /// The file.
+        path: String,
     },
     /// The TOML does not describe a scene (syntax, unknown key, wrong type).
     /// The parser's message is the whole message (not a source, as above).
@@ -486,11 +501,28 @@ impl Scene {
 
     /// Reads, parses and validates a scene file.
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|error| SceneError::Io {
+        Scene::from_toml(&Scene::read_text(path)?)
+    }
+
+    /// Reads the text of a scene file (for a caller that fills in a
+    /// template before parsing it): a file of more than [`MAX_SCENE_BYTES`]
+    /// (a device, a log) is refused without being read to its end.
+    pub fn read_text(path: &Path) -> Result<String, SceneError> {
+        use std::io::Read as _;
+        let io = |error| SceneError::Io {
             path: path.display().to_string(),
             error,
-        })?;
-        Scene::from_toml(&text)
+        };
+        let mut text = String::new();
+        std::fs::File::open(path)
+            .and_then(|f| f.take(MAX_SCENE_BYTES + 1).read_to_string(&mut text))
+            .map_err(io)?;
+        if text.len() as u64 > MAX_SCENE_BYTES {
+            return Err(SceneError::TooLarge {
+                path: path.display().to_string(),
+            });
+        }
+        Ok(text)
     }
 
     /// The scene with no robot: the default rig alone.

@@ -31,10 +31,13 @@ pub fn load(name_or_path: &str) -> anyhow::Result<Scene> {
             names.join(", ")
         );
     }
-    let shown = || crate::cli::shown(&path.display().to_string());
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read scene file {}", shown()))?;
-    Scene::from_toml(&text).with_context(|| format!("in scene file {}", shown()))
+    let text = Scene::read_text(path)?;
+    Scene::from_toml(&text).with_context(|| {
+        format!(
+            "in scene file {}",
+            crate::cli::shown(&path.display().to_string())
+        )
+    })
 }
 
 #[cfg(test)]

@@ -404,3 +404,85 @@ fn an_output_file_that_is_a_directory_is_refused_before_anything_runs() {
     assert_eq!(left, ["sweep.png", "trajectory.csv"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_file_too_large_for_a_scene_or_a_gait_is_refused_without_being_read() {
+    let dir = scratch("large");
+    // Valid TOML past each limit: only its size is wrong.
+    let pad = format!("#{}\n", "x".repeat(3 << 20));
+    let gait = dir.join("gait.toml");
+    std::fs::write(&gait, steps(10, "1")).unwrap();
+    let template = dir.join("template.toml");
+    std::fs::write(&template, steps(10, "{a}") + &pad).unwrap();
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, format!("name = \"big\"\n{pad}")).unwrap();
+    let out = dir.join("out");
+    let large_scene = format!(
+        "cannot read scene file {}: it is larger than 1 MiB, more than any scene",
+        scene.display()
+    );
+    let large_gait = format!(
+        "{}:1:1: the file is larger than 2 MiB, more than any gait script",
+        template.display()
+    );
+    let cases: [(Vec<&std::ffi::OsStr>, &String); 4] = [
+        (
+            vec![
+                "run".as_ref(),
+                "--scene".as_ref(),
+                scene.as_os_str(),
+                "--gait".as_ref(),
+                gait.as_os_str(),
+            ],
+            &large_scene,
+        ),
+        (
+            vec![
+                "serve".as_ref(),
+                "--for".as_ref(),
+                "0.1".as_ref(),
+                "--scene".as_ref(),
+                scene.as_os_str(),
+            ],
+            &large_scene,
+        ),
+        (
+            vec![
+                "sweep".as_ref(),
+                "--param".as_ref(),
+                "a=1".as_ref(),
+                "--scene".as_ref(),
+                scene.as_os_str(),
+                "--gait".as_ref(),
+                template.as_os_str(),
+            ],
+            &large_scene,
+        ),
+        (
+            vec![
+                "sweep".as_ref(),
+                "--param".as_ref(),
+                "a=1".as_ref(),
+                "--scene".as_ref(),
+                "coil-only".as_ref(),
+                "--gait".as_ref(),
+                template.as_os_str(),
+            ],
+            &large_gait,
+        ),
+    ];
+    for (args, says) in cases {
+        let o = hil_sim()
+            .args(&args)
+            .arg("--out")
+            .arg(&out)
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {e}");
+        assert!(e.contains(says.as_str()), "{args:?}: {e}");
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

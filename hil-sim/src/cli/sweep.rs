@@ -87,20 +87,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // The templates: a scene file's text (a built-in scene has none), the
     // gait's text.
     let scene_text = if Path::new(&args.scene).is_file() {
-        Some(
-            std::fs::read_to_string(&args.scene)
-                .with_context(|| format!("reading scene {}", args.scene))?,
-        )
+        Some(crate::scene::Scene::read_text(Path::new(&args.scene))?)
     } else {
         // A built-in scene, or the loader's message naming the choices.
         crate::scenes::load(&args.scene)?;
         None
     };
     let gait_text = match &args.gait {
-        Some(path) => Some(
-            std::fs::read_to_string(path)
-                .with_context(|| format!("reading gait {}", path.display()))?,
-        ),
+        Some(path) => Some(helmsman_gait::read_file(path).map_err(|e| anyhow::anyhow!("{e}"))?),
         None => None,
     };
     for p in &grid.params {
