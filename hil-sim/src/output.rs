@@ -10,7 +10,7 @@ use crate::plot::{self, ModuleInfo, Plot, Scenery, Switch};
 use crate::robot::world::{Sample, World};
 use crate::sim::Record;
 
-/// The names of the files [`write`] may put in its directory.
+/// The names of the files [`write()`] may put in its directory.
 pub fn file_names() -> Vec<String> {
     ["coils.csv", "trajectory.csv", "switches.csv"]
         .into_iter()
@@ -19,7 +19,7 @@ pub fn file_names() -> Vec<String> {
         .collect()
 }
 
-/// Checks, before the work whose outputs go there, that [`write`] can put
+/// Checks, before the work whose outputs go there, that [`write()`] can put
 /// its files in `dir` (an `--out` directory); see [`check_dir_for`].
 pub fn check_dir(dir: &Path) -> anyhow::Result<()> {
     check_dir_for(dir, &file_names())
