@@ -187,3 +187,302 @@ fn a_served_scene_name_is_printed_with_its_control_characters_escaped() {
     assert!(!out.contains('\u{1b}'), "{out}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_scene_name_with_control_characters_and_separators_is_escaped_and_kept_in_its_directory() {
+    let dir = scratch("ctrl-run");
+    std::fs::write(dir.join("gait.toml"), steps(10, "1")).unwrap();
+    std::fs::write(dir.join("scene.toml"), "name = \"a\\u001b[2J/../\\nb\"\n").unwrap();
+    let o = hil_sim()
+        .args(["run", "--scene", "scene.toml", "--gait", "gait.toml"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The default directory is one component below out/, not the name's
+    // path, and nothing is written outside it.
+    let names = |d: &Path| {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names(&dir), ["gait.toml", "out", "scene.toml"]);
+    assert_eq!(names(&dir.join("out")), ["run-a_[2J_..__b"]);
+    let out = stdout(&o);
+    assert!(out.contains("wrote out/run-a_[2J_..__b/coils.csv"), "{out}");
+    assert!(!out.contains('\u{1b}'), "{out}");
+
+    // An invalid scene's message shows the name escaped, on one line.
+    std::fs::write(
+        dir.join("bad.toml"),
+        "name = \"a\\u001b[2J\\nb\"\nmodels = [\"friction\"]\n",
+    )
+    .unwrap();
+    let o = hil_sim()
+        .args(["run", "--scene", "bad.toml", "--gait", "gait.toml"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("invalid scene `a\\u{1b}[2J\\nb`: model `Friction` needs model `robot`"),
+        "{e}"
+    );
+    assert!(!e.contains('\u{1b}') && e.lines().count() == 1, "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_negative_number_is_refused_by_its_range_not_taken_for_a_flag() {
+    let dir = scratch("negative");
+    let gait = dir.join("gait.toml");
+    std::fs::write(&gait, steps(10, "1")).unwrap();
+    let template = dir.join("template.toml");
+    std::fs::write(&template, steps(10, "{a}")).unwrap();
+    let run = |args: &[&str], gait: &Path| {
+        hil_sim()
+            .args(args)
+            .arg("--gait")
+            .arg(gait)
+            .arg("--out")
+            .arg(dir.join("out"))
+            .output()
+            .unwrap()
+    };
+    for (args, gait, says) in [
+        (
+            &["run", "--scene", "coil-only", "--settle-s", "-1"][..],
+            &gait,
+            "--settle-s must be between 0 and 3600 s, got -1\n",
+        ),
+        (
+            &[
+                "sweep",
+                "--scene",
+                "coil-only",
+                "--param",
+                "a=1",
+                "--settle-s",
+                "-1",
+            ],
+            &template,
+            "--settle-s must be between 0 and 3600 s, got -1\n",
+        ),
+        (
+            &[
+                "sweep",
+                "--scene",
+                "coil-only",
+                "--param",
+                "a=1",
+                "--jobs",
+                "-2",
+            ],
+            &template,
+            "invalid value '-2' for '--jobs <JOBS>'",
+        ),
+    ] {
+        let o = run(args, gait);
+        let e = stderr(&o);
+        assert!(!o.status.success(), "{args:?}: {e}");
+        assert!(e.contains(says), "{args:?}: {e}");
+        assert!(!e.contains("unexpected argument"), "{args:?}: {e}");
+        assert!(!dir.join("out").exists(), "{args:?} wrote its output");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_served_time_is_printed_as_a_number_not_hundreds_of_digits() {
+    let o = hil_sim()
+        .args(["serve", "--for", "1e-300"])
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let out = stdout(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.contains("stops: after 1e-300 s, or on"), "{out}");
+}
+
+#[test]
+fn a_program_longer_than_a_simulated_run_takes_is_refused_before_it_runs() {
+    let dir = scratch("long");
+    // Two hours: the device takes it, a simulated run does not.
+    let two_hours = "name = \"long\"\n[[step]]\nduration = \"3600 s\"\ny = \"1 mT\"\n\
+                     [[step]]\nduration = \"3600 s\"\ny = \"{a} mT\"\n";
+    let gait = dir.join("long.toml");
+    std::fs::write(&gait, two_hours.replace("{a}", "2")).unwrap();
+    let template = dir.join("template.toml");
+    std::fs::write(&template, two_hours).unwrap();
+    let out = dir.join("out");
+    let o = hil_sim()
+        .args(["run", "--scene", "coil-only", "--gait"])
+        .arg(&gait)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains(&format!(
+            "{}: the program lasts 7200 s, longer than the 3600 s a simulated run takes",
+            gait.display()
+        )),
+        "{e}"
+    );
+    let o = hil_sim()
+        .args([
+            "sweep",
+            "--scene",
+            "coil-only",
+            "--param",
+            "a=1,2",
+            "--gait",
+        ])
+        .arg(&template)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("at a=1: ") && e.contains("the program lasts 7200 s"),
+        "{e}"
+    );
+    assert!(!out.exists(), "wrote {}", out.display());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_output_file_that_is_a_directory_is_refused_before_anything_runs() {
+    let dir = scratch("in-the-way");
+    let gait = dir.join("gait.toml");
+    std::fs::write(&gait, steps(10, "1")).unwrap();
+    let template = dir.join("template.toml");
+    std::fs::write(&template, steps(10, "{a}")).unwrap();
+    let out = dir.join("out");
+    std::fs::create_dir_all(out.join("trajectory.csv")).unwrap();
+    std::fs::create_dir_all(out.join("sweep.png")).unwrap();
+    let o = hil_sim()
+        .args(["run", "--scene", "crawl", "--gait"])
+        .arg(&gait)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains(&format!(
+            "{} is a directory, where the file trajectory.csv is written",
+            out.join("trajectory.csv").display()
+        )),
+        "{e}"
+    );
+    let o = hil_sim()
+        .args(["sweep", "--scene", "crawl", "--param", "a=1", "--gait"])
+        .arg(&template)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("sweep.png is a directory"), "{e}");
+    // Nothing was written beside what was in the way.
+    let mut left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["sweep.png", "trajectory.csv"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_file_too_large_for_a_scene_or_a_gait_is_refused_without_being_read() {
+    let dir = scratch("large");
+    // Valid TOML past each limit: only its size is wrong.
+    let pad = format!("#{}\n", "x".repeat(3 << 20));
+    let gait = dir.join("gait.toml");
+    std::fs::write(&gait, steps(10, "1")).unwrap();
+    let template = dir.join("template.toml");
+    std::fs::write(&template, steps(10, "{a}") + &pad).unwrap();
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, format!("name = \"big\"\n{pad}")).unwrap();
+    let out = dir.join("out");
+    let large_scene = format!(
+        "cannot read scene file {}: it is larger than 1 MiB, more than any scene",
+        scene.display()
+    );
+    let large_gait = format!(
+        "{}:1:1: the file is larger than 2 MiB, more than any gait script",
+        template.display()
+    );
+    let cases: [(Vec<&std::ffi::OsStr>, &String); 4] = [
+        (
+            vec![
+                "run".as_ref(),
+                "--scene".as_ref(),
+                scene.as_os_str(),
+                "--gait".as_ref(),
+                gait.as_os_str(),
+            ],
+            &large_scene,
+        ),
+        (
+            vec![
+                "serve".as_ref(),
+                "--for".as_ref(),
+                "0.1".as_ref(),
+                "--scene".as_ref(),
+                scene.as_os_str(),
+            ],
+            &large_scene,
+        ),
+        (
+            vec![
+                "sweep".as_ref(),
+                "--param".as_ref(),
+                "a=1".as_ref(),
+                "--scene".as_ref(),
+                scene.as_os_str(),
+                "--gait".as_ref(),
+                template.as_os_str(),
+            ],
+            &large_scene,
+        ),
+        (
+            vec![
+                "sweep".as_ref(),
+                "--param".as_ref(),
+                "a=1".as_ref(),
+                "--scene".as_ref(),
+                "coil-only".as_ref(),
+                "--gait".as_ref(),
+                template.as_os_str(),
+            ],
+            &large_gait,
+        ),
+    ];
+    for (args, says) in cases {
+        let o = hil_sim()
+            .args(&args)
+            .arg("--out")
+            .arg(&out)
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {e}");
+        assert!(e.contains(says.as_str()), "{args:?}: {e}");
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -34,18 +34,19 @@ pub struct Args {
     /// bistable without).
     #[arg(long)]
     pub plot: Option<String>,
-    /// Where to write sweep.csv and sweep.png (default: out/sweep-SCENE).
+    /// Where to write sweep.csv and sweep.png (default: out/sweep-SCENE, the
+    /// scene's name made fit for a path as `run` makes it).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Worker threads (default: one per core).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub jobs: Option<usize>,
     /// Run only the K-th of N interleaved parts of the grid (1-based, K/N),
     /// as one task of a job array; the parts' CSVs concatenate.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
     /// Simulated time after each program's end, s.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub settle_s: f64,
 }
 
@@ -86,20 +87,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // The templates: a scene file's text (a built-in scene has none), the
     // gait's text.
     let scene_text = if Path::new(&args.scene).is_file() {
-        Some(
-            std::fs::read_to_string(&args.scene)
-                .with_context(|| format!("reading scene {}", args.scene))?,
-        )
+        Some(crate::scene::Scene::read_text(Path::new(&args.scene))?)
     } else {
         // A built-in scene, or the loader's message naming the choices.
         crate::scenes::load(&args.scene)?;
         None
     };
     let gait_text = match &args.gait {
-        Some(path) => Some(
-            std::fs::read_to_string(path)
-                .with_context(|| format!("reading gait {}", path.display()))?,
-        ),
+        Some(path) => Some(helmsman_gait::read_file(path).map_err(|e| anyhow::anyhow!("{e}"))?),
         None => None,
     };
     for p in &grid.params {
@@ -129,10 +124,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let program = match &gait_text {
             Some(text) => {
                 let text = sweep::substitute(text, &grid.params, &values, &gait_name)?;
-                Some(
-                    helmsman_gait::parse_str(&text, &gait_name)
-                        .map_err(|e| anyhow::anyhow!("at {}: {e}", label(&grid, &values)))?,
-                )
+                let program = helmsman_gait::parse_str(&text, &gait_name)
+                    .map_err(|e| anyhow::anyhow!("at {}: {e}", label(&grid, &values)))?;
+                super::run::check_length(&program).map_err(|e| {
+                    anyhow::anyhow!(
+                        "at {}: {}: {e}",
+                        label(&grid, &values),
+                        super::shown(&gait_name)
+                    )
+                })?;
+                Some(program)
             }
             None => None,
         };
@@ -146,9 +147,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .iter()
         .map(|&i| point_at(i).map(|p| (i, p)))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    let name = points
-        .first()
-        .map_or("empty".to_string(), |(_, p)| p.scene.name.clone());
+    let name = points.first().map_or("empty".to_string(), |(_, p)| {
+        super::path_part(&p.scene.name)
+    });
 
     // The output is opened before the grid runs, so that a path that
     // cannot be written is found before the machine spends an hour.
@@ -156,7 +157,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("out/sweep-{name}")));
-    crate::output::check_dir(&out)?;
+    crate::output::check_dir_for(&out, &["sweep.csv".into(), "sweep.png".into()])?;
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let csv = out.join("sweep.csv");
     let mut file = std::io::BufWriter::new(
