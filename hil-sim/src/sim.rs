@@ -91,6 +91,10 @@ pub struct Simulator {
     heartbeat_every: u64,
     next_heartbeat: u64,
     records: Vec<Record>,
+    /// Which samples are kept in `records`, and how many samples have been
+    /// taken (kept or not).
+    keep: Keep,
+    samples_taken: u64,
     /// Sequence numbers of [`Simulator::drive`]'s heartbeats, kept apart
     /// from [`Simulator::start_program`]'s (which count up from 1).
     heartbeat_seq: u16,
@@ -163,6 +167,8 @@ impl Simulator {
             heartbeat_every: ((HEARTBEAT_PERIOD_S * f64::from(config.tick_hz)) as u64).max(1),
             next_heartbeat: 0,
             records: Vec::new(),
+            keep: Keep::All,
+            samples_taken: 0,
             heartbeat_seq: 0x8000,
             world_error: None,
             current_log: None,
@@ -404,24 +410,97 @@ impl Simulator {
         }
         if self.tick == self.next_sample {
             self.next_sample += self.sample_every;
+            // The world is brought up to date at every sample, kept or not,
+            // so that it takes the same steps whatever is kept.
             self.sync_world();
-            let b = self
-                .rig
-                .field_t(currents, [0.0; 3], coil::FieldModel::Uniform);
-            self.records.push(Record {
-                tick: self.tick,
-                setpoint_mt: out.setpoint_mt,
-                current_a: currents,
-                field_mt: b.map(|t| t * 1e3),
-                state: self.device.state(),
-                world: self.world.as_ref().map(World::sample),
-            });
+            let taken = self.samples_taken;
+            self.samples_taken += 1;
+            if self.keep.keeps(taken) {
+                let b = self
+                    .rig
+                    .field_t(currents, [0.0; 3], coil::FieldModel::Uniform);
+                self.records.push(Record {
+                    tick: self.tick,
+                    setpoint_mt: out.setpoint_mt,
+                    current_a: currents,
+                    field_mt: b.map(|t| t * 1e3),
+                    state: self.device.state(),
+                    world: self.world.as_ref().map(World::sample),
+                });
+                self.keep.thin(&mut self.records);
+            }
         }
     }
 
-    /// Every recorded sample so far, one per [`SAMPLE_PERIOD_S`].
+    /// Every recorded sample kept so far: one per [`SAMPLE_PERIOD_S`], or
+    /// fewer as [`Simulator::keep_records`] says.
     pub fn records(&self) -> &[Record] {
         &self.records
+    }
+
+    /// Which samples to keep from now on (every one, as at the start, by
+    /// default). For a run of unknown length, such as a served session:
+    /// [`Keep::None`] when nothing reads them, [`Keep::AtMost`] to keep
+    /// its memory bounded.
+    pub fn keep_records(&mut self, keep: Keep) {
+        if let Keep::None = keep {
+            self.records = Vec::new();
+        }
+        self.keep = keep;
+    }
+}
+
+/// Which recorded samples a [`Simulator`] keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Keep {
+    /// Every sample.
+    All,
+    /// None: the world still steps as in any run.
+    None,
+    /// Every sample until `limit` are kept, then every second one (those
+    /// kept are thinned to every second, and only every second sample is
+    /// taken from then on), then every fourth, and so on: the samples kept
+    /// stay evenly spaced over the whole run, at most `limit` of them.
+    /// `stride` is the spacing now, in samples (1 at the start).
+    AtMost {
+        /// The most samples kept (at least 2).
+        limit: usize,
+        /// Samples between two kept ones.
+        stride: u64,
+    },
+}
+
+impl Keep {
+    /// At most `limit` samples (at least 2), evenly spaced.
+    pub fn at_most(limit: usize) -> Keep {
+        Keep::AtMost {
+            limit: limit.max(2),
+            stride: 1,
+        }
+    }
+
+    /// Whether the sample numbered `taken` (from 0) is kept.
+    fn keeps(&self, taken: u64) -> bool {
+        match *self {
+            Keep::All => true,
+            Keep::None => false,
+            Keep::AtMost { stride, .. } => taken % stride == 0,
+        }
+    }
+
+    /// With [`Keep::AtMost`] and `records` over the limit, halves them
+    /// (the first of each pair stays) and doubles the spacing.
+    fn thin(&mut self, records: &mut Vec<Record>) {
+        if let Keep::AtMost { limit, stride } = self {
+            if records.len() > *limit {
+                let mut i = 0;
+                records.retain(|_| {
+                    i += 1;
+                    i % 2 == 1
+                });
+                *stride = stride.saturating_mul(2);
+            }
+        }
     }
 }
 
@@ -548,6 +627,56 @@ impl Simulator {
 mod tests {
     use super::*;
     use helmsman_protocol::{Segment, Waveform};
+
+    /// A bounded keep thins its samples to an even spacing over the whole
+    /// run and never holds more than its limit; keeping none holds none;
+    /// and the world steps the same whatever is kept.
+    #[test]
+    fn kept_samples_are_bounded_evenly_spaced_and_change_nothing() {
+        let scene = crate::scenes::load("crawl").unwrap();
+        let segments = [Segment {
+            duration_us: 1_000_000,
+            repeat: 1,
+            axes: [
+                Waveform::ZERO,
+                Waveform::square(10.0, 2.0, 0.0),
+                Waveform::square(10.0, 2.0, 90.0),
+            ],
+        }];
+        let run = |keep: Keep| {
+            let mut sim = Simulator::new(&scene).unwrap();
+            sim.keep_records(keep);
+            sim.start_program(&segments).unwrap();
+            let start = sim.tick();
+            let mut most = 0;
+            for _ in 0..130 {
+                sim.drive(1000);
+                most = most.max(sim.records().len());
+            }
+            let end = sim.world().unwrap().sample();
+            (sim.records().to_vec(), most, start, end)
+        };
+        let (all, _, _, end_all) = run(Keep::All);
+        let (none, most_none, _, end_none) = run(Keep::None);
+        let (some, most_some, _, end_some) = run(Keep::at_most(10));
+        assert!(all.len() > 1000, "{}", all.len());
+        assert_eq!((none.len(), most_none), (0, 0));
+        // 1300 samples into at most 10: every 256th, from the first on.
+        assert!(most_some <= 10, "{most_some}");
+        let ticks: Vec<u64> = some.iter().map(|r| r.tick).collect();
+        let every = ticks[1] - ticks[0];
+        assert_eq!(ticks[0], all[0].tick);
+        assert_eq!(every, 256 * (all[1].tick - all[0].tick), "{ticks:?}");
+        assert!(ticks.windows(2).all(|w| w[1] - w[0] == every), "{ticks:?}");
+        // The kept records are the full run's, sample for sample.
+        for r in &some {
+            let full = all.iter().find(|a| a.tick == r.tick).unwrap();
+            assert_eq!(r.world, full.world);
+        }
+        assert!(all.len() as u64 / 256 + 1 >= some.len() as u64);
+        assert_eq!(end_all, end_none);
+        assert_eq!(end_all, end_some);
+    }
 
     #[test]
     fn samples_fall_on_whole_periods_however_the_ticks_are_advanced() {

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 use helmsman_protocol::MAX_FRAME_LEN;
 
-use crate::sim::Simulator;
+use crate::sim::{Keep, Simulator};
 use crate::transport::{pty::Pty, tcp::Tcp, Link, Read};
 
 /// Arguments of `hil-sim serve`.
@@ -24,7 +24,9 @@ pub struct Args {
     #[arg(long, value_name = "ADDR")]
     pub tcp: Option<String>,
     /// Write coils.csv, trajectory.csv, switches.csv and the plots here on
-    /// exit.
+    /// exit: every 10 ms sample of a session up to about 1.5 h long; of a
+    /// longer one every second sample, every fourth, and so on, so that the
+    /// memory a session takes stays bounded.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Stop after this many seconds of wall time.
@@ -35,6 +37,11 @@ pub struct Args {
     #[arg(long)]
     pub stdin_stop: bool,
 }
+
+/// The most 10 ms samples a served session keeps for `--out`: about 1.5 h
+/// of them (some 100 to 300 MB with a robot), more than the longest
+/// offline run.
+pub const SESSION_SAMPLES: usize = 1 << 19;
 
 /// Longest `--for`, s: a year.
 const MAX_FOR_S: f64 = 3.2e7;
@@ -68,6 +75,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         crate::output::check_dir(dir)?;
     }
     let mut sim = Simulator::new(&scene)?;
+    // A session may last days: without --out nothing reads the samples,
+    // and with it they are kept evenly thinned within a bound.
+    sim.keep_records(match args.out {
+        Some(_) => Keep::at_most(SESSION_SAMPLES),
+        None => Keep::None,
+    });
     let mut link: Box<dyn Link> = match &args.tcp {
         Some(addr) => {
             Box::new(Tcp::bind(addr).with_context(|| format!("cannot listen on {addr}"))?)
