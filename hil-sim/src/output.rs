@@ -20,9 +20,18 @@ pub fn file_names() -> Vec<String> {
 }
 
 /// Checks, before the work whose outputs go there, that [`write()`] can put
-/// its files in `dir` (an `--out` directory); see [`check_dir_for`].
-pub fn check_dir(dir: &Path) -> anyhow::Result<()> {
-    check_dir_for(dir, &file_names())
+/// its files in `dir`; see [`check_dir_for`].
+pub fn check_dir(dir: &Path, named: OutDir) -> anyhow::Result<()> {
+    check_dir_for(dir, &file_names(), named)
+}
+
+/// Where an output directory came from, for the messages that refuse it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutDir {
+    /// The user's `--out`.
+    Given,
+    /// The command's default, named after the scene.
+    Default,
 }
 
 /// Checks, before the work whose outputs go there, that the files `names`
@@ -33,9 +42,15 @@ pub fn check_dir(dir: &Path) -> anyhow::Result<()> {
 /// up front keeps a run, a sweep or a served session from ending in an
 /// error with its results lost or half written. Creates nothing, so that a
 /// command refused later leaves nothing behind.
-pub fn check_dir_for(dir: &Path, names: &[String]) -> anyhow::Result<()> {
+pub fn check_dir_for(dir: &Path, names: &[String], named: OutDir) -> anyhow::Result<()> {
     let shown = |p: &Path| crate::cli::shown(&p.display().to_string());
-    let refuse = |why: String| anyhow::anyhow!("--out {}: {why}", shown(dir));
+    let refuse = |why: String| match named {
+        OutDir::Given => anyhow::anyhow!("--out {}: {why}", shown(dir)),
+        OutDir::Default => anyhow::anyhow!(
+            "the default output directory {}: {why} (choose another with --out)",
+            shown(dir)
+        ),
+    };
     let mut at = dir;
     loop {
         match fs::metadata(at) {

@@ -6,6 +6,7 @@
 
 use std::path::PathBuf;
 
+use crate::output::OutDir;
 use crate::sim::{Simulator, StartError};
 
 /// Arguments of `hil-sim run`.
@@ -58,10 +59,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.settle_s
         );
     }
-    let out = args
-        .out
-        .unwrap_or_else(|| PathBuf::from(format!("out/run-{}", super::path_part(&scene.name))));
-    crate::output::check_dir(&out)?;
+    let (out, named) = match args.out {
+        Some(dir) => (dir, OutDir::Given),
+        None => (
+            PathBuf::from(format!("out/run-{}", super::path_part(&scene.name))),
+            OutDir::Default,
+        ),
+    };
+    crate::output::check_dir(&out, named)?;
     let mut sim = Simulator::new(&scene)?;
     sim.start_program(&program.segments).map_err(|e| {
         anyhow::anyhow!(

@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 use helmsman_protocol::MAX_FRAME_LEN;
 
+use crate::output::OutDir;
 use crate::sim::{Keep, Simulator};
 use crate::transport::{pty::Pty, tcp::Tcp, Link, Read};
 
@@ -72,7 +73,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // Checked before serving: a session's outputs are only written when it
     // ends, and a directory that cannot take them must not be found then.
     if let Some(dir) = &args.out {
-        crate::output::check_dir(dir)?;
+        crate::output::check_dir(dir, OutDir::Given)?;
     }
     let mut sim = Simulator::new(&scene)?;
     // A session may last days: without --out nothing reads the samples,

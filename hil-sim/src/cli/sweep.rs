@@ -9,6 +9,7 @@ use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
 use rayon::prelude::*;
 
+use crate::output::OutDir;
 use crate::sweep::{self, Grid, Metrics, Param, Point};
 
 /// The most worker threads `--jobs` asks for.
@@ -153,11 +154,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     // The output is opened before the grid runs, so that a path that
     // cannot be written is found before the machine spends an hour.
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("out/sweep-{name}")));
-    crate::output::check_dir_for(&out, &["sweep.csv".into(), "sweep.png".into()])?;
+    let (out, named) = match &args.out {
+        Some(dir) => (dir.clone(), OutDir::Given),
+        None => (PathBuf::from(format!("out/sweep-{name}")), OutDir::Default),
+    };
+    crate::output::check_dir_for(&out, &["sweep.csv".into(), "sweep.png".into()], named)?;
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let csv = out.join("sweep.csv");
     let mut file = std::io::BufWriter::new(
@@ -217,15 +218,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     file.flush()?;
     let png = out.join("sweep.png");
-    picture(&png, &grid.params, &drawn, &metric)?;
+    picture(&png, &grid.params, &drawn, &metric)
+        .with_context(|| format!("cannot draw {}", super::shown(&png.display().to_string())))?;
     // Written before the summary, so that a reader that stops early still
     // leaves a complete result behind.
     let every_point_failed = failed > 0 && failed == results.len();
     say!("wrote {}", super::shown(&csv.display().to_string()));
     say!("wrote {}", super::shown(&png.display().to_string()));
     say!(
-        "{} points on {} threads in {wall:.1} s{}",
+        "{} point{} on {} threads in {wall:.1} s{}",
         results.len(),
+        if results.len() == 1 { "" } else { "s" },
         pool.current_num_threads(),
         if failed > 0 {
             format!("; {failed} ended in a fault or an error (the failure column says which)")
