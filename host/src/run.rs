@@ -28,6 +28,11 @@ pub struct RunOptions {
     pub start_delay: Duration,
     /// Longest wait for the ramp-down after a stop.
     pub ramp_down_timeout: Duration,
+    /// Whether [`Report::samples`] keeps every sample (the default). A
+    /// caller that takes them as they come through [`Progress::sample`]
+    /// (and a run of hours at a high telemetry rate, which would keep
+    /// hundreds of megabytes) turns it off.
+    pub keep_samples: bool,
 }
 
 impl Default for RunOptions {
@@ -37,6 +42,7 @@ impl Default for RunOptions {
             telemetry_hz: 100,
             start_delay: Duration::from_millis(100),
             ramp_down_timeout: Duration::from_secs(5),
+            keep_samples: true,
         }
     }
 }
@@ -66,7 +72,8 @@ pub enum Outcome {
 pub struct Report {
     /// How it ended.
     pub outcome: Outcome,
-    /// Every sample received, in order.
+    /// Every sample received, in order (none when
+    /// [`RunOptions::keep_samples`] is off).
     pub samples: Vec<Sample>,
     /// The device tick of the program's first tick (when known exactly) or
     /// of the start command's acknowledgement.
@@ -219,7 +226,9 @@ pub async fn run_program(
                     };
                     let fraction = if total_s > 0.0 { (s.t_s / total_s).clamp(0.0, 1.0) } else { 1.0 };
                     progress.sample(&s, fraction);
-                    report.samples.push(s);
+                    if options.keep_samples {
+                        report.samples.push(s);
+                    }
                     if matches!(state, State::Running | State::RampingDown) {
                         seen_active = true;
                     }

@@ -184,6 +184,43 @@ z = { square = "10 mT", frequency = "5 Hz", phase = "180 deg" }
     assert_eq!(report.samples.last().unwrap().telemetry.state, State::Idle);
 }
 
+/// A caller that takes the samples as they come (the CLI, which writes
+/// and draws them) asks the report to keep none: the run is the same and
+/// every sample still reaches the callback.
+#[tokio::test]
+async fn a_run_that_keeps_no_samples_still_hands_each_to_its_progress() {
+    struct Count(usize, Option<State>);
+    impl helmsman_host::run::Progress for Count {
+        fn sample(&mut self, s: &helmsman_host::run::Sample, _: f64) {
+            self.0 += 1;
+            self.1 = Some(s.telemetry.state);
+        }
+    }
+    let program = gait::parse_str("[[step]]\nduration = \"0.3 s\"\ny = \"5 mT\"\n", "t").unwrap();
+    let client = Client::connect(memory_device(Knobs::default()), fast())
+        .await
+        .unwrap();
+    let options = RunOptions {
+        keep_samples: false,
+        ..RunOptions::default()
+    };
+    let mut count = Count(0, None);
+    let report = run_program(
+        &client,
+        &program,
+        &options,
+        &mut count,
+        std::future::pending(),
+    )
+    .await
+    .unwrap();
+    assert_eq!(report.outcome, Outcome::Completed);
+    assert!(report.samples.is_empty());
+    // 0.3 s at the default 100 Hz, and the ramp-down after it.
+    assert!(count.0 >= 25, "{}", count.0);
+    assert_eq!(count.1, Some(State::Idle));
+}
+
 #[tokio::test]
 async fn a_stop_ramps_down_before_the_run_returns() {
     let program = gait::parse_str("[[step]]\nduration = \"5 s\"\nx = \"20 mT\"\n", "t").unwrap();

@@ -855,7 +855,11 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
             .progress_chars("=> "),
     );
     let header = run::RecordingHeader::new(out.script, program, client.info());
-    let recorder = Recorder::new(out.record, Some(header));
+    let recorder = Recorder::new(
+        out.record,
+        Some(header),
+        client.info().field_per_current_mt_per_a,
+    );
     let record_failed = recorder.failed();
     let mut progress = Bar {
         bar,
@@ -865,6 +869,8 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
     };
     let options = RunOptions {
         telemetry_hz: out.telemetry_hz,
+        // The recorder takes every sample as it comes.
+        keep_samples: false,
         ..RunOptions::default()
     };
     let stop = {
@@ -884,7 +890,7 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
     let estopped = signals.count() >= 2;
     let asked = server.as_ref().map(Server::asked).unwrap_or_default();
     let mut recorder = progress.recorder;
-    let samples = recorder.samples.len();
+    let samples = recorder.count;
     if samples == 0 {
         // Refused or failed before the device sent anything: nothing was
         // created, and the error says why.
@@ -944,29 +950,12 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
         }
     };
     if let Some(path) = out.plot {
-        let points: plot::Envelope = recorder
-            .samples
-            .iter()
-            .map(|s| (s.t_s, s.telemetry.setpoint_mt))
-            .collect();
-        let currents: plot::Envelope = recorder
-            .samples
-            .iter()
-            .map(|s| (s.t_s, s.telemetry.current_a))
-            .collect();
         let marks = plot::boundaries(program);
         let sensed = client.info().capabilities & Info::CAP_CURRENT_SENSE != 0;
         // The field of the currents only where they are measured: from the
         // setpoint's currents it would be the setpoint again, drawn as if
         // it were a measurement.
-        let k = client.info().field_per_current_mt_per_a;
-        let measured: Option<plot::Envelope> = sensed.then(|| {
-            recorder
-                .samples
-                .iter()
-                .map(|s| (s.t_s, plot::field_of_currents(s.telemetry.current_a, k)))
-                .collect()
-        });
+        let measured = sensed.then_some(&recorder.field_of_currents);
         match plot::fields_with(
             path,
             &if sensed {
@@ -980,13 +969,13 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
                     program.name
                 )
             },
-            &points,
+            &recorder.setpoints,
             client.info().limits_mt,
             &plot::Extras {
                 boundaries: &marks,
-                currents: Some(&currents),
+                currents: Some(&recorder.currents),
                 currents_commanded: !sensed,
-                measured: measured.as_ref(),
+                measured,
                 own_scales: false,
             },
         ) {

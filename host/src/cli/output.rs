@@ -95,7 +95,9 @@ pub fn advice(e: &std::io::Error) -> &'static str {
 }
 
 /// The telemetry recording of one run, written row by row as samples
-/// arrive (buffered), and kept in memory for the plot and the summary.
+/// arrive (buffered), and drawn as it arrives into the bounded envelopes
+/// the plot takes (a run of hours at 1 kHz keeps no more than one of
+/// seconds), with the count of samples for the summary.
 ///
 /// The file is created at the first sample, so a run refused before it
 /// starts leaves nothing behind. A write error stops writing, is kept to be
@@ -107,20 +109,39 @@ pub struct Recorder {
     file: Option<BufWriter<File>>,
     error: Option<std::io::Error>,
     failed: Arc<Notify>,
-    /// Every sample received, in order.
-    pub samples: Vec<Sample>,
+    /// The device's field per current (mT/A), for the field of the
+    /// currents.
+    mt_per_a: [f32; 3],
+    /// Samples received.
+    pub count: usize,
+    /// The field setpoints, the currents and the field of the currents
+    /// over time, as the plot draws them.
+    pub setpoints: plot::Envelope,
+    /// See `setpoints`.
+    pub currents: plot::Envelope,
+    /// See `setpoints`.
+    pub field_of_currents: plot::Envelope,
 }
 
 impl Recorder {
-    /// A recorder writing to `path`, or only keeping samples in memory.
-    pub fn new(path: Option<&Path>, header: Option<run::RecordingHeader>) -> Recorder {
+    /// A recorder writing to `path`, or only counting and drawing the
+    /// samples; `mt_per_a` is the device's field per current.
+    pub fn new(
+        path: Option<&Path>,
+        header: Option<run::RecordingHeader>,
+        mt_per_a: [f32; 3],
+    ) -> Recorder {
         Recorder {
             path: path.map(Path::to_path_buf),
             header,
             file: None,
             error: None,
             failed: Arc::new(Notify::new()),
-            samples: Vec::new(),
+            mt_per_a,
+            count: 0,
+            setpoints: plot::Envelope::new(),
+            currents: plot::Envelope::new(),
+            field_of_currents: plot::Envelope::new(),
         }
     }
 
@@ -129,9 +150,16 @@ impl Recorder {
         self.failed.clone()
     }
 
-    /// Keeps `sample` and writes it.
+    /// Counts `sample`, draws it and writes it.
     pub fn push(&mut self, sample: &Sample) {
-        self.samples.push(sample.clone());
+        let (t, telemetry) = (sample.t_s, &sample.telemetry);
+        self.count += 1;
+        self.setpoints.push((t, telemetry.setpoint_mt));
+        self.currents.push((t, telemetry.current_a));
+        self.field_of_currents.push((
+            t,
+            plot::field_of_currents(telemetry.current_a, self.mt_per_a),
+        ));
         if self.error.is_some() {
             return;
         }
@@ -170,12 +198,42 @@ impl Recorder {
         }
         match self.error.take() {
             Some(e) => Err(e),
-            None => Ok(self.path.is_some() && !self.samples.is_empty()),
+            None => Ok(self.path.is_some() && self.count > 0),
         }
     }
 
     /// The file the recording goes to, when one was asked for.
     pub fn path(&self) -> Option<&Path> {
         self.path.as_deref()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use helmsman_protocol::{State, Telemetry};
+
+    /// Without a file the recorder keeps only a count and the plot's
+    /// envelopes, and says that nothing was recorded.
+    #[test]
+    fn a_recorder_counts_and_draws_what_comes_without_a_file() {
+        let mut r = Recorder::new(None, None, [2.0; 3]);
+        assert!(r.setpoints.is_empty());
+        for i in 0..50_000u64 {
+            let x = (i % 100) as f32 / 10.0;
+            r.push(&Sample {
+                t_s: i as f64 * 1e-3,
+                telemetry: Telemetry {
+                    tick: i,
+                    state: State::Running,
+                    segment: Some(0),
+                    setpoint_mt: [x, 0.0, -x],
+                    current_a: [x / 2.0, 0.0, 0.0],
+                },
+            });
+        }
+        assert_eq!(r.count, 50_000);
+        assert!(!r.setpoints.is_empty() && !r.field_of_currents.is_empty());
+        assert!(matches!(r.finish(), Ok(false)));
     }
 }
