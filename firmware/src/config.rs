@@ -354,6 +354,60 @@ mod tests {
     }
 
     #[test]
+    fn rates_and_times_that_are_not_positive_numbers_take_their_defaults() {
+        // An infinite slew would be no slew limit, a zero or negative
+        // tracking error a tracking fault on every tick, a zero rise time
+        // a current loop of infinite gain: each takes the default.
+        let d = Config::default();
+        for bad in [0.0, -0.0, -1.0, f32::INFINITY, f32::NEG_INFINITY, f32::NAN] {
+            let c = Config {
+                slew_mt_per_s: [bad, 250.0, bad],
+                current_rise_time_s: bad,
+                tracking_error_a: bad,
+                ..d
+            }
+            .sanitized();
+            assert_eq!(
+                c.slew_mt_per_s,
+                [DEFAULT_SLEW_MT_PER_S, 250.0, DEFAULT_SLEW_MT_PER_S],
+                "{bad}"
+            );
+            assert_eq!(c.current_rise_time_s, d.current_rise_time_s, "{bad}");
+            assert_eq!(c.tracking_error_a, d.tracking_error_a, "{bad}");
+        }
+        // The smallest positive values are kept (the slew raised to the
+        // least that moves, the others as they are).
+        let tiny = Config {
+            current_rise_time_s: f32::MIN_POSITIVE,
+            tracking_error_a: f32::MIN_POSITIVE,
+            ..d
+        }
+        .sanitized();
+        assert_eq!(tiny.current_rise_time_s, f32::MIN_POSITIVE);
+        assert_eq!(tiny.tracking_error_a, f32::MIN_POSITIVE);
+    }
+
+    #[test]
+    fn a_magnitude_limit_that_is_not_a_number_at_least_zero_becomes_zero() {
+        // An infinite bound on |B| would be no bound: like a NaN or a
+        // negative one it becomes zero, which holds every axis at zero.
+        let magnitude = |m| {
+            Config {
+                magnitude_limit_mt: m,
+                ..Config::default()
+            }
+            .sanitized()
+            .magnitude_limit_mt
+        };
+        for bad in [f32::INFINITY, f32::NEG_INFINITY, f32::NAN, -1.0] {
+            assert_eq!(magnitude(Some(bad)), Some(0.0), "{bad}");
+        }
+        assert_eq!(magnitude(Some(12.5)), Some(12.5));
+        assert_eq!(magnitude(Some(0.0)), Some(0.0));
+        assert_eq!(magnitude(None), None);
+    }
+
+    #[test]
     fn the_trip_stays_inside_the_sensing_range_and_the_limit_below_the_trip() {
         // The reference rig keeps its limits and trips (1.2 times the
         // limit's current is above the 1.1 margin).
