@@ -238,6 +238,43 @@ mod tests {
     }
 
     #[test]
+    fn a_program_of_exactly_the_capacity_commits() {
+        let c = Config::default();
+        let mut p = ProgramStore::<4>::new();
+        let prog = [seg(1.0), seg(2.0), seg(3.0), seg(4.0)];
+        p.begin(9, 4, program_checksum(&prog)).unwrap();
+        for (i, s) in prog.iter().enumerate() {
+            p.segment(&c, i as u16, s).unwrap();
+        }
+        p.commit(9).unwrap();
+        assert_eq!(p.program(9), Some(&prog[..]));
+    }
+
+    #[test]
+    fn a_commit_for_another_id_is_refused_and_leaves_the_upload_alone() {
+        let c = Config::default();
+        let mut p = ProgramStore::<4>::new();
+        let a = [seg(1.0)];
+        p.begin(1, 1, program_checksum(&a)).unwrap();
+        p.segment(&c, 0, &a[0]).unwrap();
+        p.commit(1).unwrap();
+
+        let b = [seg(2.0), seg(3.0)];
+        p.begin(2, 2, program_checksum(&b)).unwrap();
+        p.segment(&c, 0, &b[0]).unwrap();
+        p.segment(&c, 1, &b[1]).unwrap();
+        assert_eq!(p.commit(3), Err(NackReason::BadSequence));
+        // Nothing changed: the old program is still the committed one,
+        // and the upload still commits under its own id.
+        assert_eq!(p.committed_id(), Some(1));
+        assert_eq!(p.program(1), Some(&a[..]));
+        assert_eq!(p.program(3), None);
+        p.commit(2).unwrap();
+        assert_eq!(p.committed_id(), Some(2));
+        assert_eq!(p.program(2), Some(&b[..]));
+    }
+
+    #[test]
     fn begin_checks_counts() {
         let mut p = ProgramStore::<4>::new();
         assert_eq!(
