@@ -251,6 +251,23 @@ mod tests {
     }
 
     #[test]
+    fn a_square_edge_half_way_between_two_ticks_goes_to_the_later_one() {
+        // 1 Hz at 8 Hz, phase 22.5 degrees (a sixteenth of a turn), duty
+        // 0.5: all exact in binary. The wave falls where the cycle position
+        // reaches the duty, at t = 7/16 s, half way between ticks 3 and 4.
+        // Half a tick after tick 3 the position is exactly the duty, which
+        // is not below it: tick 3 already shows the low level.
+        let w = Waveform {
+            shape: Shape::Square { duty: 0.5 },
+            ..Waveform::square(1.0, 1.0, 22.5)
+        };
+        let g = Generator::new(&w, 8);
+        let levels: std::vec::Vec<f32> = (0..8).map(|n| g.value(n)).collect();
+        assert_eq!(levels, [1.0, 1.0, 1.0, -1.0, -1.0, -1.0, -1.0, 1.0]);
+        assert_eq!(reference(&w, 3.5 / 8.0), -1.0);
+    }
+
+    #[test]
     fn phase_is_exact_after_a_billion_ticks() {
         // The phase at tick n, computed exactly in integers: n f / tick_hz
         // turns, times 2^64, mod 2^64. For f = 1 Hz that is n 2^64 / 10^4.
@@ -311,6 +328,16 @@ mod tests {
         // The realised frequency is within 1e-12 Hz of the request.
         let realised = a as f64 / TWO_POW_64 * TICK as f64;
         assert!((realised - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_frequency_that_is_not_a_positive_number_does_not_advance_the_phase() {
+        for f in [f32::INFINITY, f32::NEG_INFINITY, f32::NAN, -1.0, 0.0, -0.0] {
+            assert_eq!(increment(f, TICK), 0, "{f}");
+        }
+        // The tick rate itself or above saturates.
+        assert_eq!(increment(TICK as f32, TICK), u64::MAX);
+        assert_eq!(increment(1e30, TICK), u64::MAX);
     }
 
     #[test]
