@@ -341,6 +341,30 @@ mod tests {
     }
 
     #[test]
+    fn a_generator_is_zero_only_where_every_tick_gives_zero() {
+        let zero = |w: Waveform| Generator::new(&w, TICK).is_zero();
+        assert!(Generator::ZERO.is_zero());
+        assert!(zero(Waveform::ZERO));
+        assert!(zero(Waveform::sine(0.0, 2.0, 30.0)));
+        assert!(zero(Waveform::square(0.0, 2.0, 0.0)));
+        assert!(zero(Waveform::ramp(0.0, 0.0, 1.0)));
+        // A constant is its offset: an amplitude it does not use (an
+        // unchecked waveform) leaves it zero.
+        assert!(zero(Waveform {
+            amplitude_mt: 3.0,
+            ..Waveform::ZERO
+        }));
+        assert!(!zero(Waveform::constant(0.5)));
+        assert!(!zero(Waveform::sine(1.0, 2.0, 0.0)));
+        assert!(!zero(Waveform {
+            offset_mt: -1.0,
+            ..Waveform::sine(0.0, 2.0, 0.0)
+        }));
+        assert!(!zero(Waveform::ramp(0.0, 5.0, 1.0)));
+        assert!(!zero(Waveform::ramp(5.0, 5.0, 1.0)));
+    }
+
+    #[test]
     fn garbage_never_panics() {
         for f in [f32::NAN, f32::INFINITY, -1.0, 0.0, 1e30] {
             let w = Waveform {
