@@ -154,6 +154,43 @@ mod tests {
     }
 
     #[test]
+    fn duration_and_repeat_are_accepted_at_both_ends_of_their_ranges() {
+        let ok = Segment {
+            duration_us: 1,
+            repeat: 1,
+            axes: [Waveform::ZERO; 3],
+        };
+        assert_eq!(ok.check(), Ok(()));
+        let longest = Segment {
+            duration_us: MAX_SEGMENT_US,
+            repeat: MAX_REPEAT,
+            ..ok
+        };
+        assert_eq!(longest.check(), Ok(()));
+        assert_eq!(
+            Segment {
+                duration_us: MAX_SEGMENT_US + 1,
+                ..ok
+            }
+            .check(),
+            Err(NackReason::InvalidValue {
+                field: Field::Duration,
+                axis: None
+            })
+        );
+        // A segment's waveforms are checked against the hard limits.
+        let mut over = ok;
+        over.axes[2] = Waveform::constant(15.5);
+        assert!(matches!(
+            over.check(),
+            Err(NackReason::LimitExceeded {
+                axis: crate::Axis::Z,
+                ..
+            })
+        ));
+    }
+
+    #[test]
     fn checksum_depends_on_order() {
         let a = Segment {
             duration_us: 1,

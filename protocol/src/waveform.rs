@@ -251,6 +251,97 @@ mod tests {
         ));
     }
 
+    /// The next `f32` above `x` (for a finite `x > 0`).
+    fn above(x: f32) -> f32 {
+        f32::from_bits(x.to_bits() + 1)
+    }
+
+    #[test]
+    fn each_hard_limit_is_accepted_and_the_next_value_above_it_refused() {
+        for axis in Axis::ALL {
+            let limit = *axis.of(&FIELD_LIMIT_MT);
+            assert!(Waveform::constant(limit).check(axis).is_ok(), "{axis}");
+            assert!(Waveform::constant(-limit).check(axis).is_ok(), "{axis}");
+            assert_eq!(
+                Waveform::constant(-above(limit)).check(axis),
+                Err(NackReason::LimitExceeded {
+                    axis,
+                    requested_mt: above(limit),
+                    limit_mt: limit
+                })
+            );
+        }
+    }
+
+    #[test]
+    fn check_axes_refuses_any_axis_over_its_limit_and_names_the_first() {
+        let ok = [
+            Waveform::constant(30.0),
+            Waveform::sine(25.0, 1.0, 0.0),
+            Waveform::constant(-15.0),
+        ];
+        assert_eq!(check_axes(&ok), Ok(()));
+        // 25.5 mT: within x's 30 mT, past y's 25 and z's 15.
+        for (i, refused) in [(0, None), (1, Some(Axis::Y)), (2, Some(Axis::Z))] {
+            let mut over = ok;
+            over[i] = Waveform::constant(25.5);
+            match (check_axes(&over), refused) {
+                (Ok(()), None) => {}
+                (Err(NackReason::LimitExceeded { axis, .. }), Some(a)) if axis == a => {}
+                (other, _) => panic!("axis {i}: {other:?}"),
+            }
+        }
+        // Two axes refused: the first in x, y, z order is named.
+        let both = [
+            Waveform::constant(31.0),
+            ok[1],
+            Waveform::constant(f32::NAN),
+        ];
+        assert!(matches!(
+            check_axes(&both),
+            Err(NackReason::LimitExceeded { axis: Axis::X, .. })
+        ));
+    }
+
+    #[test]
+    fn phase_duty_and_frequency_are_accepted_up_to_their_bounds() {
+        let field_of = |w: Waveform| match w.check(Axis::Y) {
+            Err(NackReason::InvalidValue { field, axis }) => {
+                assert_eq!(axis, Some(Axis::Y));
+                Some(field)
+            }
+            Ok(()) => None,
+            other => panic!("expected InvalidValue, got {other:?}"),
+        };
+        for p in [MAX_PHASE_DEG, -MAX_PHASE_DEG] {
+            assert_eq!(field_of(Waveform::sine(1.0, 1.0, p)), None, "{p}");
+            assert_eq!(field_of(Waveform::square(1.0, 1.0, p)), None, "{p}");
+        }
+        for p in [above(MAX_PHASE_DEG), -above(MAX_PHASE_DEG)] {
+            assert_eq!(field_of(Waveform::sine(1.0, 1.0, p)), Some(Field::Phase));
+        }
+        let square = |duty| Waveform {
+            shape: Shape::Square { duty },
+            ..Waveform::square(1.0, 1.0, 0.0)
+        };
+        for duty in [0.0, -0.0, 1.0, -0.5, 1.5, f32::NAN] {
+            assert_eq!(field_of(square(duty)), Some(Field::Duty), "{duty}");
+        }
+        for duty in [f32::MIN_POSITIVE, 0.5, 1.0 - f32::EPSILON / 2.0] {
+            assert_eq!(field_of(square(duty)), None, "{duty}");
+        }
+        for f in [MIN_FREQUENCY_HZ, MAX_FREQUENCY_HZ] {
+            assert_eq!(field_of(Waveform::sine(1.0, f, 0.0)), None, "{f}");
+            assert_eq!(field_of(Waveform::square(1.0, f, 0.0)), None, "{f}");
+        }
+        for f in [MIN_FREQUENCY_HZ * 0.999, above(MAX_FREQUENCY_HZ)] {
+            assert_eq!(
+                field_of(Waveform::sine(1.0, f, 0.0)),
+                Some(Field::Frequency)
+            );
+        }
+    }
+
     #[test]
     fn ramp_peak_is_the_larger_end() {
         assert_eq!(Waveform::ramp(0.0, 30.0, 0.75).peak_mt(), 30.0);
