@@ -51,3 +51,19 @@ impl core::fmt::Display for Axis {
         f.write_str(self.name())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::format;
+
+    #[test]
+    fn axes_are_named_by_their_letter() {
+        let names = Axis::ALL.map(Axis::name);
+        assert_eq!(names, ["x", "y", "z"]);
+        for axis in Axis::ALL {
+            assert_eq!(format!("{axis}"), axis.name());
+        }
+    }
+}
