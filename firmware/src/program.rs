@@ -199,14 +199,20 @@ mod tests {
         assert_eq!(p.program(8), None);
     }
 
-    #[test]
-    fn missing_bad_and_corrupt_uploads_never_replace_the_committed_program() {
+    /// A store with program 1, of one segment, committed.
+    fn one_committed() -> (Config, ProgramStore<4>, [Segment; 1]) {
         let c = Config::default();
         let mut p = ProgramStore::<4>::new();
         let a = [seg(1.0)];
         p.begin(1, 1, program_checksum(&a)).unwrap();
         p.segment(&c, 0, &a[0]).unwrap();
         p.commit(1).unwrap();
+        (c, p, a)
+    }
+
+    #[test]
+    fn missing_bad_and_corrupt_uploads_never_replace_the_committed_program() {
+        let (c, mut p, a) = one_committed();
 
         let b = [seg(4.0), seg(5.0)];
         p.begin(2, 2, program_checksum(&b)).unwrap();
@@ -252,12 +258,7 @@ mod tests {
 
     #[test]
     fn a_commit_for_another_id_is_refused_and_leaves_the_upload_alone() {
-        let c = Config::default();
-        let mut p = ProgramStore::<4>::new();
-        let a = [seg(1.0)];
-        p.begin(1, 1, program_checksum(&a)).unwrap();
-        p.segment(&c, 0, &a[0]).unwrap();
-        p.commit(1).unwrap();
+        let (c, mut p, a) = one_committed();
 
         let b = [seg(2.0), seg(3.0)];
         p.begin(2, 2, program_checksum(&b)).unwrap();

@@ -302,6 +302,21 @@ pub struct Metrics {
 }
 
 impl Metrics {
+    /// A point that moved nothing and did not fail: where [`run`] starts.
+    pub fn at_rest(bistable: bool) -> Metrics {
+        Metrics {
+            bistable,
+            dx_mm: 0.0,
+            dy_mm: 0.0,
+            forward_mm: 0.0,
+            speed_mm_s: 0.0,
+            dpsi_deg: 0.0,
+            final_state: 0,
+            switches: 0,
+            failure: None,
+        }
+    }
+
     /// The CSV column names, in the order of [`Metrics::csv`].
     pub const COLUMNS: [&'static str; 9] = [
         "bistable",
@@ -399,17 +414,7 @@ impl fmt::Debug for Point {
 /// after the program) and reduces it to [`Metrics`]. Without a program
 /// only the unit is looked at.
 pub fn run(point: &Point, settle_s: f64) -> anyhow::Result<Metrics> {
-    let mut metrics = Metrics {
-        bistable: point.bistable,
-        dx_mm: 0.0,
-        dy_mm: 0.0,
-        forward_mm: 0.0,
-        speed_mm_s: 0.0,
-        dpsi_deg: 0.0,
-        final_state: 0,
-        switches: 0,
-        failure: None,
-    };
+    let mut metrics = Metrics::at_rest(point.bistable);
     let Some(program) = &point.program else {
         return Ok(metrics);
     };
@@ -575,15 +580,8 @@ mod tests {
     #[test]
     fn a_failure_is_one_quoted_csv_field_on_one_line() {
         let m = Metrics {
-            bistable: true,
-            dx_mm: 0.0,
-            dy_mm: 0.0,
-            forward_mm: 0.0,
-            speed_mm_s: 0.0,
-            dpsi_deg: 0.0,
-            final_state: 0,
-            switches: 0,
             failure: Some("the \"x\" axis, then\nthe \u{1b}[2J rest".into()),
+            ..Metrics::at_rest(true)
         };
         assert_eq!(
             m.csv(),

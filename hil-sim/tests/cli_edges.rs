@@ -25,6 +25,14 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// Runs `cmd`, which must be refused (exit status 1); its standard error.
+fn refused(cmd: &mut Command) -> String {
+    let o = cmd.output().unwrap();
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    e
+}
+
 fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
@@ -253,13 +261,11 @@ fn a_scene_name_with_control_characters_and_separators_is_escaped_and_kept_in_it
         "name = \"a\\u001b[2J\\nb\"\nmodels = [\"friction\"]\n",
     )
     .unwrap();
-    let o = hil_sim()
-        .args(["run", "--scene", "bad.toml", "--gait", "gait.toml"])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
-    let e = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{e}");
+    let e = refused(
+        hil_sim()
+            .args(["run", "--scene", "bad.toml", "--gait", "gait.toml"])
+            .current_dir(&dir),
+    );
     assert!(
         e.contains("invalid scene `a\\u{1b}[2J\\nb`: model `Friction` needs model `robot`"),
         "{e}"
@@ -351,15 +357,13 @@ fn a_program_longer_than_a_simulated_run_takes_is_refused_before_it_runs() {
     let template = dir.join("template.toml");
     std::fs::write(&template, two_hours).unwrap();
     let out = dir.join("out");
-    let o = hil_sim()
-        .args(["run", "--scene", "coil-only", "--gait"])
-        .arg(&gait)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    let e = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{e}");
+    let e = refused(
+        hil_sim()
+            .args(["run", "--scene", "coil-only", "--gait"])
+            .arg(&gait)
+            .arg("--out")
+            .arg(&out),
+    );
     assert!(
         e.contains(&format!(
             "{}: the program lasts 7200 s, longer than the 3600 s a simulated run takes",
@@ -367,22 +371,20 @@ fn a_program_longer_than_a_simulated_run_takes_is_refused_before_it_runs() {
         )),
         "{e}"
     );
-    let o = hil_sim()
-        .args([
-            "sweep",
-            "--scene",
-            "coil-only",
-            "--param",
-            "a=1,2",
-            "--gait",
-        ])
-        .arg(&template)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    let e = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{e}");
+    let e = refused(
+        hil_sim()
+            .args([
+                "sweep",
+                "--scene",
+                "coil-only",
+                "--param",
+                "a=1,2",
+                "--gait",
+            ])
+            .arg(&template)
+            .arg("--out")
+            .arg(&out),
+    );
     assert!(
         e.contains("at a=1: ") && e.contains("the program lasts 7200 s"),
         "{e}"
@@ -401,15 +403,13 @@ fn an_output_file_that_is_a_directory_is_refused_before_anything_runs() {
     let out = dir.join("out");
     std::fs::create_dir_all(out.join("trajectory.csv")).unwrap();
     std::fs::create_dir_all(out.join("sweep.png")).unwrap();
-    let o = hil_sim()
-        .args(["run", "--scene", "crawl", "--gait"])
-        .arg(&gait)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    let e = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{e}");
+    let e = refused(
+        hil_sim()
+            .args(["run", "--scene", "crawl", "--gait"])
+            .arg(&gait)
+            .arg("--out")
+            .arg(&out),
+    );
     assert!(
         e.contains(&format!(
             "{} is a directory, where the file trajectory.csv is written",
@@ -417,15 +417,13 @@ fn an_output_file_that_is_a_directory_is_refused_before_anything_runs() {
         )),
         "{e}"
     );
-    let o = hil_sim()
-        .args(["sweep", "--scene", "crawl", "--param", "a=1", "--gait"])
-        .arg(&template)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    let e = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{e}");
+    let e = refused(
+        hil_sim()
+            .args(["sweep", "--scene", "crawl", "--param", "a=1", "--gait"])
+            .arg(&template)
+            .arg("--out")
+            .arg(&out),
+    );
     assert!(e.contains("sweep.png is a directory"), "{e}");
     // Nothing was written beside what was in the way.
     let mut left: Vec<_> = std::fs::read_dir(&out)
