@@ -108,7 +108,7 @@ pub fn check_dir_for(dir: &Path, names: &[String], named: OutDir) -> anyhow::Res
 /// Writes into `dir`: `coils.csv` (per sample: tick, state, setpoints,
 /// currents and the centre field); when the scene has a world,
 /// `trajectory.csv`; with a robot, `switches.csv` (every change of state
-/// with the field that made it, see [`switches`]) and every plot of
+/// with the field that made it, see [`switches_csv`]) and every plot of
 /// [`Plot::ALL`] that applies, as PNG. `world` is the world after the run
 /// (the records carry its samples; it adds the switches and the scenery).
 /// Returns the paths written.

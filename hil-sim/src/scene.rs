@@ -32,7 +32,7 @@ pub enum Model {
     /// One or two kirigami modules with their tilt-angle dynamics, planar
     /// pose and rigid-body rotation (needs at least one `[[robot]]`).
     Robot,
-    /// Ground contact with Coulomb friction on the feet: crawling in State [0].
+    /// Ground contact with Coulomb friction on the feet: crawling in State \[0\].
     Friction,
     /// A water region with drag and paddles under the left disks.
     Water,
@@ -93,11 +93,11 @@ pub enum Preset {
 /// A stable state of the unit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum StableState {
-    /// State [0], closed (`theta_a = 0`).
+    /// State \[0\], closed (`theta_a = 0`).
     #[default]
     #[serde(rename = "0")]
     Closed,
-    /// State [1], open (the second energy minimum).
+    /// State \[1\], open (the second energy minimum).
     #[serde(rename = "1")]
     Open,
 }
@@ -286,7 +286,7 @@ impl Default for WaterSpec {
 pub struct WallSpec {
     /// Inner width of the unloaded channel, mm.
     pub rest_width_mm: f64,
-    /// Width of the robot across the channel in State [0], mm (a snug fit
+    /// Width of the robot across the channel in State \[0\], mm (a snug fit
     /// when equal to the rest width).
     pub robot_width_mm: f64,
     /// Stiffness of the wall against widening, N/m (both sides in series).

@@ -1,6 +1,6 @@
 //! The bistable kirigami robot.
 //!
-//! [`unit`] holds one kirigami unit: its elastic energy, the magnetic torque
+//! [`mod@unit`] holds one kirigami unit: its elastic energy, the magnetic torque
 //! on its disks and its internal (tilt-angle) dynamics. [`world`] holds what
 //! the unit does in a scene: planar pose, crawling, rotation, swimming,
 //! several modules, and the objects it acts on.

@@ -130,7 +130,7 @@ const RELAX_ITERATIONS: usize = 20_000;
 
 /// Quasi-static fidelity: moves θa to the equilibrium reached by going
 /// downhill from its current value (a damped Newton iteration on the static
-/// force, each move limited to [`RELAX_MAX_STEP`]), at rest; appends the
+/// force, each move limited to `RELAX_MAX_STEP`), at rest; appends the
 /// snaps on the way, at time `t`, to `snaps`.
 pub fn relax(
     ode: &TiltOde<'_>,
