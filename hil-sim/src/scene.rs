@@ -129,27 +129,57 @@ pub struct UnitOverrides {
     pub v_cm3: Option<f64>,
 }
 
+/// The range each unit parameter a scene may set is taken in (key, least,
+/// most), in the units of its key: wide enough for any kirigami unit a rig
+/// of this size moves (lengths from 1 µm to 1 m, moduli from 1 Pa to
+/// 1 TPa, magnetisations up to twice a sintered NdFeB magnet's), narrow
+/// enough that a value far outside them (a slip of the exponent, 1e300) is
+/// refused by name instead of stopping the robot model at its first step.
+pub const UNIT_RANGES: [(&str, f64, f64); 9] = [
+    ("le_mm", 1e-3, 1e3),
+    ("lx_mm", 1e-3, 1e3),
+    ("lc_mm", 1e-3, 1e3),
+    ("lt_mm", 1e-3, 1e3),
+    ("h_mm", 1e-3, 1e3),
+    ("beam_width_mm", 1e-3, 1e3),
+    ("e_mpa", 1e-6, 1e6),
+    ("m_a_per_m", 1.0, 2.5e6),
+    ("v_cm3", 1e-9, 1e3),
+];
+
+/// The range of a module's mass (g): 1 µg to 10 kg.
+pub const MASS_RANGE_G: (f64, f64) = (1e-6, 1e4);
+
 impl UnitOverrides {
     /// The first override out of its range, named by its key as the scene
     /// writes it (`unit.lt_mm`) with the value given: every length, the
-    /// modulus, magnetisation and volume positive, Poisson's ratio in
-    /// [0, 0.5).
+    /// modulus, magnetisation and volume positive and within
+    /// [`UNIT_RANGES`], Poisson's ratio in [0, 0.5).
     pub fn problem(&self) -> Option<String> {
-        let positive = [
-            ("le_mm", self.le_mm),
-            ("lx_mm", self.lx_mm),
-            ("lc_mm", self.lc_mm),
-            ("lt_mm", self.lt_mm),
-            ("h_mm", self.h_mm),
-            ("beam_width_mm", self.beam_width_mm),
-            ("e_mpa", self.e_mpa),
-            ("m_a_per_m", self.m_a_per_m),
-            ("v_cm3", self.v_cm3),
+        let given = [
+            self.le_mm,
+            self.lx_mm,
+            self.lc_mm,
+            self.lt_mm,
+            self.h_mm,
+            self.beam_width_mm,
+            self.e_mpa,
+            self.m_a_per_m,
+            self.v_cm3,
         ];
         let show = crate::sweep::format_value;
-        for (key, v) in positive {
-            if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
+        for ((key, lo, hi), v) in UNIT_RANGES.iter().zip(given) {
+            let Some(v) = v else { continue };
+            if !(v.is_finite() && v > 0.0) {
                 return Some(format!("unit.{key} must be positive, got {}", show(v)));
+            }
+            if !(*lo..=*hi).contains(&v) {
+                return Some(format!(
+                    "unit.{key} = {} is outside the range the model is made for, {} to {}",
+                    show(v),
+                    show(*lo),
+                    show(*hi)
+                ));
             }
         }
         match self.nu {
@@ -641,6 +671,16 @@ impl Scene {
             if !(r.mass_g.is_finite() && r.mass_g > 0.0) {
                 return bad(format!("robot {i}: mass_g must be positive"));
             }
+            let (lo, hi) = MASS_RANGE_G;
+            if !(lo..=hi).contains(&r.mass_g) {
+                let show = crate::sweep::format_value;
+                return bad(format!(
+                    "robot {i}: mass_g = {} is outside the range the model is made for, {} to {} g",
+                    show(r.mass_g),
+                    show(lo),
+                    show(hi)
+                ));
+            }
             let finite = r.position_mm.iter().all(|v| v.is_finite()) && r.heading_deg.is_finite();
             if !finite {
                 return bad(format!("robot {i}: position and heading must be finite"));
@@ -913,6 +953,45 @@ mod tests {
             e.contains("robot 0: unit.lt_mm must be positive, got -1"),
             "{e}"
         );
+        // So is one positive but far outside what the model is made for,
+        // and a mass likewise; the ends of the ranges are taken.
+        for (extra, says) in [
+            (
+                "unit = { e_mpa = 1e300 }",
+                "robot 0: unit.e_mpa = 1e300 is outside the range the model is made for, 0.000001 to 1000000",
+            ),
+            (
+                "unit = { lx_mm = 1e-300 }",
+                "robot 0: unit.lx_mm = 1e-300 is outside the range",
+            ),
+            (
+                "unit = { m_a_per_m = 3e6 }",
+                "robot 0: unit.m_a_per_m = 3000000 is outside the range",
+            ),
+            (
+                "mass_g = 1e-300",
+                "robot 0: mass_g = 1e-300 is outside the range the model is made for, 0.000001 to 10000 g",
+            ),
+        ] {
+            let e = Scene::from_toml(&format!("{base}{extra}\n"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(says), "{extra}: {e}");
+        }
+        for (key, lo, hi) in UNIT_RANGES {
+            for v in [lo, hi] {
+                Scene::from_toml(&format!("{base}unit = {{ {key} = {v:e} }}\n"))
+                    .map(|_| ())
+                    .or_else(|e| {
+                        // Other checks may refuse an extreme geometry (a
+                        // slit longer than its facet), but not by range.
+                        let e = e.to_string();
+                        assert!(!e.contains("outside the range"), "{key} = {v}: {e}");
+                        Ok::<(), ()>(())
+                    })
+                    .unwrap();
+            }
+        }
         // With adaptive stepping `dt_s` is unused: only its range counts.
         with("dt_s = 0.5\nadaptive = { tol = 1e-4 }").unwrap();
     }
