@@ -855,10 +855,14 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
             .progress_chars("=> "),
     );
     let header = run::RecordingHeader::new(out.script, program, client.info());
+    // The field of the currents only where they are measured: from the
+    // setpoint's currents it would be the setpoint again, drawn as if it
+    // were a measurement.
+    let sensed = client.info().capabilities & Info::CAP_CURRENT_SENSE != 0;
     let recorder = Recorder::new(
         out.record,
         Some(header),
-        client.info().field_per_current_mt_per_a,
+        sensed.then_some(client.info().field_per_current_mt_per_a),
     );
     let record_failed = recorder.failed();
     let mut progress = Bar {
@@ -951,11 +955,6 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
     };
     if let Some(path) = out.plot {
         let marks = plot::boundaries(program);
-        let sensed = client.info().capabilities & Info::CAP_CURRENT_SENSE != 0;
-        // The field of the currents only where they are measured: from the
-        // setpoint's currents it would be the setpoint again, drawn as if
-        // it were a measurement.
-        let measured = sensed.then_some(&recorder.field_of_currents);
         match plot::fields_with(
             path,
             &if sensed {
@@ -975,7 +974,7 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
                 boundaries: &marks,
                 currents: Some(&recorder.currents),
                 currents_commanded: !sensed,
-                measured,
+                measured: recorder.field_of_currents.as_ref(),
                 own_scales: false,
             },
         ) {

@@ -110,8 +110,8 @@ pub struct Recorder {
     error: Option<std::io::Error>,
     failed: Arc<Notify>,
     /// The device's field per current (mT/A), for the field of the
-    /// currents.
-    mt_per_a: [f32; 3],
+    /// currents, where it measures them.
+    mt_per_a: Option<[f32; 3]>,
     /// Samples received.
     pub count: usize,
     /// The field setpoints, the currents and the field of the currents
@@ -119,17 +119,19 @@ pub struct Recorder {
     pub setpoints: plot::Envelope,
     /// See `setpoints`.
     pub currents: plot::Envelope,
-    /// See `setpoints`.
-    pub field_of_currents: plot::Envelope,
+    /// See `setpoints`; only where the currents are measured (from the
+    /// setpoint's currents it would be the setpoint again).
+    pub field_of_currents: Option<plot::Envelope>,
 }
 
 impl Recorder {
     /// A recorder writing to `path`, or only counting and drawing the
-    /// samples; `mt_per_a` is the device's field per current.
+    /// samples; `mt_per_a` is the device's field per current when it
+    /// measures its currents, `None` when it does not.
     pub fn new(
         path: Option<&Path>,
         header: Option<run::RecordingHeader>,
-        mt_per_a: [f32; 3],
+        mt_per_a: Option<[f32; 3]>,
     ) -> Recorder {
         Recorder {
             path: path.map(Path::to_path_buf),
@@ -141,7 +143,7 @@ impl Recorder {
             count: 0,
             setpoints: plot::Envelope::new(),
             currents: plot::Envelope::new(),
-            field_of_currents: plot::Envelope::new(),
+            field_of_currents: mt_per_a.map(|_| plot::Envelope::new()),
         }
     }
 
@@ -156,10 +158,9 @@ impl Recorder {
         self.count += 1;
         self.setpoints.push((t, telemetry.setpoint_mt));
         self.currents.push((t, telemetry.current_a));
-        self.field_of_currents.push((
-            t,
-            plot::field_of_currents(telemetry.current_a, self.mt_per_a),
-        ));
+        if let (Some(e), Some(k)) = (&mut self.field_of_currents, self.mt_per_a) {
+            e.push((t, plot::field_of_currents(telemetry.current_a, k)));
+        }
         if self.error.is_some() {
             return;
         }
@@ -214,10 +215,11 @@ mod tests {
     use helmsman_protocol::{State, Telemetry};
 
     /// Without a file the recorder keeps only a count and the plot's
-    /// envelopes, and says that nothing was recorded.
+    /// envelopes, and says that nothing was recorded; the field of the
+    /// currents is drawn only where they are measured.
     #[test]
     fn a_recorder_counts_and_draws_what_comes_without_a_file() {
-        let mut r = Recorder::new(None, None, [2.0; 3]);
+        let mut r = Recorder::new(None, None, Some([2.0; 3]));
         assert!(r.setpoints.is_empty());
         for i in 0..50_000u64 {
             let x = (i % 100) as f32 / 10.0;
@@ -233,7 +235,9 @@ mod tests {
             });
         }
         assert_eq!(r.count, 50_000);
-        assert!(!r.setpoints.is_empty() && !r.field_of_currents.is_empty());
+        assert!(!r.setpoints.is_empty());
+        assert!(r.field_of_currents.as_ref().is_some_and(|e| !e.is_empty()));
         assert!(matches!(r.finish(), Ok(false)));
+        assert!(Recorder::new(None, None, None).field_of_currents.is_none());
     }
 }
