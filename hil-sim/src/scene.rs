@@ -147,6 +147,15 @@ pub const UNIT_RANGES: [(&str, f64, f64); 9] = [
     ("v_cm3", 1e-9, 1e3),
 ];
 
+/// The range of the unit parameter `key` in [`UNIT_RANGES`] (every key a
+/// scene may set is there).
+fn unit_range(key: &str) -> (f64, f64) {
+    UNIT_RANGES
+        .iter()
+        .find(|(k, ..)| *k == key)
+        .map_or((f64::MIN_POSITIVE, f64::MAX), |&(_, lo, hi)| (lo, hi))
+}
+
 /// The range of a module's mass (g): 1 µg to 10 kg.
 pub const MASS_RANGE_G: (f64, f64) = (1e-6, 1e4);
 
@@ -157,28 +166,29 @@ impl UnitOverrides {
     /// [`UNIT_RANGES`], Poisson's ratio in [0, 0.5).
     pub fn problem(&self) -> Option<String> {
         let given = [
-            self.le_mm,
-            self.lx_mm,
-            self.lc_mm,
-            self.lt_mm,
-            self.h_mm,
-            self.beam_width_mm,
-            self.e_mpa,
-            self.m_a_per_m,
-            self.v_cm3,
+            ("le_mm", self.le_mm),
+            ("lx_mm", self.lx_mm),
+            ("lc_mm", self.lc_mm),
+            ("lt_mm", self.lt_mm),
+            ("h_mm", self.h_mm),
+            ("beam_width_mm", self.beam_width_mm),
+            ("e_mpa", self.e_mpa),
+            ("m_a_per_m", self.m_a_per_m),
+            ("v_cm3", self.v_cm3),
         ];
         let show = crate::sweep::format_value;
-        for ((key, lo, hi), v) in UNIT_RANGES.iter().zip(given) {
+        for (key, v) in given {
             let Some(v) = v else { continue };
             if !(v.is_finite() && v > 0.0) {
                 return Some(format!("unit.{key} must be positive, got {}", show(v)));
             }
-            if !(*lo..=*hi).contains(&v) {
+            let (lo, hi) = unit_range(key);
+            if !(lo..=hi).contains(&v) {
                 return Some(format!(
                     "unit.{key} = {} is outside the range the model is made for, {} to {}",
                     show(v),
-                    show(*lo),
-                    show(*hi)
+                    show(lo),
+                    show(hi)
                 ));
             }
         }
@@ -979,6 +989,14 @@ mod tests {
             assert!(e.contains(says), "{extra}: {e}");
         }
         for (key, lo, hi) in UNIT_RANGES {
+            // Just past either end, refused by this key's own range.
+            for v in [lo / 2.0, hi * 2.0] {
+                let e = Scene::from_toml(&format!("{base}unit = {{ {key} = {v:e} }}\n"))
+                    .unwrap_err()
+                    .to_string();
+                assert!(e.contains(&format!("unit.{key} = ")), "{key} = {v}: {e}");
+                assert!(e.contains("outside the range"), "{key} = {v}: {e}");
+            }
             for v in [lo, hi] {
                 Scene::from_toml(&format!("{base}unit = {{ {key} = {v:e} }}\n"))
                     .map(|_| ())
