@@ -9,7 +9,8 @@
 use helmsman_firmware::{CoilParams, Config, Device, Identity};
 use helmsman_protocol::{Info, State, MAX_FRAME_LEN};
 
-use crate::coil::{self, between::TickCurrents, AxisPlant};
+use crate::coil::between::{FieldOfCurrents, TickCurrents};
+use crate::coil::{self, AxisPlant};
 use crate::robot::world::adaptive::Stepper;
 use crate::robot::world::{Sample, World};
 use crate::scene::{self, Scene};
@@ -371,7 +372,8 @@ impl Simulator {
             } else {
                 n as f64 * self.dt_s
             };
-            world.step_in_time(h, &|p, t| rig.field_t(currents.at(t), p, model))
+            let field = FieldOfCurrents::new(rig, model, currents);
+            world.step_in_time(h, &|p, t| field.at(p, t))
         };
         if let Err(e) = result {
             // The robot model gave up; the device and the coils go on, as

@@ -5,6 +5,7 @@ use super::clock::{Elapsed, Stopwatch};
 
 use serde::Serialize;
 
+use crate::coil::between::FieldOfCurrents;
 use crate::coil::Rig;
 use crate::integrate::Integrator;
 use crate::robot::unit::dynamics::{acceleration, mechanical_energy};
@@ -171,7 +172,7 @@ fn run(
     let dt = fidelity.dt_s;
     let total = log.duration_s();
     let steps = fixed_steps(total, dt);
-    let currents = log.between();
+    let field = FieldOfCurrents::new(&rig, model, log.between());
     let keep_balance =
         balance && fidelity.fidelity == scene::Fidelity::Dynamic && world.cylinder.is_none();
     let mut balance = Balance::new(&world);
@@ -184,7 +185,7 @@ fn run(
             dt
         };
         let before = keep_balance.then(|| Balance::snapshot(&world));
-        world.step_in_time(h, &|p, t| rig.field_t(currents.at(t), p, model))?;
+        world.step_in_time(h, &|p, t| field.at(p, t))?;
         if let Some(before) = before {
             balance.add(&world, &before, h);
         }

@@ -8,6 +8,10 @@
 //! coil's 14 ms time constant), not as a staircase held over each tick,
 //! whose half-tick lead and jumps would grow with the tick.
 
+use std::cell::Cell;
+
+use super::{FieldModel, Rig};
+
 /// Currents (A per axis) at the ends of a run of consecutive ticks.
 #[derive(Debug, Clone, Copy)]
 pub struct TickCurrents<'a> {
@@ -48,6 +52,48 @@ impl TickCurrents<'_> {
     }
 }
 
+/// The field of a run's currents at a point and a time, as the world asks
+/// for it: once per module and sub-step, every module at the same time. The
+/// currents at a time are interpolated once for all the modules that ask at
+/// it, and the uniform field, the same at every point, is taken once too.
+#[derive(Debug)]
+pub struct FieldOfCurrents<'a> {
+    rig: &'a Rig,
+    model: FieldModel,
+    currents: TickCurrents<'a>,
+    /// The last time asked (NaN before the first), its currents (A) and,
+    /// for the uniform model, its field (T).
+    last: Cell<(f64, [f64; 3], [f64; 3])>,
+}
+
+impl<'a> FieldOfCurrents<'a> {
+    /// The field of `rig` under `currents` by `model`.
+    pub fn new(rig: &'a Rig, model: FieldModel, currents: TickCurrents<'a>) -> Self {
+        FieldOfCurrents {
+            rig,
+            model,
+            currents,
+            last: Cell::new((f64::NAN, [0.0; 3], [0.0; 3])),
+        }
+    }
+
+    /// The field (T) at `point_m` at time `t` (s): `rig.field_t` of the
+    /// currents at `t`, to the bit.
+    pub fn at(&self, point_m: [f64; 3], t: f64) -> [f64; 3] {
+        let (t0, i0, b0) = self.last.get();
+        if t0 == t {
+            return match self.model {
+                FieldModel::Uniform => b0,
+                FieldModel::Exact => self.rig.field_t(i0, point_m, self.model),
+            };
+        }
+        let i = self.currents.at(t);
+        let b = self.rig.field_t(i, point_m, self.model);
+        self.last.set((t, i, b));
+        b
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -63,6 +109,28 @@ mod tests {
             before: BEFORE,
             after: &RUN,
         }
+    }
+
+    #[test]
+    fn the_field_of_the_currents_is_the_rigs_to_the_bit_at_every_point_and_time() {
+        let rig = Rig::default();
+        let currents = run(0);
+        let points = [[0.0; 3], [0.015, -0.02, 0.003], [-0.04, 0.01, 0.0]];
+        for model in [FieldModel::Uniform, FieldModel::Exact] {
+            let field = FieldOfCurrents::new(&rig, model, currents);
+            // Several points at one time (the modules of a sub-step), then
+            // the next time, and back to an earlier one.
+            for t in [0.3e-4, 0.3e-4, 1.7e-4, 2.9e-4, 0.3e-4, 5e-4] {
+                for p in points {
+                    let want = rig.field_t(currents.at(t), p, model);
+                    assert_eq!(field.at(p, t), want, "{model:?} t {t} at {p:?}");
+                }
+            }
+        }
+        // The exact field differs between the points: the second point at a
+        // time is not given the first one's field.
+        let exact = FieldOfCurrents::new(&rig, FieldModel::Exact, currents);
+        assert_ne!(exact.at(points[0], 1e-4), exact.at(points[2], 1e-4));
     }
 
     #[test]
