@@ -148,14 +148,17 @@ pub fn parse_file(path: &Path) -> Result<Program, GaitError> {
 pub fn read_file(path: &Path) -> Result<String, GaitError> {
     use std::io::Read;
     let origin = path.display().to_string();
-    let refuse = |message: String, limit: Option<String>| GaitError {
+    let refuse_at = |location: Location, message: String, limit: Option<String>| GaitError {
         diagnostics: vec![Diagnostic {
             origin: origin.clone(),
-            location: Location { line: 1, column: 1 },
+            location,
             message,
             limit,
         }],
     };
+    // A file that cannot be read or is too large has no place in it to
+    // point at: its start is named.
+    let refuse = |message, limit| refuse_at(Location { line: 1, column: 1 }, message, limit);
     let mut bytes = Vec::new();
     std::fs::File::open(path)
         .and_then(|f| f.take(MAX_SCRIPT_BYTES + 1).read_to_end(&mut bytes))
@@ -170,11 +173,11 @@ pub fn read_file(path: &Path) -> Result<String, GaitError> {
         ));
     }
     let text = String::from_utf8(bytes).map_err(|e| {
-        refuse(
-            format!(
-                "the file is not UTF-8 text (byte {} is not); a gait script is TOML",
-                e.utf8_error().valid_up_to()
-            ),
+        let at = e.utf8_error().valid_up_to();
+        let (line, column) = text::position_of_byte(e.as_bytes(), at);
+        refuse_at(
+            Location { line, column },
+            format!("the file is not UTF-8 text (byte {at} is not); a gait script is TOML"),
             None,
         )
     })?;

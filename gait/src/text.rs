@@ -27,6 +27,20 @@ pub fn printable_lines(s: &str) -> String {
     s.split('\n').map(printable).collect::<Vec<_>>().join("\n")
 }
 
+/// Where the first byte that is not UTF-8 lies in `bytes`: its line and
+/// column (both from 1, the column in characters of the valid text before
+/// it), from `valid_up_to`, the length of the valid prefix as
+/// [`std::str::Utf8Error::valid_up_to`] gives it.
+pub fn position_of_byte(bytes: &[u8], valid_up_to: usize) -> (usize, usize) {
+    let before = &bytes[..valid_up_to.min(bytes.len())];
+    // The prefix is valid UTF-8 by its definition; a caller's wrong length
+    // still gives a position rather than a panic.
+    let before = String::from_utf8_lossy(before);
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -36,5 +50,16 @@ mod tests {
         assert!(matches!(printable("µ crawl 10 mT"), Cow::Borrowed(_)));
         assert_eq!(printable("a\u{1b}[2Jb\r\u{7}"), "a\\u{1b}[2Jb\\r\\u{7}");
         assert_eq!(printable("\u{9b}x"), "\\u{9b}x");
+    }
+
+    #[test]
+    fn a_byte_that_is_not_utf8_is_found_by_line_and_character() {
+        // `µ` (two bytes) on line 2, then 0xff after `  a` on line 3.
+        let bytes = b"name = \"x\"\n# \xc2\xb5T\n  a\xffb";
+        assert_eq!(position_of_byte(bytes, 20), (3, 4));
+        assert_eq!(position_of_byte(b"\xff", 0), (1, 1));
+        assert_eq!(position_of_byte(b"ab\n", 3), (2, 1));
+        // A length past the end is taken as the end.
+        assert_eq!(position_of_byte(b"ab", 9), (1, 3));
     }
 }

@@ -87,14 +87,9 @@ pub fn port_in_file(path: &Path) -> Result<Option<String>, SettingsError> {
     };
     let text = match std::fs::read(path) {
         Ok(bytes) => String::from_utf8(bytes).map_err(|e| {
-            bad(
-                1,
-                1,
-                format!(
-                    "not UTF-8 text (byte {} is not)",
-                    e.utf8_error().valid_up_to()
-                ),
-            )
+            let at = e.utf8_error().valid_up_to();
+            let (line, column) = helmsman_gait::text::position_of_byte(e.as_bytes(), at);
+            bad(line, column, format!("not UTF-8 text (byte {at} is not)"))
         })?,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(bad(1, 1, format!("cannot read it: {e}"))),
@@ -203,5 +198,13 @@ mod tests {
         let f = file("empty", "\nport = \"\"\n");
         let e = port(None, None, Some(&f)).unwrap_err().to_string();
         assert!(e.contains("config.toml:2:1: `port` is empty"), "{e}");
+        // A byte that is not UTF-8 is pointed at where it is.
+        let f = file("latin1", "");
+        std::fs::write(&f, b"# rig\nport = \"/dev/tty\xe9\"\n").unwrap();
+        let e = port(None, None, Some(&f)).unwrap_err().to_string();
+        assert!(
+            e.contains("config.toml:2:17: not UTF-8 text (byte 22 is not)"),
+            "{e}"
+        );
     }
 }

@@ -137,6 +137,24 @@ fn a_script_past_max_segments_is_refused_by_check_preview_and_plot() {
 }
 
 #[test]
+fn a_byte_that_is_not_utf8_is_pointed_at_by_line_and_column() {
+    let d = dir("latin1");
+    let path = d.join("latin1.toml");
+    // A comment saved in Latin-1: `é` as the single byte 0xe9.
+    std::fs::write(
+        &path,
+        b"[[step]]\nduration = \"1 ms\"\n# caf\xe9\ny = \"1 mT\"\n",
+    )
+    .unwrap();
+    let o = helmsman(&["check", path.to_str().unwrap()]);
+    let e = refused(&o, 1);
+    assert!(
+        e.contains("latin1.toml:3:6:") && e.contains("not UTF-8 text (byte 32 is not)"),
+        "{e}"
+    );
+}
+
+#[test]
 fn a_file_far_larger_than_any_script_is_refused_unread() {
     let d = dir("large");
     let mut text = steps(1);
