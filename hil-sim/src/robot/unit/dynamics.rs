@@ -98,7 +98,19 @@ pub fn acceleration_with(
     q_ext: f64,
 ) -> f64 {
     // One sine and cosine of θa serve the energy and the magnetic force.
-    let (sn, cs) = s.theta_a.sin_cos();
+    acceleration_sc(unit, k, s, s.theta_a.sin_cos(), b_body_t, q_ext)
+}
+
+/// [`acceleration_with`] from the sine and cosine of θa, `(sn, cs)`, for a
+/// caller that needs them for more than the acceleration.
+pub fn acceleration_sc(
+    unit: &Unit,
+    k: &Stiffness,
+    s: UnitState,
+    (sn, cs): (f64, f64),
+    b_body_t: [f64; 2],
+    q_ext: f64,
+) -> f64 {
     let p = &unit.params;
     acceleration_of(
         unit,

@@ -95,6 +95,11 @@ impl Unit {
         magnet::net_moment(&self.magnetisation, self.params.disk_moment(), theta_a)
     }
 
+    /// [`Unit::net_moment`] from the sine and cosine of θa.
+    pub fn net_moment_sc(&self, (sin, cos): (f64, f64)) -> [f64; 2] {
+        magnet::net_moment_sc(&self.magnetisation, self.params.disk_moment(), sin, cos)
+    }
+
     /// Body-frame moment of each disk (A m²).
     pub fn disk_moments(&self, theta_a: f64) -> [[f64; 2]; 4] {
         magnet::disk_moments(&self.magnetisation, self.params.disk_moment(), theta_a)
@@ -119,7 +124,12 @@ impl Unit {
     /// extension (m): one facet side closed, plus the extension as the
     /// unit opens (each row moves half of it from the centre).
     pub fn row_spacing(&self, theta_a: f64) -> f64 {
-        self.params.lx_m + self.extension(theta_a)
+        self.row_spacing_of_sin(theta_a.sin())
+    }
+
+    /// [`Unit::row_spacing`] from sin θa.
+    pub fn row_spacing_of_sin(&self, sin: f64) -> f64 {
+        self.params.lx_m + 2.0 * self.params.lx_m * sin
     }
 
     /// Axial strain (1), ε = 2 Lx sin θa / L, with L = 2 Lx the length of the

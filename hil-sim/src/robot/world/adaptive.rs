@@ -29,12 +29,13 @@
 //! half as long for the same error, docs/benchmarks/history.md).
 
 use crate::integrate::axpy;
-use crate::robot::unit::dynamics::{acceleration_and_jacobian, acceleration_with};
+use crate::robot::unit::dynamics::{acceleration_and_jacobian, acceleration_sc};
 use crate::robot::unit::energy::Stiffness;
 use crate::robot::unit::UnitState;
 use crate::scene::Fidelity;
 
 use super::feet::{self, Friction};
+use super::pose::Rotation;
 use super::{Module, Pose, StepError, World};
 
 /// The coil currents (A per axis) at a time (s).
@@ -422,6 +423,33 @@ struct ModuleOde<'a, 'f> {
     currents: Currents<'f>,
 }
 
+/// What the rows' friction and the turn need of the unit at one state,
+/// from one sine and cosine of its tilt.
+struct Rows {
+    /// The net moment (A m², body frame).
+    moment: [f64; 2],
+    /// The rows' spacing along body Y (m).
+    spacing: f64,
+    /// The torque about body X that lifts the front row (N m).
+    lift: f64,
+    /// The extension's rate d(2 Lx sin θa)/dt (m/s).
+    extension_rate: f64,
+}
+
+impl Rows {
+    /// At state `y`, whose tilt has sine and cosine `(sin, cos)`, under the
+    /// body field `b`.
+    fn of(m: &Module, y: &[f64; 6], (sin, cos): (f64, f64), b: [f64; 3]) -> Rows {
+        let moment = m.unit.net_moment_sc((sin, cos));
+        Rows {
+            moment,
+            spacing: m.unit.row_spacing_of_sin(sin),
+            lift: moment[1] * b[2],
+            extension_rate: 2.0 * m.unit.params.lx_m * cos * y[1],
+        }
+    }
+}
+
 impl ModuleOde<'_, '_> {
     fn state(&self) -> [f64; 6] {
         let m = self.m;
@@ -440,30 +468,25 @@ impl ModuleOde<'_, '_> {
         ]
     }
 
-    /// Body-frame field at time `t` for heading `psi`.
-    fn body_field(&self, t: f64, psi: f64, units: &[[f64; 3]; 3]) -> [f64; 3] {
-        let pose = Pose {
-            x: 0.0,
-            y: 0.0,
-            psi,
-        };
-        pose.to_body(mul(units, (self.currents)(t)))
+    /// Body-frame field at time `t` for the heading's rotation `turn`.
+    fn body_field(&self, t: f64, turn: Rotation, units: &[[f64; 3]; 3]) -> [f64; 3] {
+        turn.to_body(mul(units, (self.currents)(t)))
     }
 
-    /// The Coulomb torque holding the heading (N m) on the ground at tilt
-    /// angle `theta_a`.
-    fn hold(&self, theta_a: f64) -> f64 {
+    /// The Coulomb torque holding the heading (N m) on the ground with the
+    /// rows `spacing` (m) apart.
+    fn hold(&self, spacing: f64) -> f64 {
         self.friction.map_or(0.0, |fr| {
-            fr.mu * self.m.weight() * self.m.turning_lever_at(theta_a)
+            fr.mu * self.m.weight() * self.m.turning_lever_of_spacing(spacing)
         })
     }
 
-    /// ψ' (rad/s) at tilt angle `theta_a` for net moment `mn` under body
-    /// field `b`, and its derivative with respect to ψ (the body field
-    /// turns with −ψ).
-    fn yaw_rate(&self, theta_a: f64, mn: [f64; 2], b: [f64; 3]) -> (f64, f64) {
+    /// ψ' (rad/s) with the rows `spacing` (m) apart for net moment `mn`
+    /// under body field `b`, and its derivative with respect to ψ (the body
+    /// field turns with −ψ).
+    fn yaw_rate(&self, spacing: f64, mn: [f64; 2], b: [f64; 3]) -> (f64, f64) {
         let tau = mn[0] * b[1] - mn[1] * b[0];
-        let net = tau.abs() - self.hold(theta_a);
+        let net = tau.abs() - self.hold(spacing);
         if net > 0.0 {
             let dtau = -mn[0] * b[0] - mn[1] * b[1];
             (tau.signum() * net / self.drag, dtau / self.drag)
@@ -506,7 +529,9 @@ impl ModuleOde<'_, '_> {
         kept: Option<[f64; 2]>,
     ) -> [f64; 6] {
         let m = self.m;
-        let b = self.body_field(t, y[4], units);
+        // Each angle's sine and cosine, taken once for every term below.
+        let turn = Rotation::of(y[4]);
+        let b = self.body_field(t, turn, units);
         let s = UnitState {
             theta_a: y[0],
             omega: y[1],
@@ -516,62 +541,48 @@ impl ModuleOde<'_, '_> {
             // is not given NaN.
             return [f64::NAN; 6];
         }
-        let acc = acceleration_with(&m.unit, &self.stiffness, s, [b[0], b[1]], 0.0);
+        let tilt = y[0].sin_cos();
+        let acc = acceleration_sc(&m.unit, &self.stiffness, s, tilt, [b[0], b[1]], 0.0);
         if m.pinned {
             return [y[1], acc, 0.0, 0.0, 0.0, 0.0];
         }
-        let mn = m.unit.net_moment(y[0]);
-        let yaw = self.yaw_rate(y[0], mn, b).0;
+        let rows = Rows::of(m, y, tilt, b);
+        let yaw = self.yaw_rate(rows.spacing, rows.moment, b).0;
         if self.inertia {
-            let (force, _) = self.friction_force(y, mn, b);
-            let g = Pose {
-                x: 0.0,
-                y: 0.0,
-                psi: y[4],
-            }
-            .to_global([0.0, y[5], 0.0]);
+            let (force, _) = self.friction_force(&rows, y[5]);
+            let g = turn.to_global([0.0, y[5], 0.0]);
             return [y[1], acc, g[0], g[1], yaw, force / m.mass];
         }
-        let [vx, vy] = kept.unwrap_or_else(|| self.centre_velocity(y, mn, b));
+        let [vx, vy] = kept.unwrap_or_else(|| self.centre_velocity(&rows, turn));
         [y[1], acc, vx, vy, yaw, 0.0]
     }
 
     /// The rows' friction force along body Y (N) on a body whose centre
-    /// moves at `y[5]`, and its derivative with respect to it (zero without
-    /// friction).
-    fn friction_force(&self, y: &[f64; 6], mn: [f64; 2], b: [f64; 3]) -> (f64, f64) {
+    /// moves at `u` (m/s), and its derivative with respect to it (zero
+    /// without friction).
+    fn friction_force(&self, rows: &Rows, u: f64) -> (f64, f64) {
         let Some(fr) = self.friction else {
             return (0.0, 0.0);
         };
-        let m = self.m;
-        let load = feet::support(m.weight(), mn[1] * b[2], m.row_spacing_at(y[0]));
-        let ext_rate = 2.0 * m.unit.params.lx_m * y[0].cos() * y[1];
-        feet::friction_force(&fr, load, ext_rate, y[5])
+        let load = feet::support(self.m.weight(), rows.lift, rows.spacing);
+        feet::friction_force(&fr, load, rows.extension_rate, u)
     }
 
     /// The centre's velocity (m/s, global) from the feet's friction balance
-    /// for net moment `mn` under body field `b` (zero without friction).
-    fn centre_velocity(&self, y: &[f64; 6], mn: [f64; 2], b: [f64; 3]) -> [f64; 2] {
+    /// (zero without friction), the heading's rotation `turn`.
+    fn centre_velocity(&self, rows: &Rows, turn: Rotation) -> [f64; 2] {
         let Some(fr) = self.friction else {
             return [0.0; 2];
         };
-        let m = self.m;
-        let load = feet::support(m.weight(), mn[1] * b[2], m.row_spacing_at(y[0]));
-        // d(2 Lx sin θa)/dt.
-        let ext_rate = 2.0 * m.unit.params.lx_m * y[0].cos() * y[1];
-        let (vf, vr) = feet::row_velocities(&fr, load, ext_rate, 0.0, None);
-        let g = Pose {
-            x: 0.0,
-            y: 0.0,
-            psi: y[4],
-        }
-        .to_global([0.0, 0.5 * (vf + vr), 0.0]);
+        let load = feet::support(self.m.weight(), rows.lift, rows.spacing);
+        let (vf, vr) = feet::row_velocities(&fr, load, rows.extension_rate, 0.0, None);
+        let g = turn.to_global([0.0, 0.5 * (vf + vr), 0.0]);
         [g[0], g[1]]
     }
 
     /// The blocks of the Jacobian kept ([`Blocks`]).
     fn jacobian(&self, t: f64, y: &[f64; 6], units: &[[f64; 3]; 3]) -> Blocks {
-        let b = self.body_field(t, y[4], units);
+        let b = self.body_field(t, Rotation::of(y[4]), units);
         let s = UnitState {
             theta_a: y[0],
             omega: y[1],
@@ -587,10 +598,10 @@ impl ModuleOde<'_, '_> {
                 u: 0.0,
             };
         }
-        let mn = self.m.unit.net_moment(y[0]);
-        let psi = self.yaw_rate(y[0], mn, b).1;
+        let rows = Rows::of(self.m, y, y[0].sin_cos(), b);
+        let psi = self.yaw_rate(rows.spacing, rows.moment, b).1;
         let u = if self.inertia {
-            self.friction_force(y, mn, b).1 / self.m.mass
+            self.friction_force(&rows, y[5]).1 / self.m.mass
         } else {
             0.0
         };

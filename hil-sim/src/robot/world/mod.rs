@@ -212,7 +212,12 @@ impl Module {
     /// is shared between the rows (a row's centroid, half the spacing,
     /// would give less).
     pub fn turning_lever_at(&self, theta_a: f64) -> f64 {
-        0.5 * self.unit.params.lx_m.hypot(self.row_spacing_at(theta_a))
+        self.turning_lever_of_spacing(self.row_spacing_at(theta_a))
+    }
+
+    /// [`Module::turning_lever_at`] from the rows' spacing (m).
+    pub fn turning_lever_of_spacing(&self, spacing: f64) -> f64 {
+        0.5 * self.unit.params.lx_m.hypot(spacing)
     }
 
     /// The turning lever at the module's tilt angle now (m).

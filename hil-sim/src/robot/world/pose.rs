@@ -18,17 +18,43 @@ pub struct Pose {
     pub psi: f64,
 }
 
-impl Pose {
+/// The rotation between the global and body frames at one heading, its
+/// sine and cosine taken once for as many vectors as need it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rotation {
+    sin: f64,
+    cos: f64,
+}
+
+impl Rotation {
+    /// The rotation at heading `psi` (rad).
+    pub fn of(psi: f64) -> Rotation {
+        let (sin, cos) = psi.sin_cos();
+        Rotation { sin, cos }
+    }
+
     /// A global vector expressed in the body frame (z is shared).
     pub fn to_body(&self, v: [f64; 3]) -> [f64; 3] {
-        let (s, c) = self.psi.sin_cos();
+        let (s, c) = (self.sin, self.cos);
         [c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]]
     }
 
     /// A body-frame vector expressed in the global frame (z is shared).
     pub fn to_global(&self, v: [f64; 3]) -> [f64; 3] {
-        let (s, c) = self.psi.sin_cos();
+        let (s, c) = (self.sin, self.cos);
         [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]]
+    }
+}
+
+impl Pose {
+    /// A global vector expressed in the body frame (z is shared).
+    pub fn to_body(&self, v: [f64; 3]) -> [f64; 3] {
+        Rotation::of(self.psi).to_body(v)
+    }
+
+    /// A body-frame vector expressed in the global frame (z is shared).
+    pub fn to_global(&self, v: [f64; 3]) -> [f64; 3] {
+        Rotation::of(self.psi).to_global(v)
     }
 
     /// The global position of a point given in body coordinates (m).
