@@ -193,6 +193,21 @@ fn the_point_limit_applies_to_the_part_a_shard_runs() {
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 5, "{csv}");
     let _ = std::fs::remove_dir_all(&out);
+    // More parts than points: the last part holds none, and says so.
+    let out = out_dir("empty-shard");
+    let run = run_shard("160001/160002", &out);
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(
+        stdout.contains("shard 160001/160002 holds none of the grid's 160000 points"),
+        "{stdout}"
+    );
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1, "{csv}");
+    assert!(csv.starts_with("frequency,amplitude,"), "{csv}");
+    assert!(!out.join("sweep.png").exists());
+    let _ = std::fs::remove_dir_all(&out);
     let whole = out_dir("whole");
     let run = run_shard("1/1", &whole);
     let stderr = String::from_utf8_lossy(&run.stderr);

@@ -217,6 +217,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     file.flush()?;
+    // A part of a grid with fewer points than parts may hold none: its CSV
+    // is the header alone (the parts' files still concatenate), and a
+    // picture of nothing is not drawn.
+    if results.is_empty() {
+        say!("wrote {}", super::shown(&csv.display().to_string()));
+        say!(
+            "shard {}/{shards} holds none of the grid's {} point{}: the CSV has its header only, and no picture was drawn",
+            shard + 1,
+            grid.len(),
+            if grid.len() == 1 { "" } else { "s" }
+        );
+        return Ok(());
+    }
     let png = out.join("sweep.png");
     picture(&png, &grid.params, &drawn, &metric)
         .with_context(|| format!("cannot draw {}", super::shown(&png.display().to_string())))?;
