@@ -160,12 +160,18 @@ fn a_file_far_larger_than_any_script_is_refused_unread() {
     let mut text = steps(1);
     text.push_str(&"# padding\n".repeat((2 << 20) / 10 + 1));
     let big = write(&d, "big.toml", &text);
-    let t0 = Instant::now();
     let o = helmsman(&["check", &big]);
     let e = refused(&o, 1);
     assert!(e.contains("larger than 2 MiB"), "{e}");
     assert!(e.contains("MAX_SCRIPT_BYTES"), "{e}");
-    assert!(t0.elapsed() < Duration::from_secs(20));
+    // A file with no end is refused as well: it is not read to its end
+    // (the guard kills a run that would hang reading it).
+    let o = helmsman_within(&["check", "/dev/zero"], Duration::from_secs(60));
+    let e = refused(&o, 1);
+    assert!(
+        e.contains("/dev/zero:1:1:") && e.contains("larger than 2 MiB"),
+        "{e}"
+    );
 
     // As many steps as fit: every one is still checked, each in its turn
     // (not rescanning the text from its start for each).
@@ -422,7 +428,6 @@ fn a_recording_is_not_overwritten_without_force_and_outputs_are_checked_first() 
         ),
         ("--record", d.to_path_buf(), "is a directory"),
     ] {
-        let t0 = Instant::now();
         let mut args = vec![
             "run",
             &long,
@@ -440,9 +445,10 @@ fn a_recording_is_not_overwritten_without_force_and_outputs_are_checked_first() 
             e.contains(flag) && e.contains(says),
             "{flag} {value:?}: {e}"
         );
-        assert!(
-            t0.elapsed() < Duration::from_secs(10),
-            "refused only after running"
+        assert_eq!(
+            dev.bytes_received(),
+            0,
+            "{flag} {value:?}: refused only after talking to the device"
         );
         assert!(!e.contains("free space"), "{e}");
         assert!(!fresh.exists());
@@ -452,6 +458,8 @@ fn a_recording_is_not_overwritten_without_force_and_outputs_are_checked_first() 
         "run", &s, "--port", &dev.path, "--record", &record, "--force",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
+    // The count above would have seen a command that talked to the device.
+    assert!(dev.bytes_received() > 0);
     let csv = std::fs::read_to_string(&record).unwrap();
     assert!(csv.starts_with("# helmsman telemetry recording\n"), "{csv}");
     assert!(
@@ -569,7 +577,6 @@ fn a_preview_is_written_as_it_is_computed_and_stops_with_its_reader() {
         .stderr(Stdio::piped())
         .spawn()
         .expect("start helmsman");
-    let t0 = Instant::now();
     let stdout = child.stdout.take().unwrap();
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
@@ -599,5 +606,4 @@ fn a_preview_is_written_as_it_is_computed_and_stops_with_its_reader() {
         std::thread::sleep(Duration::from_millis(20));
     };
     assert!(status.success(), "{status:?}");
-    assert!(t0.elapsed() < Duration::from_secs(20));
 }

@@ -10,7 +10,7 @@ mod common;
 use std::io::BufRead;
 use std::path::Path;
 use std::process::{Child, Command};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use common::{
     finish, helmsman, long_run, out_dir, run_args, spawn, text, wait_for, Csv, Sim, LONG,
@@ -48,6 +48,17 @@ fn recorded_a_ramp_down(path: &Path) -> usize {
             .any(|(r, &b)| r[state] == "Running" && b == 5.0),
         "the program was recorded playing"
     );
+    // Stopped early, by the device's own clock: the 30 s hold was not
+    // played to its end.
+    let t = csv.f64s("t_s");
+    let played = csv
+        .rows
+        .iter()
+        .zip(&t)
+        .filter(|(r, _)| r[state] == "Running")
+        .map(|(_, &t)| t)
+        .fold(0.0, f64::max);
+    assert!(played < 20.0, "ran on to {played} s of the 30 s hold");
     let last = csv.rows.last().expect("rows");
     assert_eq!(last[state], "Idle", "{last:?}");
     assert_eq!(*by.last().unwrap(), 0.0);
@@ -63,11 +74,9 @@ fn stop_signals_during_a_run_ramp_down_and_keep_the_recording_and_the_plot() {
         ("HUP", 129, "SIGHUP"),
         ("INT", 130, "SIGINT"),
     ] {
-        let t0 = Instant::now();
         let (child, record, plot) = long_run(&dir, signal, &sim.port);
         kill(&child, signal);
-        let o = finish(child, Duration::from_secs(30));
-        assert!(t0.elapsed() < Duration::from_secs(25), "{signal}: ran on");
+        let o = finish(child, Duration::from_secs(60));
         assert_eq!(o.status.code(), Some(code), "{signal}: {}", text(&o));
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(
@@ -153,16 +162,10 @@ fn a_recording_that_fails_mid_run_stops_the_run_with_a_ramp_down() {
     std::fs::write(&script, LONG).unwrap();
     let plot = dir.join("t.svg");
     let sim = Sim::serve(&[]);
-    let t0 = Instant::now();
     let mut args = run_args(&script, &sim.port, "/dev/full", Some(&plot));
     args.push("--json");
     let child = spawn(&args);
-    let o = finish(child, Duration::from_secs(40));
-    assert!(
-        t0.elapsed() < Duration::from_secs(25),
-        "the run went on: {}",
-        text(&o)
-    );
+    let o = finish(child, Duration::from_secs(60));
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -176,6 +179,10 @@ fn a_recording_that_fails_mid_run_stops_the_run_with_a_ramp_down() {
         summary["outcome"], "stopped because the recording failed; fields ramped down",
         "{summary}"
     );
+    // Stopped early, by the device's clock: the 30 s hold at the default
+    // 100 samples a second would have given some 3000 samples.
+    let samples = summary["samples"].as_u64().unwrap_or(u64::MAX);
+    assert!(samples < 2000, "the run went on: {summary}");
     assert!(std::fs::read_to_string(&plot)
         .expect("plot")
         .contains("<svg"));

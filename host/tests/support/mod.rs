@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use std::io::{Read, Write};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -146,6 +146,8 @@ pub struct PtyDevice {
     /// The slave's path, to open as a serial port.
     pub path: String,
     stop: Arc<AtomicBool>,
+    /// Bytes the device has received from its port.
+    received: Arc<AtomicUsize>,
     thread: Option<std::thread::JoinHandle<()>>,
 }
 
@@ -159,6 +161,8 @@ impl PtyDevice {
             .to_string();
         let stop = Arc::new(AtomicBool::new(false));
         let s = stop.clone();
+        let received = Arc::new(AtomicUsize::new(0));
+        let counted = received.clone();
         let thread = std::thread::spawn(move || {
             // Keeping the slave open means the master never reads a hang-up
             // while the client reconnects between commands.
@@ -181,6 +185,7 @@ impl PtyDevice {
             let mut current = [0f32; 3];
             while !s.load(Ordering::Relaxed) {
                 while let Ok(bytes) = rx.try_recv() {
+                    counted.fetch_add(bytes.len(), Ordering::Relaxed);
                     device.receive(tick, &bytes);
                 }
                 let now = (t0.elapsed().as_secs_f64() * TICK_HZ as f64) as u64;
@@ -198,8 +203,17 @@ impl PtyDevice {
         PtyDevice {
             path,
             stop,
+            received,
             thread: Some(thread),
         }
+    }
+
+    /// How many bytes the device has received so far: zero for a command
+    /// refused before it opened the port. Bytes still in the pty are given
+    /// a few of the device's 1 ms rounds to be counted first.
+    pub fn bytes_received(&self) -> usize {
+        std::thread::sleep(Duration::from_millis(20));
+        self.received.load(Ordering::Relaxed)
     }
 }
 
