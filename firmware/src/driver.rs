@@ -34,7 +34,9 @@ pub enum HBridgeError<P, D> {
 ///
 /// When the sign changes, the duty is set to zero before the direction pin
 /// moves, so the bridge never drives full supply the wrong way for the
-/// moment between the two writes.
+/// moment between the two writes. After a direction write fails, the pin's
+/// level is taken as unknown: the next voltage, of either sign, zeroes the
+/// duty and sets the direction again before it drives.
 pub struct HBridge<P, D> {
     pwm: P,
     direction: D,
@@ -84,6 +86,9 @@ impl<P: SetDutyCycle, D: OutputPin> OutputStage for HBridge<P, D> {
         let max = self.pwm.max_duty_cycle();
         if self.positive != Some(positive) {
             self.pwm.set_duty_cycle(0).map_err(HBridgeError::Pwm)?;
+            // Unknown until the write succeeds: a failed write may have
+            // moved the pin, so the next call zeroes and sets it again.
+            self.positive = None;
             if positive {
                 self.direction.set_high()
             } else {
@@ -187,6 +192,35 @@ mod tests {
             );
         let mut h = HBridge::new(pwm, pin, 48.0);
         assert!(matches!(h.apply(1.0), Err(HBridgeError::Direction(_))));
+        let (mut pwm, mut pin) = h.release();
+        pwm.done();
+        pin.done();
+    }
+
+    #[test]
+    fn hbridge_sets_the_direction_again_after_a_pin_error() {
+        // A pin write that fails leaves the pin's level unknown (it may have
+        // moved): the next voltage, of either sign, zeroes the duty and sets
+        // the direction again before it drives.
+        let pwm = Pwm::new(&[
+            PwmT::max_duty_cycle(1000),
+            PwmT::set_duty_cycle(0),
+            PwmT::set_duty_cycle(500), // +24 V of 48
+            PwmT::max_duty_cycle(1000),
+            PwmT::set_duty_cycle(0), // reversing: zero first, then the pin fails
+            PwmT::max_duty_cycle(1000),
+            PwmT::set_duty_cycle(0),
+            PwmT::set_duty_cycle(500), // +24 V again, the pin set high first
+        ]);
+        let pin = Pin::new(&[
+            PinT::set(State::High),
+            PinT::set(State::Low).with_error(MockError::Io(std::io::ErrorKind::Other)),
+            PinT::set(State::High),
+        ]);
+        let mut h = HBridge::new(pwm, pin, 48.0);
+        h.apply(24.0).unwrap();
+        assert!(matches!(h.apply(-24.0), Err(HBridgeError::Direction(_))));
+        h.apply(24.0).unwrap();
         let (mut pwm, mut pin) = h.release();
         pwm.done();
         pin.done();
