@@ -46,6 +46,9 @@ pub struct Preview<'a> {
     program: &'a [Segment],
     sequencer: Sequencer,
     limiter: Limiter,
+    /// Amperes per millitesla of each axis, `1 / mt_per_a` taken once as
+    /// the device takes it, so that the current references agree exactly.
+    a_per_mt: [f32; 3],
     tick: u64,
     finished: bool,
     done: bool,
@@ -75,6 +78,7 @@ impl<'a> Preview<'a> {
         sequencer.arm(Some(0));
         Ok(Preview {
             limiter: Limiter::new(&config),
+            a_per_mt: config.coils.map(|c| 1.0 / c.mt_per_a),
             config,
             program,
             sequencer,
@@ -117,8 +121,8 @@ impl Iterator for Preview<'_> {
             self.done = true;
         }
         let mut current = [0f32; 3];
-        for ((c, s), coil) in current.iter_mut().zip(setpoint).zip(&self.config.coils) {
-            *c = s / coil.mt_per_a;
+        for ((c, s), a_per_mt) in current.iter_mut().zip(setpoint).zip(self.a_per_mt) {
+            *c = s * a_per_mt;
         }
         let sample = Sample {
             tick: self.tick,

@@ -415,19 +415,7 @@ fn over_temperature_latches_from_the_i2r_estimate() {
 fn preview_matches_the_device_tick_for_tick() {
     let cfg = Config::default();
     let p = program();
-    let preview: Vec<_> = Preview::new(cfg, &p).unwrap().collect();
-    let mut rig = Rig::new(cfg);
-    start(&mut rig, &p);
-    for s in &preview {
-        if rig.now % 1_000 == 0 {
-            rig.send(&H::Heartbeat);
-        }
-        let out = rig.tick();
-        assert_eq!(out.setpoint_mt, s.setpoint_mt, "tick {}", s.tick);
-        assert_eq!(out.current_ref_a, s.current_ref_a);
-    }
-    assert_eq!(preview.last().unwrap().setpoint_mt, [0.0; 3]);
-    assert_eq!(rig.dev.status().state, State::Idle);
+    preview_matches_the_device(cfg, &p);
     // Refused programs are refused by the preview too, with the index.
     let mut bad = p.clone();
     bad[1].axes[2] = Waveform::constant(16.0);
@@ -435,6 +423,36 @@ fn preview_matches_the_device_tick_for_tick() {
         Preview::new(cfg, &bad).err(),
         Some((1, NackReason::LimitExceeded { axis: Axis::Z, .. }))
     ));
+}
+
+#[test]
+fn preview_matches_the_device_on_coils_whose_constant_is_no_power_of_two() {
+    // A current reference is the field times the reciprocal the device
+    // takes once, which differs from the field over the constant in the
+    // last place for most fields.
+    let mut cfg = Config::default();
+    for c in &mut cfg.coils {
+        c.mt_per_a = 2.3;
+    }
+    preview_matches_the_device(cfg, &program());
+}
+
+/// Plays `p` on a device and in the preview, and checks that every tick's
+/// setpoints agree exactly.
+fn preview_matches_the_device(cfg: Config, p: &[Segment]) {
+    let preview: Vec<_> = Preview::new(cfg, p).unwrap().collect();
+    let mut rig = Rig::new(cfg);
+    start(&mut rig, p);
+    for s in &preview {
+        if rig.now % 1_000 == 0 {
+            rig.send(&H::Heartbeat);
+        }
+        let out = rig.tick();
+        assert_eq!(out.setpoint_mt, s.setpoint_mt, "tick {}", s.tick);
+        assert_eq!(out.current_ref_a, s.current_ref_a, "tick {}", s.tick);
+    }
+    assert_eq!(preview.last().unwrap().setpoint_mt, [0.0; 3]);
+    assert_eq!(rig.dev.status().state, State::Idle);
 }
 
 #[test]
