@@ -59,7 +59,9 @@ impl<'a> Preview<'a> {
     ///
     /// Every segment is checked as the device checks it; the first refusal
     /// is returned with its segment index. An empty program is refused as
-    /// the device refuses it (`InvalidValue` of the segment count).
+    /// the device refuses it (`InvalidValue` of the segment count), and one
+    /// of more than `u16::MAX` segments, which no device can be sent, as
+    /// `ProgramTooLarge` at index `u16::MAX`, the first segment beyond.
     pub fn new(config: Config, program: &'a [Segment]) -> Result<Self, (u16, NackReason)> {
         let config = config.sanitized();
         if program.is_empty() {
@@ -70,6 +72,11 @@ impl<'a> Preview<'a> {
                     axis: None,
                 },
             ));
+        }
+        // No message carries a count above `u16::MAX`, and no segment index
+        // past it: the first segment beyond is refused by its index.
+        if program.len() > usize::from(u16::MAX) {
+            return Err((u16::MAX, NackReason::ProgramTooLarge { capacity: u16::MAX }));
         }
         for (i, s) in program.iter().enumerate() {
             limiter::check_segment(&config, s).map_err(|r| (i as u16, r))?;
@@ -132,5 +139,44 @@ impl Iterator for Preview<'_> {
         };
         self.tick = self.tick.saturating_add(1);
         Some(sample)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use helmsman_protocol::Waveform;
+    use std::vec;
+
+    /// `n` segments of one tick each, at zero field.
+    fn one_tick_segments(n: usize) -> std::vec::Vec<Segment> {
+        let s = Segment {
+            duration_us: 100,
+            repeat: 1,
+            axes: [Waveform::ZERO; 3],
+        };
+        vec![s; n]
+    }
+
+    #[test]
+    fn the_longest_program_a_device_can_be_sent_ends() {
+        let p = one_tick_segments(u16::MAX as usize);
+        let preview = Preview::new(Config::default(), &p).unwrap();
+        // One sample per segment, then the tick that finds the end at zero.
+        let (n, last) = preview.fold((0u64, None), |(n, _), s| (n + 1, Some(s)));
+        assert_eq!(n, u64::from(u16::MAX) + 1);
+        assert_eq!(last.map(|s| s.segment), Some(None));
+    }
+
+    #[test]
+    fn a_program_longer_than_a_segment_count_can_say_is_refused() {
+        // Segment 65535 would have an index no message carries, and the
+        // sequencer could not step past it.
+        let p = one_tick_segments(u16::MAX as usize + 1);
+        assert_eq!(
+            Preview::new(Config::default(), &p).err(),
+            Some((u16::MAX, NackReason::ProgramTooLarge { capacity: u16::MAX }))
+        );
     }
 }
