@@ -227,6 +227,81 @@ mod tests {
     }
 
     #[test]
+    fn hbridge_rounds_the_duty_and_counts_negative_zero_as_positive() {
+        let pwm = Pwm::new(&[
+            PwmT::max_duty_cycle(1000),
+            PwmT::set_duty_cycle(0),
+            PwmT::set_duty_cycle(1), // 0.024 V of 48: half a step, rounded up
+            PwmT::max_duty_cycle(1000),
+            PwmT::set_duty_cycle(0), // 0.0239 V: under half a step
+            PwmT::max_duty_cycle(1000),
+            PwmT::set_duty_cycle(0), // -0.0: no reversal
+            PwmT::max_duty_cycle(1000),
+            PwmT::set_duty_cycle(1000), // exactly the supply
+        ]);
+        let pin = Pin::new(&[PinT::set(State::High)]);
+        let mut h = HBridge::new(pwm, pin, 48.0);
+        h.apply(0.024).unwrap();
+        h.apply(0.0239).unwrap();
+        h.apply(-0.0).unwrap();
+        h.apply(48.0).unwrap();
+        let (mut pwm, mut pin) = h.release();
+        pwm.done();
+        pin.done();
+    }
+
+    #[test]
+    fn hbridge_on_a_supply_that_is_no_positive_number_applies_zero_duty() {
+        for supply in [0.0, -48.0, f32::NAN, f32::INFINITY] {
+            let pwm = Pwm::new(&[
+                PwmT::max_duty_cycle(1000),
+                PwmT::set_duty_cycle(0),
+                PwmT::set_duty_cycle(0),
+            ]);
+            let pin = Pin::new(&[PinT::set(State::High)]);
+            let mut h = HBridge::new(pwm, pin, supply);
+            h.apply(24.0).unwrap();
+            let (mut pwm, mut pin) = h.release();
+            pwm.done();
+            pin.done();
+        }
+    }
+
+    #[test]
+    fn spi_dac_codes_round_to_the_nearest_and_stop_at_the_rails() {
+        let d = SpiDac::new(Spi::new(&[]), 48.0);
+        let lsb = 48.0 / 32768.0;
+        assert_eq!(
+            d.code(0.5 * lsb),
+            0x8001,
+            "half a step rounds away from zero"
+        );
+        assert_eq!(d.code(0.49 * lsb), 0x8000);
+        assert_eq!(d.code(-0.0), 0x8000);
+        assert_eq!(d.code(-lsb), 0x7FFF);
+        assert_eq!(d.code(48.0 - lsb), 0xFFFF);
+        assert_eq!(d.code(48.0), 0xFFFF, "+full scale saturates one step short");
+        assert_eq!(d.code(f32::MAX), 0xFFFF);
+        assert_eq!(d.code(-48.0), 0);
+        assert_eq!(d.code(-f32::MAX), 0);
+        for v in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            assert_eq!(d.code(v), 0x8000, "{v}");
+        }
+        d.release().done();
+    }
+
+    #[test]
+    fn spi_dac_without_a_positive_full_scale_stays_at_mid_scale() {
+        for full_scale in [0.0, -48.0, f32::NAN, f32::INFINITY] {
+            let d = SpiDac::new(Spi::new(&[]), full_scale);
+            for v in [24.0, -24.0, 0.0] {
+                assert_eq!(d.code(v), 0x8000, "{full_scale} {v}");
+            }
+            d.release().done();
+        }
+    }
+
+    #[test]
     fn spi_dac_writes_offset_binary_msb_first() {
         let spi = Spi::new(&[
             SpiT::transaction_start(),

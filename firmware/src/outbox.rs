@@ -131,3 +131,119 @@ impl Outbox {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use helmsman_protocol::{Fault, NackReason, State};
+    use std::vec::Vec;
+
+    fn sample(tick: u64) -> Telemetry {
+        Telemetry {
+            tick,
+            state: State::Idle,
+            segment: None,
+            setpoint_mt: [0.0; 3],
+            current_a: [0.0; 3],
+        }
+    }
+
+    fn record(tick: u64) -> FaultRecord {
+        FaultRecord {
+            fault: Fault::EmergencyStop,
+            tick,
+        }
+    }
+
+    /// Pops every frame, checking that each is one whole frame of the
+    /// length given; their sequence numbers and messages.
+    fn drain(o: &mut Outbox) -> Vec<(u16, DeviceMessage)> {
+        let mut out = [0u8; MAX_FRAME_LEN];
+        let mut frames = Vec::new();
+        while let Some(n) = o.pop(&mut out) {
+            let mut d = frame::Decoder::new();
+            let mut decoded = Vec::new();
+            for &b in &out[..n] {
+                if let Some(f) = d.push::<DeviceMessage>(b) {
+                    decoded.push(f.unwrap());
+                }
+            }
+            assert_eq!(decoded.len(), 1);
+            assert_eq!(out[n - 1], 0, "the frame ends at its delimiter");
+            let f = decoded.remove(0);
+            frames.push((f.seq, f.message));
+        }
+        assert!(o.is_empty());
+        frames
+    }
+
+    #[test]
+    fn replies_go_first_then_fault_events_then_the_latest_telemetry() {
+        let mut o = Outbox::new();
+        assert!(o.is_empty());
+        assert_eq!(o.pop(&mut [0u8; MAX_FRAME_LEN]), None);
+        o.telemetry(sample(1)); // event 0, replaced below
+        o.fault(record(2)); // event 1
+        o.reply(7, DeviceMessage::Ack);
+        o.telemetry(sample(3)); // event 2
+        o.reply_first(9, DeviceMessage::Nack(NackReason::Busy));
+        assert_eq!(o.dropped(), 1, "the replaced sample");
+        assert_eq!(
+            drain(&mut o),
+            [
+                (9, DeviceMessage::Nack(NackReason::Busy)),
+                (7, DeviceMessage::Ack),
+                (1, DeviceMessage::Fault(record(2))),
+                (2, DeviceMessage::Telemetry(sample(3))),
+            ]
+        );
+        assert_eq!(o.dropped(), 1);
+    }
+
+    #[test]
+    fn each_queue_alone_is_something_to_send() {
+        let mut o = Outbox::default();
+        o.fault(record(5));
+        assert!(!o.is_empty());
+        assert_eq!(drain(&mut o), [(0, DeviceMessage::Fault(record(5)))]);
+        o.telemetry(sample(6));
+        assert!(!o.is_empty());
+        assert_eq!(drain(&mut o), [(1, DeviceMessage::Telemetry(sample(6)))]);
+        o.reply(3, DeviceMessage::Ack);
+        assert!(!o.is_empty());
+        assert_eq!(drain(&mut o), [(3, DeviceMessage::Ack)]);
+        assert_eq!(o.dropped(), 0);
+    }
+
+    #[test]
+    fn a_full_queue_drops_the_oldest_reply_or_for_a_stop_the_newest_and_counts_each() {
+        let mut o = Outbox::new();
+        for seq in 0..=REPLY_CAPACITY as u16 {
+            o.reply(seq, DeviceMessage::Ack);
+        }
+        assert_eq!(o.dropped(), 1);
+        // An emergency stop's answer goes in front; the newest reply makes
+        // room for it.
+        o.reply_first(100, DeviceMessage::Ack);
+        assert_eq!(o.dropped(), 2);
+        let seqs: Vec<u16> = drain(&mut o).into_iter().map(|(s, _)| s).collect();
+        let mut expected = std::vec![100];
+        expected.extend(1..REPLY_CAPACITY as u16);
+        assert_eq!(seqs, expected);
+    }
+
+    #[test]
+    fn a_full_fault_queue_drops_the_oldest_event_and_leaves_a_gap() {
+        let mut o = Outbox::new();
+        for tick in 0..=FAULT_CAPACITY as u64 {
+            o.fault(record(tick));
+        }
+        assert_eq!(o.dropped(), 1);
+        let events = drain(&mut o);
+        let expected: Vec<_> = (1..=FAULT_CAPACITY as u16)
+            .map(|k| (k, DeviceMessage::Fault(record(u64::from(k)))))
+            .collect();
+        assert_eq!(events, expected);
+    }
+}
