@@ -46,6 +46,9 @@ pub struct Preview<'a> {
     program: &'a [Segment],
     sequencer: Sequencer,
     limiter: Limiter,
+    /// Amperes per millitesla of each axis, `1 / mt_per_a` taken once as
+    /// the device takes it, so that the current references agree exactly.
+    a_per_mt: [f32; 3],
     tick: u64,
     finished: bool,
     done: bool,
@@ -56,7 +59,9 @@ impl<'a> Preview<'a> {
     ///
     /// Every segment is checked as the device checks it; the first refusal
     /// is returned with its segment index. An empty program is refused as
-    /// the device refuses it (`InvalidValue` of the segment count).
+    /// the device refuses it (`InvalidValue` of the segment count), and one
+    /// of more than `u16::MAX` segments, which no device can be sent, as
+    /// `ProgramTooLarge` at index `u16::MAX`, the first segment beyond.
     pub fn new(config: Config, program: &'a [Segment]) -> Result<Self, (u16, NackReason)> {
         let config = config.sanitized();
         if program.is_empty() {
@@ -68,6 +73,11 @@ impl<'a> Preview<'a> {
                 },
             ));
         }
+        // No message carries a count above `u16::MAX`, and no segment index
+        // past it: the first segment beyond is refused by its index.
+        if program.len() > usize::from(u16::MAX) {
+            return Err((u16::MAX, NackReason::ProgramTooLarge { capacity: u16::MAX }));
+        }
         for (i, s) in program.iter().enumerate() {
             limiter::check_segment(&config, s).map_err(|r| (i as u16, r))?;
         }
@@ -75,6 +85,7 @@ impl<'a> Preview<'a> {
         sequencer.arm(Some(0));
         Ok(Preview {
             limiter: Limiter::new(&config),
+            a_per_mt: config.coils.map(|c| 1.0 / c.mt_per_a),
             config,
             program,
             sequencer,
@@ -117,8 +128,8 @@ impl Iterator for Preview<'_> {
             self.done = true;
         }
         let mut current = [0f32; 3];
-        for ((c, s), coil) in current.iter_mut().zip(setpoint).zip(&self.config.coils) {
-            *c = s / coil.mt_per_a;
+        for ((c, s), a_per_mt) in current.iter_mut().zip(setpoint).zip(self.a_per_mt) {
+            *c = s * a_per_mt;
         }
         let sample = Sample {
             tick: self.tick,
@@ -128,5 +139,44 @@ impl Iterator for Preview<'_> {
         };
         self.tick = self.tick.saturating_add(1);
         Some(sample)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use helmsman_protocol::Waveform;
+    use std::vec;
+
+    /// `n` segments of one tick each, at zero field.
+    fn one_tick_segments(n: usize) -> std::vec::Vec<Segment> {
+        let s = Segment {
+            duration_us: 100,
+            repeat: 1,
+            axes: [Waveform::ZERO; 3],
+        };
+        vec![s; n]
+    }
+
+    #[test]
+    fn the_longest_program_a_device_can_be_sent_ends() {
+        let p = one_tick_segments(u16::MAX as usize);
+        let preview = Preview::new(Config::default(), &p).unwrap();
+        // One sample per segment, then the tick that finds the end at zero.
+        let (n, last) = preview.fold((0u64, None), |(n, _), s| (n + 1, Some(s)));
+        assert_eq!(n, u64::from(u16::MAX) + 1);
+        assert_eq!(last.map(|s| s.segment), Some(None));
+    }
+
+    #[test]
+    fn a_program_longer_than_a_segment_count_can_say_is_refused() {
+        // Segment 65535 would have an index no message carries, and the
+        // sequencer could not step past it.
+        let p = one_tick_segments(u16::MAX as usize + 1);
+        assert_eq!(
+            Preview::new(Config::default(), &p).err(),
+            Some((u16::MAX, NackReason::ProgramTooLarge { capacity: u16::MAX }))
+        );
     }
 }
