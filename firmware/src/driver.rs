@@ -34,7 +34,10 @@ pub enum HBridgeError<P, D> {
 ///
 /// When the sign changes, the duty is set to zero before the direction pin
 /// moves, so the bridge never drives full supply the wrong way for the
-/// moment between the two writes. After a direction write fails, the pin's
+/// moment between the two writes. That needs a duty written to take effect
+/// at once: a timer whose compare registers are buffered until its next
+/// period (the preload of STM32 timers) must have the buffering off, as
+/// the NUCLEO-F446RE board sets it. After a direction write fails, the pin's
 /// level is taken as unknown: the next voltage, of either sign, zeroes the
 /// duty and sets the direction again before it drives.
 pub struct HBridge<P, D> {

@@ -86,6 +86,20 @@ fn main() -> ! {
     ch1.enable();
     ch2.enable();
     ch3.enable();
+    // The HAL sets the compare registers' preload, so a duty written
+    // would take effect only at the next PWM period. An H-bridge zeroes
+    // the duty before it moves the direction pin; buffered, the old duty
+    // would drive the new direction for up to one period (50 µs). Without
+    // the preload a duty takes effect at once, the zero before the pin.
+    // SAFETY: TIM1 is set up above and not yet driven; only the three
+    // channels' output-compare preload bits change, once.
+    #[allow(unsafe_code)]
+    unsafe {
+        let tim1 = &*pac::TIM1::ptr();
+        tim1.ccmr1_output()
+            .modify(|_, w| w.ocpe(0).clear_bit().ocpe(1).clear_bit());
+        tim1.ccmr2_output().modify(|_, w| w.ocpe(0).clear_bit());
+    }
     let mut x = HBridge::new(ch1, gpiob.pb4.into_push_pull_output(), SUPPLY_V);
     let mut y = HBridge::new(ch2, gpiob.pb5.into_push_pull_output(), SUPPLY_V);
     let mut z = HBridge::new(ch3, gpiob.pb10.into_push_pull_output(), SUPPLY_V);
