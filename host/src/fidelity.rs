@@ -468,7 +468,12 @@ impl<'p> Judge<'p> {
 /// restarts the waveforms' time on its first tick) through the device's
 /// limiter. A play that ends on the setpoint the play before it ended on
 /// starts the next from the same state, so every later play is the same:
-/// they are skipped, and a long repeat costs two plays.
+/// they are skipped, and a long repeat costs two plays. Within a hold (all
+/// three axes constant), once a tick leaves the limiter's setpoint as it
+/// was, every later tick of the play does the same (the setpoint is the
+/// limiter's only state, and the target does not change): they are
+/// skipped to the play's last, the only tick a hold is judged on, so an
+/// hour's hold costs the ticks of its transition.
 pub fn check(
     program: &Program,
     config: &Config,
@@ -482,12 +487,21 @@ pub fn check(
     for (i, s) in program.segments.iter().enumerate() {
         let play = segment_ticks(s, config.tick_hz);
         let gens = waveform::generators(&s.axes, config.tick_hz);
+        let hold = s.axes.iter().all(|w| w.shape == Shape::Constant);
         let mut ended: Option<[f32; 3]> = None;
         for _ in 0..s.repeat.max(1) {
-            for n in 0..play {
+            let mut n = 0;
+            while n < play {
                 let target = waveform::values(&gens, n);
+                let before = limiter.setpoint().map(f32::to_bits);
                 let setpoint = limiter.step(target);
                 judge.observe(i, n, target, setpoint);
+                n += 1;
+                if hold && n < play && setpoint.map(f32::to_bits) == before {
+                    // At rest: the play's last tick is this one again.
+                    judge.observe(i, play - 1, target, setpoint);
+                    n = play;
+                }
             }
             let end = limiter.setpoint();
             if ended == Some(end) {
@@ -625,6 +639,46 @@ mod tests {
             (reached_mt[0] - 5.0).abs() < 1e-3 && (reached_mt[1] - 7.5).abs() < 1e-3,
             "{reached_mt:?}"
         );
+    }
+
+    #[test]
+    fn holds_skipped_at_rest_are_judged_as_every_tick_judges_them() {
+        // Holds that come to rest and then last (skipped), holds too short
+        // to reach their level (judged on a moving setpoint), a hold right
+        // after a square, a slow square (at rest on each level for most of
+        // its half-periods) beside a hold, repeats, and the same on a
+        // device whose y axis slews five times slower: against the judge
+        // fed by the firmware's own preview, which plays every tick.
+        let text = "[[step]]\nduration = \"2 s\"\nx = \"10 mT\"\ny = \"-8 mT\"\n\
+                    [[step]]\nduration = \"3 ms\"\ny = \"10 mT\"\n\
+                    [[step]]\nduration = \"0.3 s\"\nrepeat = 3\nz = \"5 mT\"\n\
+                    [[step]]\nduration = \"50 ms\"\ny = { square = \"20 mT\", frequency = \"100 Hz\" }\n\
+                    [[step]]\nduration = \"1 s\"\ny = \"20 mT\"\nz = \"-12 mT\"\n\
+                    [[step]]\nduration = \"1 s\"\nx = \"3 mT\"\ny = { square = \"5 mT\", frequency = \"2 Hz\" }\n\
+                    [[step]]\nduration = \"1 ms\"\nx = \"0 mT\"\n";
+        let p = parse_str(text, "t.toml").unwrap();
+        let mut slow = crate::preview::config(None);
+        slow.slew_mt_per_s[1] = 100.0;
+        for config in [crate::preview::config(None), slow.sanitized()] {
+            let checked = check(&p, &config, None, None, 0.1).unwrap();
+            let mut judge = Judge::new(&p, &config, None, None, 0.1).unwrap();
+            let rows = crate::preview::rows_with(&p, config, None, |s| judge.observe_sample(s))
+                .unwrap()
+                .count();
+            // Every tick of the program, and the ramp-down after it.
+            let ticks = p.duration_s() * f64::from(config.tick_hz);
+            assert!(rows as f64 > ticks, "{rows} rows of {ticks} ticks");
+            assert_eq!(judge.finish(), checked, "{config:?}");
+            // The 3 ms hold is cut short and says so; the others reach
+            // their levels.
+            assert!(
+                checked
+                    .warnings
+                    .iter()
+                    .any(|w| matches!(w, Warning::Reshaped { place, .. } if place.segment == 1)),
+                "{checked:?}"
+            );
+        }
     }
 
     #[test]
