@@ -117,7 +117,12 @@ impl Unit {
 
     /// The unit's extension Δ = 2 Lx sin θa (m), as in the strain (1).
     pub fn extension(&self, theta_a: f64) -> f64 {
-        2.0 * self.params.lx_m * theta_a.sin()
+        self.extension_of_sin(theta_a.sin())
+    }
+
+    /// [`Unit::extension`] from sin θa.
+    pub fn extension_of_sin(&self, sin: f64) -> f64 {
+        2.0 * self.params.lx_m * sin
     }
 
     /// Distance between the centres of the two rows of facets along the
@@ -129,7 +134,7 @@ impl Unit {
 
     /// [`Unit::row_spacing`] from sin θa.
     pub fn row_spacing_of_sin(&self, sin: f64) -> f64 {
-        self.params.lx_m + 2.0 * self.params.lx_m * sin
+        self.params.lx_m + self.extension_of_sin(sin)
     }
 
     /// Axial strain (1), ε = 2 Lx sin θa / L, with L = 2 Lx the length of the

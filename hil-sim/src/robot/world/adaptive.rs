@@ -437,15 +437,15 @@ struct Rows {
 }
 
 impl Rows {
-    /// At state `y`, whose tilt has sine and cosine `(sin, cos)`, under the
-    /// body field `b`.
-    fn of(m: &Module, y: &[f64; 6], (sin, cos): (f64, f64), b: [f64; 3]) -> Rows {
+    /// At a tilt with sine and cosine `(sin, cos)`, opening at `omega`
+    /// (rad/s), under the body field `b`.
+    fn of(m: &Module, (sin, cos): (f64, f64), omega: f64, b: [f64; 3]) -> Rows {
         let moment = m.unit.net_moment_sc((sin, cos));
         Rows {
             moment,
             spacing: m.unit.row_spacing_of_sin(sin),
             lift: moment[1] * b[2],
-            extension_rate: 2.0 * m.unit.params.lx_m * cos * y[1],
+            extension_rate: 2.0 * m.unit.params.lx_m * cos * omega,
         }
     }
 }
@@ -546,7 +546,7 @@ impl ModuleOde<'_, '_> {
         if m.pinned {
             return [y[1], acc, 0.0, 0.0, 0.0, 0.0];
         }
-        let rows = Rows::of(m, y, tilt, b);
+        let rows = Rows::of(m, tilt, y[1], b);
         let yaw = self.yaw_rate(rows.spacing, rows.moment, b).0;
         if self.inertia {
             let (force, _) = self.friction_force(&rows, y[5]);
@@ -598,7 +598,7 @@ impl ModuleOde<'_, '_> {
                 u: 0.0,
             };
         }
-        let rows = Rows::of(self.m, y, y[0].sin_cos(), b);
+        let rows = Rows::of(self.m, y[0].sin_cos(), y[1], b);
         let psi = self.yaw_rate(rows.spacing, rows.moment, b).1;
         let u = if self.inertia {
             self.friction_force(&rows, y[5]).1 / self.m.mass

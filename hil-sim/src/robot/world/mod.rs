@@ -204,25 +204,20 @@ impl Module {
     }
 
     /// The lever (m) of the rows' Coulomb torque against turning on the
-    /// ground at tilt angle `theta_a`, `μ W` times it: each row stands on
-    /// its two facets, whose centres lie half a facet along body X and
-    /// half the row spacing along body Y from the centre, all at the same
-    /// distance. A turning body slides every contact along its own circle,
-    /// so the friction of each acts at that distance, however the weight
-    /// is shared between the rows (a row's centroid, half the spacing,
-    /// would give less).
-    pub fn turning_lever_at(&self, theta_a: f64) -> f64 {
-        self.turning_lever_of_spacing(self.row_spacing_at(theta_a))
-    }
-
-    /// [`Module::turning_lever_at`] from the rows' spacing (m).
+    /// ground with the rows `spacing` (m) apart, `μ W` times it: each row
+    /// stands on its two facets, whose centres lie half a facet along body
+    /// X and half the row spacing along body Y from the centre, all at the
+    /// same distance. A turning body slides every contact along its own
+    /// circle, so the friction of each acts at that distance, however the
+    /// weight is shared between the rows (a row's centroid, half the
+    /// spacing, would give less).
     pub fn turning_lever_of_spacing(&self, spacing: f64) -> f64 {
         0.5 * self.unit.params.lx_m.hypot(spacing)
     }
 
     /// The turning lever at the module's tilt angle now (m).
     pub fn turning_lever(&self) -> f64 {
-        self.turning_lever_at(self.tilt.theta_a)
+        self.turning_lever_of_spacing(self.row_spacing())
     }
 
     /// The sheet as the water sees it now ([`swim::Sheet`]).
