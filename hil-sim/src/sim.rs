@@ -649,18 +649,17 @@ mod tests {
             let mut sim = Simulator::new(&scene).unwrap();
             sim.keep_records(keep);
             sim.start_program(&segments).unwrap();
-            let start = sim.tick();
             let mut most = 0;
             for _ in 0..130 {
                 sim.drive(1000);
                 most = most.max(sim.records().len());
             }
             let end = sim.world().unwrap().sample();
-            (sim.records().to_vec(), most, start, end)
+            (sim.records().to_vec(), most, end)
         };
-        let (all, _, _, end_all) = run(Keep::All);
-        let (none, most_none, _, end_none) = run(Keep::None);
-        let (some, most_some, _, end_some) = run(Keep::at_most(10));
+        let (all, _, end_all) = run(Keep::All);
+        let (none, most_none, end_none) = run(Keep::None);
+        let (some, most_some, end_some) = run(Keep::at_most(10));
         assert!(all.len() > 1000, "{}", all.len());
         assert_eq!((none.len(), most_none), (0, 0));
         // 1300 samples into at most 10: every 256th, from the first on.
