@@ -607,3 +607,43 @@ fn a_preview_is_written_as_it_is_computed_and_stops_with_its_reader() {
     };
     assert!(status.success(), "{status:?}");
 }
+
+#[test]
+fn no_output_overwrites_the_script_it_is_made_from() {
+    let dev = PtyDevice::start();
+    let d = dir("self");
+    let text = "[[step]]\nduration = \"0.2 s\"\ny = \"5 mT\"\n";
+    let s = write(&d, "s.toml", text);
+    // The same file under another name: relative to its directory, and
+    // through a hard link.
+    let link = d.join("same.csv");
+    std::fs::hard_link(&s, &link).unwrap();
+    let link = link.to_str().unwrap().to_owned();
+    let dotted = d.join(".").join("s.toml");
+    let dotted = dotted.to_str().unwrap().to_owned();
+    let svg = d.join("s.svg");
+    std::fs::hard_link(&s, &svg).unwrap();
+    let svg = svg.to_str().unwrap().to_owned();
+    for args in [
+        vec!["preview", &s, "--csv", "-o", &dotted],
+        vec!["preview", &s, "--csv", "-o", &link],
+        vec!["plot", &s, "-o", &svg],
+        vec!["run", &s, "--port", &dev.path, "--record", &link, "--force"],
+        vec!["run", &s, "--port", &dev.path, "--plot", &svg],
+    ] {
+        let o = helmsman(&args);
+        let e = refused(&o, 1);
+        assert!(e.contains("which this command reads"), "{args:?}: {e}");
+        assert_eq!(std::fs::read_to_string(&s).unwrap(), text, "{args:?}");
+    }
+    assert_eq!(
+        dev.bytes_received(),
+        0,
+        "refused only after talking to the device"
+    );
+    // Another file is still written.
+    let other = d.join("other.csv");
+    let o = helmsman(&["preview", &s, "--csv", "-o", other.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(&other).unwrap().starts_with("t_s,"));
+}

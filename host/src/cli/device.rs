@@ -818,9 +818,11 @@ pub async fn run(args: &PortArgs, program: &Program, out: RunOutputs<'_>) -> Res
             Existing::Keep
         };
         output::check_writable(p, "--record", existing)?;
+        output::check_not_input(p, "--record", &[Path::new(out.script)])?;
     }
     if let Some(p) = out.plot {
         output::check_plot(p, "--plot")?;
+        output::check_not_input(p, "--plot", &[Path::new(out.script)])?;
         if out.record == Some(p) {
             return Err(Failure::new(
                 Code::Usage,

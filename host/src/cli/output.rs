@@ -72,6 +72,34 @@ pub fn check_writable(path: &Path, flag: &str, existing: Existing) -> Result<(),
     })
 }
 
+/// Refuses an output `path` (given to `flag`) that names one of the files
+/// the command reads, `inputs` (under any name: a link, `./`, another
+/// path): writing it would destroy the input. Names that do not exist yet
+/// cannot be an input; nothing is created.
+pub fn check_not_input(path: &Path, flag: &str, inputs: &[&Path]) -> Result<(), Failure> {
+    use std::os::unix::fs::MetadataExt;
+    let Ok(out) = std::fs::metadata(path) else {
+        return Ok(());
+    };
+    for input in inputs {
+        let Ok(m) = std::fs::metadata(input) else {
+            continue;
+        };
+        if m.dev() == out.dev() && m.ino() == out.ino() {
+            return Err(Failure::new(
+                Code::Usage,
+                format!(
+                    "{flag} {} is {}, which this command reads; writing it would destroy it: \
+                     choose another name",
+                    text::printable(&path.display().to_string()),
+                    text::printable(&input.display().to_string()),
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Checks a plot's file name: its format by extension, then the file.
 /// Plots are derived data, so an existing one is replaced.
 pub fn check_plot(path: &Path, flag: &str) -> Result<(), Failure> {

@@ -189,6 +189,7 @@ pub async fn preview(
 ) -> Result<Code, Failure> {
     if let Some(o) = output {
         super::output::check_writable(o, "--output", super::output::Existing::Replace)?;
+        super::output::check_not_input(o, "--output", &[path])?;
     }
     let program = load(path)?;
     let target = target(probe, tick_hz).await?;
@@ -260,6 +261,7 @@ pub async fn preview(
 /// `plot`: the setpoints drawn to an SVG or PNG file.
 pub fn plot(path: &Path, output: &Path, tick_hz: Option<u32>, json: bool) -> Result<Code, Failure> {
     super::output::check_plot(output, "--output")?;
+    super::output::check_not_input(output, "--output", &[path])?;
     let program = load(path)?;
     // Reduced as computed: a long program's plot takes bounded memory.
     let points: plot::Envelope = preview::rows(&program, config(tick_hz), None)
