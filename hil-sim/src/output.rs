@@ -111,8 +111,30 @@ pub fn check_dir_for(dir: &Path, names: &[String], named: OutDir) -> anyhow::Res
 /// with the field that made it, see [`switches_csv`]) and every plot of
 /// [`Plot::ALL`] that applies, as PNG. `world` is the world after the run
 /// (the records carry its samples; it adds the switches and the scenery).
-/// Returns the paths written.
+/// Returns the paths written, then the files of [`file_names`] an earlier
+/// run left in `dir` that this one did not write, which it removes: the
+/// directory holds one run's results, never another scene's beside them.
 pub fn write(
+    dir: &Path,
+    records: &[Record],
+    tick_hz: u32,
+    world: Option<&World>,
+) -> anyhow::Result<(Vec<PathBuf>, Vec<PathBuf>)> {
+    let written = write_files(dir, records, tick_hz, world)?;
+    let mut removed = Vec::new();
+    for name in file_names() {
+        let path = dir.join(name);
+        if !written.contains(&path) && path.is_file() {
+            fs::remove_file(&path)
+                .with_context(|| format!("cannot remove {}, an earlier run's", path.display()))?;
+            removed.push(path);
+        }
+    }
+    Ok((written, removed))
+}
+
+/// [`write`]'s files.
+fn write_files(
     dir: &Path,
     records: &[Record],
     tick_hz: u32,

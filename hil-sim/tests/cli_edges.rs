@@ -516,3 +516,121 @@ fn a_file_too_large_for_a_scene_or_a_gait_is_refused_without_being_read() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A device fault cuts the program short: the run ends with an error that
+/// says which fault and when, after writing what the rig did.
+#[test]
+fn a_fault_mid_program_ends_the_run_with_an_error_and_keeps_its_outputs() {
+    let dir = scratch("fault");
+    let gait = dir.join("hot.toml");
+    // Every axis at its limit for five minutes heats the x coils past their
+    // limit some minutes in.
+    std::fs::write(
+        &gait,
+        "[[step]]\nduration = \"300 s\"\nx = \"30 mT\"\ny = \"-25 mT\"\nz = \"15 mT\"\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let e = refused(
+        hil_sim()
+            .args(["run", "--scene", "coil-only", "--gait"])
+            .arg(&gait)
+            .arg("--out")
+            .arg(&out),
+    );
+    assert!(
+        e.contains("device fault: coil over temperature on x at tick")
+            && e.contains("the program was cut short there"),
+        "{e}"
+    );
+    let coils = std::fs::read_to_string(out.join("coils.csv")).unwrap();
+    assert!(
+        coils.lines().count() > 1000,
+        "{} lines",
+        coils.lines().count()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A run into a directory that holds another run's results removes the
+/// files this one does not write, and says so: no trajectory of one scene
+/// is left beside the coils of another.
+#[test]
+fn an_earlier_runs_outputs_are_removed_not_left_beside_a_new_one() {
+    let dir = scratch("stale");
+    let gait = dir.join("gait.toml");
+    std::fs::write(&gait, steps(200, "5")).unwrap();
+    let out = dir.join("out");
+    let run = |scene: &str| {
+        let o = hil_sim()
+            .args(["run", "--scene", scene, "--gait"])
+            .arg(&gait)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        stdout(&o)
+    };
+    run("rotate");
+    for f in ["trajectory.csv", "switches.csv", "trajectory.png"] {
+        assert!(out.join(f).is_file(), "{f} not written");
+    }
+    // Not ours: left alone.
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let said = run("coil-only");
+    for f in ["trajectory.csv", "switches.csv", "trajectory.png"] {
+        assert!(!out.join(f).exists(), "{f} left behind");
+        assert!(
+            said.contains(&format!("removed {}", out.join(f).display())),
+            "{said}"
+        );
+    }
+    assert!(out.join("coils.csv").is_file());
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A sweep stopped on the way leaves the earlier sweep's table whole: the
+/// new one is written beside it and renamed over it only when complete.
+#[test]
+fn a_sweep_stopped_on_the_way_leaves_the_earlier_table_whole() {
+    let dir = scratch("sweep-stop");
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let earlier = "frequency,amplitude,speed_mm_s\n1,2,3\n";
+    std::fs::write(out.join("sweep.csv"), earlier).unwrap();
+    let mut child = hil_sim()
+        .args(["sweep", "--scene", "crawl", "--gait"])
+        .arg(repo("examples/templates/crawl.toml"))
+        .args([
+            "--param",
+            "frequency=0.5:8:40",
+            "--param",
+            "amplitude=2:14:40",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // The partial table is opened before the grid runs.
+    let partial = out.join("sweep.csv.partial");
+    let mut waited = 0;
+    while !partial.exists() && waited < 600 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        waited += 1;
+    }
+    assert!(partial.exists(), "no partial table after 30 s");
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(
+        std::fs::read_to_string(out.join("sweep.csv")).unwrap(),
+        earlier
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

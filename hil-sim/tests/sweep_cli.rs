@@ -192,9 +192,10 @@ fn the_point_limit_applies_to_the_part_a_shard_runs() {
     );
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 5, "{csv}");
-    let _ = std::fs::remove_dir_all(&out);
-    // More parts than points: the last part holds none, and says so.
-    let out = out_dir("empty-shard");
+    assert!(out.join("sweep.png").is_file());
+    assert!(!out.join("sweep.csv.partial").exists());
+    // More parts than points: the last part holds none, and says so; the
+    // picture of the earlier part in the same directory is removed.
     let run = run_shard("160001/160002", &out);
     let stdout = String::from_utf8_lossy(&run.stdout);
     let stderr = String::from_utf8_lossy(&run.stderr);
@@ -207,6 +208,7 @@ fn the_point_limit_applies_to_the_part_a_shard_runs() {
     assert_eq!(csv.lines().count(), 1, "{csv}");
     assert!(csv.starts_with("frequency,amplitude,"), "{csv}");
     assert!(!out.join("sweep.png").exists());
+    assert!(stdout.contains("removed "), "{stdout}");
     let _ = std::fs::remove_dir_all(&out);
     let whole = out_dir("whole");
     let run = run_shard("1/1", &whole);

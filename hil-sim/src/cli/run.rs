@@ -20,7 +20,8 @@ pub struct Args {
     pub gait: PathBuf,
     /// Where to write coils.csv, trajectory.csv, switches.csv and the plots
     /// (default: out/run-SCENE, the scene's name with its control characters
-    /// and path separators replaced by `_`).
+    /// and path separators replaced by `_`). Those of an earlier run there
+    /// that this one does not write are removed.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Simulated time after the program's end to keep running, s.
@@ -86,19 +87,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     sim.drive((args.settle_s * hz) as u64);
-    for p in crate::output::write(&out, sim.records(), sim.tick_hz(), sim.world())? {
+    let (written, removed) = crate::output::write(&out, sim.records(), sim.tick_hz(), sim.world())?;
+    for p in written {
         say!("wrote {}", crate::cli::shown(&p.display().to_string()));
     }
-    print_switches(&sim)?;
-    if let Some(fault) = sim.device().fault() {
+    for p in removed {
         say!(
-            "device fault: {} at tick {}",
-            helmsman_gait::explain::fault(&fault.fault),
-            fault.tick
+            "removed {} (an earlier run's; this run has none)",
+            crate::cli::shown(&p.display().to_string())
         );
     }
+    print_switches(&sim)?;
     if let Some(e) = sim.world_error() {
         anyhow::bail!("the robot model stopped: {e}");
+    }
+    // A fault ends the program early and the device stops driving: the run
+    // did not do what its script says, and a script that runs it must see
+    // that in the exit status. The outputs above hold what it did.
+    if let Some(fault) = sim.device().fault() {
+        anyhow::bail!(
+            "device fault: {} at tick {} ({:.3} s); the program was cut short there",
+            helmsman_gait::explain::fault(&fault.fault),
+            fault.tick,
+            fault.tick as f64 / f64::from(sim.tick_hz())
+        );
     }
     Ok(())
 }

@@ -27,7 +27,8 @@ pub struct Args {
     /// Write coils.csv, trajectory.csv, switches.csv and the plots here on
     /// exit: every 10 ms sample of a session up to about 1.5 h long; of a
     /// longer one every second sample, every fourth, and so on, so that the
-    /// memory a session takes stays bounded.
+    /// memory a session takes stays bounded. Those of an earlier run there
+    /// that this one does not write are removed.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Stop after this many seconds of wall time.
@@ -123,10 +124,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     serve(&mut sim, link.as_mut(), &stop, until)?;
 
     if let Some(dir) = &args.out {
-        let written = crate::output::write(dir, sim.records(), sim.tick_hz(), sim.world())?;
+        let (written, removed) =
+            crate::output::write(dir, sim.records(), sim.tick_hz(), sim.world())?;
         for p in written {
             show(format_args!(
                 "wrote {}",
+                super::shown(&p.display().to_string())
+            ));
+        }
+        for p in removed {
+            show(format_args!(
+                "removed {} (an earlier run's; this run has none)",
                 super::shown(&p.display().to_string())
             ));
         }

@@ -36,7 +36,9 @@ pub struct Args {
     #[arg(long)]
     pub plot: Option<String>,
     /// Where to write sweep.csv and sweep.png (default: out/sweep-SCENE, the
-    /// scene's name made fit for a path as `run` makes it).
+    /// scene's name made fit for a path as `run` makes it). The table is
+    /// written as sweep.csv.partial and renamed when complete, so an earlier
+    /// sweep's stays whole until then.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Worker threads (default: one per core).
@@ -158,11 +160,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(dir) => (dir.clone(), OutDir::Given),
         None => (PathBuf::from(format!("out/sweep-{name}")), OutDir::Default),
     };
-    crate::output::check_dir_for(&out, &["sweep.csv".into(), "sweep.png".into()], named)?;
+    let names = ["sweep.csv", "sweep.csv.partial", "sweep.png"].map(String::from);
+    crate::output::check_dir_for(&out, &names, named)?;
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let csv = out.join("sweep.csv");
+    // Written beside it and renamed over it once complete: an earlier
+    // sweep's results stay whole until this one has its own, whatever
+    // stops it on the way (Ctrl-C, a failing point, a full disk).
+    let partial = out.join("sweep.csv.partial");
     let mut file = std::io::BufWriter::new(
-        std::fs::File::create(&csv).with_context(|| format!("creating {}", csv.display()))?,
+        std::fs::File::create(&partial)
+            .with_context(|| format!("creating {}", partial.display()))?,
     );
 
     let pool = rayon::ThreadPoolBuilder::new()
@@ -216,12 +224,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             drawn.push((values, v));
         }
     }
-    file.flush()?;
+    file.flush()
+        .with_context(|| format!("writing {}", partial.display()))?;
+    drop(file);
+    std::fs::rename(&partial, &csv)
+        .with_context(|| format!("renaming {} to sweep.csv", partial.display()))?;
+    let png = out.join("sweep.png");
     // A part of a grid with fewer points than parts may hold none: its CSV
     // is the header alone (the parts' files still concatenate), and a
-    // picture of nothing is not drawn.
+    // picture of nothing is not drawn; an earlier sweep's is removed, so
+    // that it is not read as this one's.
     if results.is_empty() {
         say!("wrote {}", super::shown(&csv.display().to_string()));
+        if png.is_file() {
+            std::fs::remove_file(&png)
+                .with_context(|| format!("removing {}, an earlier sweep's", png.display()))?;
+            say!(
+                "removed {} (an earlier sweep's)",
+                super::shown(&png.display().to_string())
+            );
+        }
         say!(
             "shard {}/{shards} holds none of the grid's {} point{}: the CSV has its header only, and no picture was drawn",
             shard + 1,
@@ -230,7 +252,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         return Ok(());
     }
-    let png = out.join("sweep.png");
     picture(&png, &grid.params, &drawn, &metric)
         .with_context(|| format!("cannot draw {}", super::shown(&png.display().to_string())))?;
     // Written before the summary, so that a reader that stops early still
