@@ -66,6 +66,21 @@ impl Ctx<'_> {
             )),
         };
         match parsed {
+            // The device holds fields and frequencies as f32, and no range
+            // of the script's is checked before they become one: past its
+            // largest they would arrive as infinity and be refused as
+            // another field's (a constant's as an offset).
+            Ok(v)
+                if matches!(kind, Kind::Field | Kind::Frequency)
+                    && v.abs() > f64::from(f32::MAX) =>
+            {
+                let text = match value.get_ref() {
+                    Value::String(t) => t.trim(),
+                    _ => "",
+                };
+                self.error(value.span(), too_large(text, kind));
+                None
+            }
             Ok(v) => Some(v),
             Err(e) => {
                 self.error(value.span(), e);
@@ -245,6 +260,18 @@ pub fn compile(text: &str, origin: &str) -> Result<Program, GaitError> {
                     );
                     continue;
                 };
+                if block.segment.is_empty() {
+                    ctx.error(
+                        name.span(),
+                        format!(
+                            "block \"{}\" has no segments, so this step would play nothing; \
+                             give the block at least one [[blocks.{}.segment]] with a duration",
+                            text::printable(name.get_ref()),
+                            text::printable(name.get_ref()),
+                        ),
+                    );
+                    continue;
+                }
                 let mut body = Vec::new();
                 for seg in &block.segment {
                     let seg_span = seg.span();
@@ -546,11 +573,24 @@ fn segment(
     })
 }
 
+/// Why `text`, a value of `kind`, cannot be sent: past the largest f32.
+fn too_large(text: &str, kind: Kind) -> String {
+    format!(
+        "\"{}\" is too large: the device's numbers end at about 3.4e38 {}",
+        text::printable(text),
+        kind.example_unit()
+    )
+}
+
 /// One axis's waveform from its text.
 fn waveform(ctx: &mut Ctx, spec: &Spanned<AxisSpec>, duration_s: f64) -> Option<Waveform> {
     let span = spec.span();
     match spec.get_ref() {
         AxisSpec::Constant(text) => match units::parse(text, Kind::Field) {
+            Ok(v) if v.abs() > f64::from(f32::MAX) => {
+                ctx.error(span, too_large(text.trim(), Kind::Field));
+                None
+            }
             Ok(v) => Some(Waveform::constant(v as f32)),
             Err(e) => {
                 ctx.error(span, e);

@@ -319,3 +319,34 @@ fn every_axis_over_its_limit_is_reported() {
         ]
     );
 }
+
+#[test]
+fn a_block_with_no_segments_is_an_error_at_the_step_that_plays_it() {
+    let text = "[blocks.wiggle]\nsegment = []\n\n[[step]]\nduration = \"1 s\"\ny = \"2 mT\"\n\n[[step]]\nblock = \"wiggle\"\nrepeat = 100\n";
+    let e = errors(text);
+    assert_eq!(positions(&e), vec![(9, 9)], "{e}");
+    assert!(
+        e.diagnostics[0]
+            .message
+            .contains("block \"wiggle\" has no segments, so this step would play nothing"),
+        "{e}"
+    );
+    // Alone, it is the same error rather than a device's refusal.
+    let e = errors("[blocks.wiggle]\nsegment = []\n[[step]]\nblock = \"wiggle\"\n");
+    assert_eq!(e.diagnostics.len(), 1, "{e}");
+    assert!(e.diagnostics[0].message.contains("has no segments"), "{e}");
+}
+
+#[test]
+fn a_value_past_the_devices_numbers_is_too_large_where_it_is_written() {
+    let e = errors("[[step]]\nduration = \"1 s\"\ny = \"1e39 mT\"\n");
+    assert_eq!(positions(&e), vec![(3, 5)], "{e}");
+    let m = &e.diagnostics[0].message;
+    assert!(
+        m.contains("\"1e39 mT\" is too large") && !m.contains("offset"),
+        "{m}"
+    );
+    // The largest the device holds is still read (and refused by the limit).
+    let e = errors("[[step]]\nduration = \"1 s\"\ny = \"3e38 mT\"\n");
+    assert!(!e.diagnostics[0].message.contains("too large:"), "{e}");
+}
