@@ -647,3 +647,28 @@ fn no_output_overwrites_the_script_it_is_made_from() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(std::fs::read_to_string(&other).unwrap().starts_with("t_s,"));
 }
+
+#[test]
+fn a_plot_too_long_to_step_through_is_refused_at_once() {
+    let d = dir("long-plot");
+    // Ten thousand hours of a hold: check skips it, a plot would step
+    // through every tick for hours.
+    let s = write(
+        &d,
+        "long.toml",
+        "[[step]]\nduration = \"60 min\"\nrepeat = 10000\ny = \"5 mT\"\n",
+    );
+    let out = d.join("x.png");
+    let o = helmsman_within(
+        &["plot", &s, "-o", out.to_str().unwrap()],
+        Duration::from_secs(20),
+    );
+    let e = refused(&o, 1);
+    assert!(
+        e.contains("the program lasts 10000.0 h") && e.contains("helmsman check"),
+        "{e}"
+    );
+    assert!(!out.exists());
+    let o = helmsman_within(&["check", &s], Duration::from_secs(20));
+    assert!(o.status.success(), "{}", stderr(&o));
+}

@@ -258,13 +258,34 @@ pub async fn preview(
     Ok(Code::Ok)
 }
 
+/// The most ticks `plot` steps through.
+const MAX_PLOT_TICKS: f64 = 1e9;
+
 /// `plot`: the setpoints drawn to an SVG or PNG file.
 pub fn plot(path: &Path, output: &Path, tick_hz: Option<u32>, json: bool) -> Result<Code, Failure> {
     super::output::check_plot(output, "--output")?;
     super::output::check_not_input(output, "--output", &[path])?;
     let program = load(path)?;
+    let config = config(tick_hz);
+    // A plot steps the device's limiter through every tick; past this many
+    // it would run for minutes to hours with nothing to show (a day of
+    // holds is 8.6e8 ticks at 10 kHz, some twenty seconds).
+    let ticks = program.duration_s() * f64::from(config.tick_hz);
+    if ticks > MAX_PLOT_TICKS {
+        return Err(Failure::new(
+            Code::Usage,
+            format!(
+                "{}: the program lasts {:.1} h, {ticks:.2e} ticks at {} Hz; a plot steps through \
+                 every tick and takes at most {MAX_PLOT_TICKS:.0e} of them: plot a shorter part \
+                 of it, or `helmsman check` it, which skips the holds",
+                shown(path),
+                program.duration_s() / 3600.0,
+                config.tick_hz
+            ),
+        ));
+    }
     // Reduced as computed: a long program's plot takes bounded memory.
-    let points: plot::Envelope = preview::rows(&program, config(tick_hz), None)
+    let points: plot::Envelope = preview::rows(&program, config, None)
         .map_err(refused)?
         .map(|r| (r.t_s, r.setpoint_mt))
         .collect();
