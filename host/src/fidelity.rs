@@ -102,6 +102,22 @@ pub enum Warning {
         /// The telemetry rate, Hz.
         telemetry_hz: u16,
     },
+    /// The device's own tick samples a periodic waveform at or below twice
+    /// its frequency: it plays another frequency (a constant at a multiple
+    /// of half the tick rate).
+    TickAliased {
+        /// Where.
+        place: Place,
+        /// The axis.
+        axis: &'static str,
+        /// The waveform's frequency, Hz.
+        frequency_hz: f32,
+        /// The device's tick rate, Hz.
+        tick_hz: u32,
+        /// The frequency the ticks play, Hz: the distance to the nearest
+        /// multiple of the tick rate.
+        plays_hz: f64,
+    },
 }
 
 impl Warning {
@@ -110,7 +126,8 @@ impl Warning {
         match self {
             Warning::Reshaped { place, .. }
             | Warning::Rounded { place, .. }
-            | Warning::Aliased { place, .. } => place,
+            | Warning::Aliased { place, .. }
+            | Warning::TickAliased { place, .. } => place,
         }
     }
 
@@ -178,8 +195,27 @@ impl Warning {
                      telemetry, at or below twice its frequency ({needed} Hz): a recording aliases it; {fix}"
                 )
             }
+            Warning::TickAliased {
+                axis,
+                frequency_hz,
+                tick_hz,
+                plays_hz,
+                ..
+            } => format!(
+                "{head}, {axis}: the {frequency_hz} Hz waveform is sampled by the device's {tick_hz} Hz \
+                 tick, at or below twice its frequency: it plays at {} Hz; give the device a tick above \
+                 {} Hz, or the waveform a lower frequency",
+                short_hz(*plays_hz),
+                2.0 * *frequency_hz as f64
+            ),
         }
     }
+}
+
+/// A frequency for messages: to a thousandth of a hertz, no trailing zeros.
+fn short_hz(v: f64) -> String {
+    let s = format!("{:.3}", (v * 1000.0).round() / 1000.0);
+    s.trim_end_matches('0').trim_end_matches('.').to_owned()
 }
 
 /// A field for messages: three decimals, without a negative zero.
@@ -442,6 +478,17 @@ impl<'p> Judge<'p> {
                         slew_mt_per_s: self.config.slew_mt_per_s[a],
                     });
                 }
+                let tick = f64::from(self.config.tick_hz);
+                if periodic(w) && tick <= 2.0 * w.frequency_hz as f64 {
+                    let f = w.frequency_hz as f64;
+                    warnings.push(Warning::TickAliased {
+                        place: place(i),
+                        axis: name,
+                        frequency_hz: w.frequency_hz,
+                        tick_hz: self.config.tick_hz,
+                        plays_hz: (f - (f / tick).round() * tick).abs(),
+                    });
+                }
                 if let Some(rate) = self.telemetry_hz {
                     if periodic(w) && rate as f64 <= 2.0 * w.frequency_hz as f64 {
                         warnings.push(Warning::Aliased {
@@ -531,6 +578,7 @@ fn dedupe(mut warnings: Vec<Warning>) -> Report {
             Warning::Reshaped { axis, .. } => (0, *axis),
             Warning::Rounded { .. } => (1, ""),
             Warning::Aliased { axis, .. } => (2, *axis),
+            Warning::TickAliased { axis, .. } => (3, *axis),
         };
         (p.line, p.column, kind, axis)
     };
@@ -716,6 +764,42 @@ mod tests {
             "{r:?}"
         );
         assert!(report(text, Some(101)).warnings.is_empty());
+    }
+
+    #[test]
+    fn a_tick_at_twice_the_frequency_plays_another_frequency() {
+        let at = |tick_hz: u32, text: &str| {
+            let p = parse_str(text, "t.toml").unwrap();
+            let mut config = crate::preview::config(None);
+            config.tick_hz = tick_hz;
+            check(&p, &config, None, None, 0.1).unwrap()
+        };
+        let sine = |hz: u32| {
+            format!("[[step]]\nduration = \"1 s\"\nx = {{ sine = \"0.5 mT\", frequency = \"{hz} Hz\" }}\n")
+        };
+        let plays = |r: &Report| -> Vec<f64> {
+            r.warnings
+                .iter()
+                .filter_map(|w| match w {
+                    Warning::TickAliased { plays_hz, .. } => Some(*plays_hz),
+                    _ => None,
+                })
+                .collect()
+        };
+        // 70 Hz at 100 Hz plays 30 Hz, 100 Hz a constant; 50 Hz stays at
+        // 50 Hz, sampled twice a period (a sine of phase 0 at its zeros).
+        assert_eq!(plays(&at(100, &sine(70))), [30.0]);
+        assert_eq!(plays(&at(100, &sine(100))), [0.0]);
+        assert_eq!(plays(&at(100, &sine(50))), [50.0]);
+        let r = at(100, &sine(70));
+        let line = r.warnings[0].render("t.toml");
+        assert!(
+            line.contains("sampled by the device's 100 Hz tick") && line.contains("plays at 30 Hz"),
+            "{line}"
+        );
+        // Below half the tick, and at the default tick, no such warning.
+        assert!(plays(&at(100, &sine(49))).is_empty());
+        assert!(plays(&report(&sine(70), None)).is_empty());
     }
 
     #[test]
