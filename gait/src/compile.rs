@@ -449,7 +449,21 @@ fn segment(
     };
     // A wrong duration must not hide the axes' problems: they are checked
     // with a stand-in (a ramp's `over` defaults to it), then nothing is kept.
-    let duration_s = ctx.quantity(duration, Kind::Time).unwrap_or(1.0);
+    let duration_s = match ctx.quantity(duration, Kind::Time) {
+        Some(d) if (1.0..=u32::MAX as f64).contains(&(d * 1e6).round()) => d,
+        Some(_) => {
+            let r = NackReason::InvalidValue {
+                field: Field::Duration,
+                axis: None,
+            };
+            ctx.errors.push(
+                ctx.diag(duration.span(), explain::nack(&r))
+                    .with_limit(explain::limit_name(&r)),
+            );
+            1.0
+        }
+        None => 1.0,
+    };
     let duration_us = (duration_s * 1e6).round();
     let body = match &step.frame {
         None => false,
@@ -468,15 +482,33 @@ fn segment(
     let specs = [&step.x, &step.y, &step.z];
     let mut axes = [Waveform::ZERO; 3];
     let mut spans: [Range<usize>; 3] = [span.clone(), span.clone(), span.clone()];
+    let mut read = [false; 3];
     for i in 0..3 {
         if let Some(spec) = specs[i] {
             spans[i] = spec.span();
             if let Some(w) = waveform(ctx, spec, duration_s) {
                 axes[i] = w;
+                read[i] = true;
             }
         }
     }
     if ctx.errors.len() > errors_before {
+        // The axes that were read are still checked on their own (a
+        // square's duty, a field over its axis's limit), so that one
+        // problem does not hide another; in the body frame an axis's
+        // global waveform needs the others, so nothing more is said.
+        if !body {
+            for a in Axis::ALL {
+                let w = &axes[a.index()];
+                if let (true, Err(r)) = (read[a.index()], w.check(a)) {
+                    let r = explain::signed(r, w);
+                    ctx.errors.push(
+                        ctx.diag(spans[a.index()].clone(), explain::nack(&r))
+                            .with_limit(explain::limit_name(&r)),
+                    );
+                }
+            }
+        }
         return None;
     }
     if body {
@@ -506,17 +538,6 @@ fn segment(
                 return None;
             }
         }
-    }
-    if !(1.0..=u32::MAX as f64).contains(&duration_us) {
-        let r = NackReason::InvalidValue {
-            field: Field::Duration,
-            axis: None,
-        };
-        ctx.errors.push(
-            ctx.diag(duration.span(), explain::nack(&r))
-                .with_limit(explain::limit_name(&r)),
-        );
-        return None;
     }
     let segment = Segment {
         duration_us: duration_us as u32,

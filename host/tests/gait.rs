@@ -350,3 +350,18 @@ fn a_value_past_the_devices_numbers_is_too_large_where_it_is_written() {
     let e = errors("[[step]]\nduration = \"1 s\"\ny = \"3e38 mT\"\n");
     assert!(!e.diagnostics[0].message.contains("too large:"), "{e}");
 }
+
+#[test]
+fn a_problem_in_one_part_of_a_step_does_not_hide_the_others() {
+    // A duration out of range beside a value that cannot be read; a duty
+    // out of range beside a key that does not apply.
+    let text = "[[step]]\nduration = \"-1 s\"\nx = \"nan mT\"\n\n[[step]]\nduration = \"1 s\"\nx = { sine = \"5 mT\", frequency = \"2 Hz\", duty = 0.3 }\ny = { square = \"5 mT\", frequency = \"2 Hz\", duty = 1 }\n";
+    let e = errors(text);
+    let lines: Vec<usize> = e.diagnostics.iter().map(|d| d.location.line).collect();
+    assert_eq!(lines, vec![2, 3, 7, 8], "{e}");
+    assert!(e.diagnostics[0].message.contains("invalid duration"), "{e}");
+    assert!(
+        e.diagnostics[3].message.contains("invalid duty cycle on y"),
+        "{e}"
+    );
+}
