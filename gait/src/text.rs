@@ -1,18 +1,29 @@
 //! Text from scripts, file names and devices made safe to print: control
 //! characters (escape sequences, carriage returns, bells) would otherwise
-//! reach the terminal and redraw, hide or forge what it shows.
+//! reach the terminal and redraw, hide or forge what it shows, and the
+//! bidirectional-text controls would reorder it (a name ending in U+202E
+//! prints the rest of the line backwards).
 
 use std::borrow::Cow;
 
-/// `s` with every control character written as an escape (`\u{1b}`, `\r`,
-/// `\t`, ...); unchanged, and not copied, when it has none.
+/// Whether `c` is written as an escape: a control character, or one of
+/// the bidirectional-text controls (embeddings, overrides, isolates and
+/// marks), which are formatting rather than control characters in Unicode.
+fn escaped(c: char) -> bool {
+    c.is_control()
+        || matches!(c, '\u{200e}' | '\u{200f}' | '\u{061c}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+}
+
+/// `s` with every control character (and bidirectional-text control)
+/// written as an escape (`\u{1b}`, `\r`, `\t`, `\u{202e}`, ...); unchanged,
+/// and not copied, when it has none.
 pub fn printable(s: &str) -> Cow<'_, str> {
-    if !s.chars().any(char::is_control) {
+    if !s.chars().any(escaped) {
         return Cow::Borrowed(s);
     }
     let mut out = String::with_capacity(s.len() + 8);
     for c in s.chars() {
-        if c.is_control() {
+        if escaped(c) {
             out.extend(c.escape_default());
         } else {
             out.push(c);
@@ -50,6 +61,11 @@ mod tests {
         assert!(matches!(printable("µ crawl 10 mT"), Cow::Borrowed(_)));
         assert_eq!(printable("a\u{1b}[2Jb\r\u{7}"), "a\\u{1b}[2Jb\\r\\u{7}");
         assert_eq!(printable("\u{9b}x"), "\\u{9b}x");
+        // The right-to-left override and an isolate; other formatting (a
+        // zero-width joiner) is kept.
+        assert_eq!(printable("crawl\u{202e}lwarc"), "crawl\\u{202e}lwarc");
+        assert_eq!(printable("a\u{2067}b"), "a\\u{2067}b");
+        assert!(matches!(printable("a\u{200d}b"), Cow::Borrowed(_)));
     }
 
     #[test]
