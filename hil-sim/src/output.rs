@@ -146,12 +146,14 @@ fn write_files(
     let mut coils = String::from(
         "t_s,tick,state,sp_x_mt,sp_y_mt,sp_z_mt,i_x_a,i_y_a,i_z_a,bx_mt,by_mt,bz_mt\n",
     );
-    let tick_s = 1.0 / f64::from(tick_hz.max(1));
+    // Divided, not multiplied by the tick's length: tick 1607900 at 10 kHz
+    // is 160.79 s, where the product prints 160.79000000000002.
+    let hz = f64::from(tick_hz.max(1));
     for r in records {
         let _ = writeln!(
             coils,
             "{},{},{:?},{},{},{},{},{},{},{},{},{}",
-            r.tick as f64 * tick_s,
+            r.tick as f64 / hz,
             r.tick,
             r.state,
             r.setpoint_mt[0],

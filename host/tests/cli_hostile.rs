@@ -646,6 +646,8 @@ fn no_output_overwrites_the_script_it_is_made_from() {
     let o = helmsman(&["preview", &s, "--csv", "-o", other.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(std::fs::read_to_string(&other).unwrap().starts_with("t_s,"));
+    // Written beside itself and renamed: nothing else is left.
+    assert!(!d.join("other.csv.partial").exists());
 }
 
 #[test]

@@ -234,8 +234,30 @@ pub async fn preview(
         |e: std::io::Error| Failure::new(Code::Usage, format!("cannot write the preview{to}: {e}"));
     let complete = match output {
         Some(file) => {
-            let mut f = std::io::BufWriter::new(std::fs::File::create(file).map_err(io)?);
-            preview::write_csv_rows(&mut f, rows).map_err(io)?;
+            // A regular file is written beside itself and renamed over it
+            // once complete: a preview stopped on the way leaves no file cut
+            // mid-row, and an earlier one stays whole until then. A device
+            // or a pipe (`/dev/stdout`) is written as it is.
+            let special = std::fs::metadata(file).is_ok_and(|m| !m.is_file());
+            let mut partial = file.as_os_str().to_owned();
+            partial.push(".partial");
+            let partial = std::path::PathBuf::from(partial);
+            let target = if special { file } else { partial.as_path() };
+            let written = std::fs::File::create(target).and_then(|f| {
+                let mut f = std::io::BufWriter::new(f);
+                preview::write_csv_rows(&mut f, rows)?;
+                f.flush()
+            });
+            let done = if special {
+                written
+            } else {
+                written.and_then(|()| std::fs::rename(&partial, file))
+            };
+            if done.is_err() && !special {
+                // What was written of it is no preview: nothing is left.
+                let _ = std::fs::remove_file(&partial);
+            }
+            done.map_err(io)?;
             true
         }
         None => {
