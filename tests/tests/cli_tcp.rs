@@ -70,3 +70,26 @@ fn a_tcp_port_nothing_listens_on_is_a_link_failure_with_advice() {
         text(&o)
     );
 }
+
+#[test]
+fn a_tcp_port_another_helmsman_holds_is_named_as_held() {
+    let sim = Sim::serve(&["--tcp", "127.0.0.1:0"]);
+    let dir = out_dir("cli-tcp-held");
+    let (run, _, _) = common::long_run(&dir, "held", &sim.port);
+    // The simulator serves one host at a time: a second one is not
+    // answered, and the helmsman holding the port is the reason.
+    let o = helmsman(&["info", "--port", &sim.port]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("it is held by another helmsman"), "{e}");
+    // What the message offers works: a stop through the holder.
+    let o = helmsman(&["stop", "--port", &sim.port]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("through"),
+        "{}",
+        text(&o)
+    );
+    let _ = common::finish(run, std::time::Duration::from_secs(30));
+    sim.finish();
+}

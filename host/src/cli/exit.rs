@@ -74,6 +74,24 @@ impl Failure {
                 Code::Version,
                 format!("the device on {port} speaks protocol version {device}, this helmsman speaks {host}; update the firmware or helmsman so both match"),
             ),
+            // A server that serves one host at a time (`hil-sim serve` on
+            // TCP) leaves a second one unanswered: if a helmsman holds the
+            // port, its control socket answers, and that is the reason.
+            Error::Link(LinkError::Timeout { request: "Hello", .. })
+                if std::os::unix::net::UnixStream::connect(
+                    helmsman_host::control::socket_path(port),
+                )
+                .is_ok() =>
+            {
+                Failure::new(
+                    Code::Link,
+                    format!(
+                        "no answer from {port}: it is held by another helmsman (`run`, `set` or \
+                         `monitor`); `helmsman stop`, `estop`, `status` and `monitor` with --port \
+                         {port} reach the device through it, or wait for it to end"
+                    ),
+                )
+            }
             Error::Link(LinkError::Timeout { request: "Hello", .. }) => Failure::new(
                 Code::Link,
                 format!("no answer from {port}: is a helmsman device on this port and powered? (`helmsman ports` lists the ports)"),
