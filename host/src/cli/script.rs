@@ -236,9 +236,9 @@ pub async fn preview(
         Some(file) => {
             // A regular file is written beside itself and renamed over it
             // once complete: a preview stopped on the way leaves no file cut
-            // mid-row, and an earlier one stays whole until then. A device
-            // or a pipe (`/dev/stdout`) is written as it is.
-            let special = std::fs::metadata(file).is_ok_and(|m| !m.is_file());
+            // mid-row, and an earlier one stays whole until then. A device,
+            // a pipe (`/dev/stdout`) or a symbolic link is written as it is.
+            let special = std::fs::symlink_metadata(file).is_ok_and(|m| !m.is_file());
             let mut partial = file.as_os_str().to_owned();
             partial.push(".partial");
             let partial = std::path::PathBuf::from(partial);
