@@ -674,3 +674,22 @@ fn a_plot_too_long_to_step_through_is_refused_at_once() {
     let o = helmsman_within(&["check", &s], Duration::from_secs(20));
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn a_name_of_a_megabyte_is_shown_clipped_and_kept_whole_in_json() {
+    let d = dir("long-name");
+    let name = "n".repeat(1_000_000);
+    let s = write(
+        &d,
+        "s.toml",
+        &format!("name = \"{name}\"\n[[step]]\nduration = \"1 s\"\ny = \"1 mT\"\n"),
+    );
+    let o = helmsman(&["check", &s]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.len() < 2000, "{} bytes printed", out.len());
+    assert!(out.contains("(1000000 characters;"), "{out}");
+    let o = helmsman(&["check", &s, "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["name"].as_str().map(str::len), Some(1_000_000));
+}

@@ -99,6 +99,23 @@ fn warnings_json(report: &Report, origin: &str) -> serde_json::Value {
         .collect()
 }
 
+/// Characters of a script's name that `check` prints on a terminal.
+const SHOWN_NAME_CHARS: usize = 200;
+
+/// `name` as `check` prints it: whole up to [`SHOWN_NAME_CHARS`], else its
+/// start and how long it is (the JSON summary has it whole).
+fn clipped(name: &str) -> std::borrow::Cow<'_, str> {
+    match name.char_indices().nth(SHOWN_NAME_CHARS) {
+        None => name.into(),
+        Some((end, _)) => format!(
+            "{}… ({} characters; `check --json` has the whole name)",
+            &name[..end],
+            name.chars().count()
+        )
+        .into(),
+    }
+}
+
 /// `check`: a summary of a valid script and its warnings, or every problem
 /// in it.
 pub async fn check(path: &Path, probe: &ProbeArgs, json: bool) -> Result<Code, Failure> {
@@ -136,7 +153,7 @@ pub async fn check(path: &Path, probe: &ProbeArgs, json: bool) -> Result<Code, F
                     note!("{line}");
                 }
                 say!("{origin}: valid for {}", target.source);
-                say!("  name      {}", p.name);
+                say!("  name      {}", clipped(&p.name));
                 match target.capacity {
                     Some(c) => say!("  segments  {} (the device stores {c})", p.segments.len()),
                     None => say!("  segments  {}", p.segments.len()),
