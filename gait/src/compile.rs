@@ -492,23 +492,13 @@ fn segment(
             }
         }
     }
-    if ctx.errors.len() > errors_before {
-        // The axes that were read are still checked on their own (a
-        // square's duty, a field over its axis's limit), so that one
-        // problem does not hide another; in the body frame an axis's
-        // global waveform needs the others, so nothing more is said.
-        if !body {
-            for a in Axis::ALL {
-                let w = &axes[a.index()];
-                if let (true, Err(r)) = (read[a.index()], w.check(a)) {
-                    let r = explain::signed(r, w);
-                    ctx.errors.push(
-                        ctx.diag(spans[a.index()].clone(), explain::nack(&r))
-                            .with_limit(explain::limit_name(&r)),
-                    );
-                }
-            }
-        }
+    // Of a step that already has a problem, the axes that were read are
+    // still checked on their own below (a square's duty, a field over its
+    // axis's limit), so that one problem does not hide another; in the body
+    // frame an axis's global waveform needs the others, so nothing more is
+    // said.
+    let failed = ctx.errors.len() > errors_before;
+    if failed && body {
         return None;
     }
     if body {
@@ -546,12 +536,16 @@ fn segment(
     };
     // Each axis on its own first, so that every axis over its limit is
     // reported, not only the first.
-    let per_axis = Axis::ALL.iter().filter_map(|&a| {
-        let w = &axes[a.index()];
-        w.check(a).err().map(|r| explain::signed(r, w))
-    });
+    let checked = if failed { read } else { [true; 3] };
+    let per_axis = Axis::ALL
+        .iter()
+        .filter(|a| checked[a.index()])
+        .filter_map(|&a| {
+            let w = &axes[a.index()];
+            w.check(a).err().map(|r| explain::signed(r, w))
+        });
     let mut reasons: Vec<NackReason> = per_axis.collect();
-    if reasons.is_empty() {
+    if reasons.is_empty() && !failed {
         reasons.extend(segment.check().err());
     }
     for reason in &reasons {
@@ -581,7 +575,7 @@ fn segment(
                 .with_limit(explain::limit_name(&reason)),
         );
     }
-    if !reasons.is_empty() {
+    if failed || !reasons.is_empty() {
         return None;
     }
     Some(Compiled {
