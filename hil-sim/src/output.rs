@@ -111,15 +111,15 @@ pub fn check_dir_for(dir: &Path, names: &[String], named: OutDir) -> anyhow::Res
 /// with the field that made it, see [`switches_csv`]) and every plot of
 /// [`Plot::ALL`] that applies, as PNG. `world` is the world after the run
 /// (the records carry its samples; it adds the switches and the scenery).
-/// Returns the paths written, then the files of [`file_names`] an earlier
-/// run left in `dir` that this one did not write, which it removes: the
-/// directory holds one run's results, never another scene's beside them.
+/// Also removes the files of [`file_names`] an earlier run left in `dir`
+/// that this one did not write: the directory holds one run's results,
+/// never another scene's beside them.
 pub fn write(
     dir: &Path,
     records: &[Record],
     tick_hz: u32,
     world: Option<&World>,
-) -> anyhow::Result<(Vec<PathBuf>, Vec<PathBuf>)> {
+) -> anyhow::Result<Outputs> {
     let written = write_files(dir, records, tick_hz, world)?;
     let mut removed = Vec::new();
     for name in file_names() {
@@ -130,7 +130,32 @@ pub fn write(
             removed.push(path);
         }
     }
-    Ok((written, removed))
+    Ok(Outputs { written, removed })
+}
+
+/// What [`write()`] did to its directory.
+#[derive(Debug)]
+pub struct Outputs {
+    /// The files written.
+    pub written: Vec<PathBuf>,
+    /// An earlier run's files removed.
+    pub removed: Vec<PathBuf>,
+}
+
+impl Outputs {
+    /// One line per file, as `run` and `serve` print them.
+    pub fn lines(&self) -> impl Iterator<Item = String> + '_ {
+        let shown = |p: &PathBuf| crate::cli::shown(&p.display().to_string());
+        let written = self
+            .written
+            .iter()
+            .map(move |p| format!("wrote {}", shown(p)));
+        let removed = self
+            .removed
+            .iter()
+            .map(move |p| format!("removed {} (an earlier run's; this run has none)", shown(p)));
+        written.chain(removed)
+    }
 }
 
 /// [`write`]'s files.

@@ -87,15 +87,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
     }
     sim.drive((args.settle_s * hz) as u64);
-    let (written, removed) = crate::output::write(&out, sim.records(), sim.tick_hz(), sim.world())?;
-    for p in written {
-        say!("wrote {}", crate::cli::shown(&p.display().to_string()));
-    }
-    for p in removed {
-        say!(
-            "removed {} (an earlier run's; this run has none)",
-            crate::cli::shown(&p.display().to_string())
-        );
+    let outputs = crate::output::write(&out, sim.records(), sim.tick_hz(), sim.world())?;
+    for line in outputs.lines() {
+        say!("{line}");
     }
     print_switches(&sim)?;
     if let Some(e) = sim.world_error() {

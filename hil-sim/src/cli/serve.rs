@@ -124,19 +124,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     serve(&mut sim, link.as_mut(), &stop, until)?;
 
     if let Some(dir) = &args.out {
-        let (written, removed) =
-            crate::output::write(dir, sim.records(), sim.tick_hz(), sim.world())?;
-        for p in written {
-            show(format_args!(
-                "wrote {}",
-                super::shown(&p.display().to_string())
-            ));
-        }
-        for p in removed {
-            show(format_args!(
-                "removed {} (an earlier run's; this run has none)",
-                super::shown(&p.display().to_string())
-            ));
+        let outputs = crate::output::write(dir, sim.records(), sim.tick_hz(), sim.world())?;
+        for line in outputs.lines() {
+            show(format_args!("{line}"));
         }
         for line in super::run::switch_lines(&sim) {
             show(format_args!("{line}"));
