@@ -123,11 +123,7 @@ async fn busy(args: &PortArgs, e: serial::OpenError) -> Failure {
     Failure::new(
         Code::Link,
         if answers {
-            format!(
-                "serial port {port} is held by another helmsman (`run`, `set` or `monitor`); \
-                 `helmsman stop`, `estop`, `status` and `monitor` with --port {port} reach the device \
-                 through it, or wait for it to end"
-            )
+            format!("serial port {port} is {}", super::exit::held(&port))
         } else {
             format!(
                 "serial port {port} is in use by another program, and no helmsman holds it (none \

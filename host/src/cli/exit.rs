@@ -49,6 +49,16 @@ pub struct Failure {
     pub message: String,
 }
 
+/// Why a port another helmsman holds does not answer, and what reaches
+/// the device meanwhile: the same words on a pty and over TCP.
+pub fn held(port: &str) -> String {
+    format!(
+        "held by another helmsman (`run`, `set` or `monitor`); `helmsman stop`, `estop`, \
+         `status` and `monitor` with --port {port} reach the device through it, or wait for it \
+         to end"
+    )
+}
+
 impl Failure {
     /// A failure with `code` and `message`.
     pub fn new(code: Code, message: impl Into<String>) -> Failure {
@@ -83,14 +93,7 @@ impl Failure {
                 )
                 .is_ok() =>
             {
-                Failure::new(
-                    Code::Link,
-                    format!(
-                        "no answer from {port}: it is held by another helmsman (`run`, `set` or \
-                         `monitor`); `helmsman stop`, `estop`, `status` and `monitor` with --port \
-                         {port} reach the device through it, or wait for it to end"
-                    ),
-                )
+                Failure::new(Code::Link, format!("no answer from {port}: it is {}", held(port)))
             }
             Error::Link(LinkError::Timeout { request: "Hello", .. }) => Failure::new(
                 Code::Link,
