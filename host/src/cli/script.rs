@@ -260,16 +260,16 @@ pub async fn preview(
             partial.push(".partial");
             let partial = std::path::PathBuf::from(partial);
             let target = if special { file } else { partial.as_path() };
-            let written = std::fs::File::create(target).and_then(|f| {
+            let done = std::fs::File::create(target).and_then(|f| {
                 let mut f = std::io::BufWriter::new(f);
                 preview::write_csv_rows(&mut f, rows)?;
-                f.flush()
+                f.flush()?;
+                if special {
+                    Ok(())
+                } else {
+                    std::fs::rename(&partial, file)
+                }
             });
-            let done = if special {
-                written
-            } else {
-                written.and_then(|()| std::fs::rename(&partial, file))
-            };
             if done.is_err() && !special {
                 // What was written of it is no preview: nothing is left.
                 let _ = std::fs::remove_file(&partial);
