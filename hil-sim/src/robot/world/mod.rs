@@ -33,7 +33,7 @@ use crate::integrate::Integrator;
 use crate::robot::unit::{Magnetisation, Phase, PhaseTracker, Snap, Unit, UnitParams, UnitState};
 use crate::scene::{Fidelity, Model, Preset, RobotSpec, Scene, SceneError, StableState};
 
-pub use pose::Pose;
+pub use pose::{HeadingCache, Pose};
 pub use sample::{ModuleSample, Sample};
 
 use feet::{Friction, Support};
@@ -131,6 +131,8 @@ pub struct Module {
     /// Immersion `[front, rear]` of the paddles during the last step (0
     /// unless swimming): the water they carried along ([`swim::Water::advance`]).
     pub paddles_in: [f64; 2],
+    /// The rotation at the pose's heading, kept between steps.
+    pub heading: HeadingCache,
 }
 
 impl Module {
@@ -174,6 +176,7 @@ impl Module {
             in_water: false,
             yaw_rate: 0.0,
             paddles_in: [0.0; 2],
+            heading: HeadingCache::default(),
         })
     }
 
@@ -509,7 +512,11 @@ impl World {
     fn advance_module(&mut self, i: usize, h: f64, b_global: [f64; 3]) -> Result<(), StepError> {
         let t = self.time;
         let integ = |source| StepError::Integrator { module: i, source };
-        let b = self.modules[i].pose.to_body(b_global);
+        let rot = {
+            let m = &mut self.modules[i];
+            m.heading.at(m.pose.psi)
+        };
+        let b = rot.to_body(b_global);
         let in_water = {
             let m = &self.modules[i];
             self.water.is_some_and(|w| w.contains(m.pose.x, m.pose.y))
@@ -615,7 +622,7 @@ impl World {
         // The paddles carry water only while the module swims.
         let paddles_before = std::mem::take(&mut m.paddles_in);
         if let Some(d) = push_shift {
-            m.pose.translate_body([0.0, d]);
+            m.pose.translate_body_by(rot, [0.0, d]);
             m.velocity = [0.0; 2];
         } else if in_water && m.phase() == Phase::Open {
             // Swimming needs the open unit's moment; the closed unit rests
@@ -624,7 +631,7 @@ impl World {
             let sheet = m.sheet();
             let load = feet::support(m.weight(), tau[0], sheet.row_spacing);
             let immersion = swim::immersion(m.weight(), load);
-            let v_body = m.pose.to_body([m.velocity[0], m.velocity[1], 0.0]);
+            let v_body = rot.to_body([m.velocity[0], m.velocity[1], 0.0]);
             // Floating, the body turns with its own inertia and the water
             // its paddles carry, against the water's drag (paddles and the
             // sheet's edges), not the ground's Coulomb hold and viscous drag.
@@ -639,7 +646,10 @@ impl World {
             m.yaw_rate = next.yaw_rate;
             m.pose.psi += h * next.yaw_rate;
             // The new body-frame velocity in the new heading.
-            let g = m.pose.to_global([next.velocity[0], next.velocity[1], 0.0]);
+            let g = m
+                .heading
+                .at(m.pose.psi)
+                .to_global([next.velocity[0], next.velocity[1], 0.0]);
             m.velocity = [g[0], g[1]];
             m.pose.x += h * g[0];
             m.pose.y += h * g[1];
@@ -663,7 +673,7 @@ impl World {
             // linear term. The body-X velocity, which nothing drives on
             // the ground, is dropped.
             let (linear, momentum) = if self.body_inertia {
-                let u0 = m.pose.to_body([m.velocity[0], m.velocity[1], 0.0])[1];
+                let u0 = rot.to_body([m.velocity[0], m.velocity[1], 0.0])[1];
                 (m.mass / h, m.mass / h * u0)
             } else {
                 (0.0, 0.0)
@@ -671,13 +681,13 @@ impl World {
             let (vf, vr) = feet::row_velocities_with(&fr, load, ext_rate, momentum, extra, linear);
             let u = 0.5 * (vf + vr);
             m.velocity = if self.body_inertia {
-                let g = m.pose.to_global([0.0, u, 0.0]);
+                let g = rot.to_global([0.0, u, 0.0]);
                 [g[0], g[1]]
             } else {
                 [0.0; 2]
             };
 
-            m.pose.translate_body([0.0, u * h]);
+            m.pose.translate_body_by(rot, [0.0, u * h]);
             // Turning on the ground needs the Coulomb torque of the rows'
             // facets.
             yaw_hold += fr.mu * m.weight() * m.turning_lever();
@@ -688,7 +698,7 @@ impl World {
         let psi0 = m.pose.psi;
         let r1 = yaw_rate(mn, b, drag, 0.0, yaw_hold);
         m.pose.psi = psi0 + 0.5 * h * r1;
-        let b_mid = m.pose.to_body(b_global);
+        let b_mid = m.heading.at(m.pose.psi).to_body(b_global);
         let r2 = yaw_rate(mn, b_mid, drag, 0.0, yaw_hold);
         m.pose.psi = psi0 + h * r2;
         Ok(())

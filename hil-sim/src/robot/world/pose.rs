@@ -46,6 +46,38 @@ impl Rotation {
     }
 }
 
+/// A [`Rotation`] kept with the heading it was taken at. A robot on the
+/// ground turns only while the field's torque beats its rows' hold, so on
+/// most steps its heading is the one of the step before and the sine and
+/// cosine need not be taken again; the rotation is the same to the bit as
+/// [`Rotation::of`] that heading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeadingCache {
+    psi: f64,
+    rotation: Rotation,
+}
+
+impl Default for HeadingCache {
+    fn default() -> Self {
+        HeadingCache {
+            psi: 0.0,
+            rotation: Rotation::of(0.0),
+        }
+    }
+}
+
+impl HeadingCache {
+    /// The rotation at heading `psi` (rad): the kept one if `psi` is the
+    /// heading it was taken at (bit for bit), else taken and kept.
+    pub fn at(&mut self, psi: f64) -> Rotation {
+        if psi.to_bits() != self.psi.to_bits() {
+            self.psi = psi;
+            self.rotation = Rotation::of(psi);
+        }
+        self.rotation
+    }
+}
+
 impl Pose {
     /// A global vector expressed in the body frame (z is shared).
     pub fn to_body(&self, v: [f64; 3]) -> [f64; 3] {
@@ -65,7 +97,13 @@ impl Pose {
 
     /// Moves the centre by a body-frame displacement `[dX, dY]` (m).
     pub fn translate_body(&mut self, d: [f64; 2]) {
-        let g = self.to_global([d[0], d[1], 0.0]);
+        self.translate_body_by(Rotation::of(self.psi), d);
+    }
+
+    /// [`Pose::translate_body`] with the rotation at the pose's heading,
+    /// `rotation`, already taken.
+    pub fn translate_body_by(&mut self, rotation: Rotation, d: [f64; 2]) {
+        let g = rotation.to_global([d[0], d[1], 0.0]);
         self.x += g[0];
         self.y += g[1];
     }
@@ -104,5 +142,15 @@ mod tests {
         let mut q = p;
         q.translate_body([0.0, -0.005]);
         assert!((q.x + 0.005).abs() < 1e-15 && q.y.abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_kept_rotation_is_the_one_of_the_heading_asked_for() {
+        let mut cache = HeadingCache::default();
+        for psi in [0.0, 0.0, -0.0, 0.3, 0.3, 1e-300, -FRAC_PI_2, 0.0] {
+            assert_eq!(cache.at(psi), Rotation::of(psi), "{psi}");
+        }
+        assert!(cache.at(f64::NAN).sin.is_nan());
+        assert_eq!(cache.at(0.3), Rotation::of(0.3));
     }
 }
