@@ -45,6 +45,13 @@ impl Watchdog {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Thermal {
     rise_k: f32,
+    /// What the last updates added to `rise_k` below its last bit (K).
+    /// Near the limit a tick's increment is a few 1e-7 K of a rise of
+    /// 60 K, under half a unit in the last place of an `f32`: added
+    /// alone, it would be lost and the estimate would stall some 11 K
+    /// short of the coil's rise (the reference coil at 10 kHz), never
+    /// tripping for currents whose rise passes the limit by less.
+    carry: f32,
     /// `1 - exp(-dt / tau)`.
     alpha: f32,
     /// Steady rise per ampere squared, `R Rth` (K/A²).
@@ -57,6 +64,7 @@ impl Thermal {
     pub fn new(coil: &CoilParams, dt: f32) -> Thermal {
         Thermal {
             rise_k: 0.0,
+            carry: 0.0,
             alpha: -libm::expm1f(-dt / coil.thermal_tau_s),
             k_per_a2: coil.r_ohm * coil.thermal_r_k_per_w,
             limit_k: coil.temp_rise_limit_k,
@@ -68,7 +76,12 @@ impl Thermal {
     pub fn update(&mut self, i: f32) -> bool {
         let steady = i * i * self.k_per_a2;
         if steady.is_finite() {
-            self.rise_k += (steady - self.rise_k) * self.alpha;
+            // Compensated (Kahan) addition: the part of the increment the
+            // sum rounded away is kept and added on the next tick.
+            let increment = (steady - self.rise_k) * self.alpha + self.carry;
+            let rise = self.rise_k + increment;
+            self.carry = increment - (rise - self.rise_k);
+            self.rise_k = rise;
         }
         self.rise_k > self.limit_k
     }
@@ -246,6 +259,54 @@ mod tests {
             t.update(5.0);
         }
         assert!((t.rise_k() - 15.0 * (1.0 - (-1.0f32).exp())).abs() < 0.01);
+    }
+
+    /// Ticks until the first-order model `steady (1 - e^(-t/tau))` passes
+    /// `limit`, at `hz`.
+    fn exact_trip_ticks(steady: f64, limit: f64, tau: f64, hz: f64) -> f64 {
+        -tau * (1.0 - limit / steady).ln() * hz
+    }
+
+    #[test]
+    fn the_reference_coils_estimate_trips_when_the_model_does_just_above_the_limit() {
+        // At 10 kHz and 600 s a tick adds about 1e-7 of the gap, far below
+        // the last bit of a rise near 60 K: without the carry the estimate
+        // stalled 5 to 11 K short and 10.0 to 10.9 A never tripped.
+        let coil = CoilParams::REFERENCE;
+        let k = f64::from(coil.r_ohm * coil.thermal_r_k_per_w);
+        for i in [10.2f32, 10.5, 10.9, 12.0] {
+            let steady = f64::from(i * i) * k;
+            let want = exact_trip_ticks(steady, 60.0, 600.0, 1e4);
+            let mut t = Thermal::new(&coil, 1e-4);
+            let mut n = 0u64;
+            while !t.update(i) {
+                n += 1;
+                assert!(n < 200_000_000, "{i} A: stalled at {} K", t.rise_k());
+            }
+            let err = (n as f64 - want) / want;
+            assert!(
+                err.abs() < 1e-3,
+                "{i} A: tripped after {n} ticks, the model {want:.0}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_reference_coils_estimate_settles_on_the_steady_rise_below_the_limit() {
+        // 9.9 A: 58.8 K, just below the limit. After ten time constants the
+        // model is within 3e-3 K of it; so must the estimate be, and it
+        // must not trip.
+        let coil = CoilParams::REFERENCE;
+        let mut t = Thermal::new(&coil, 1e-4);
+        for _ in 0..60_000_000u64 {
+            assert!(!t.update(9.9));
+        }
+        let steady = 9.9f32 * 9.9 * coil.r_ohm * coil.thermal_r_k_per_w;
+        assert!(
+            (t.rise_k() - steady).abs() < 0.01,
+            "{} against {steady}",
+            t.rise_k()
+        );
     }
 
     #[test]
