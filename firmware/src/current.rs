@@ -108,7 +108,19 @@ impl CurrentLoop {
     /// the measured current `measured` A, clipped to `±v_max`.
     #[inline]
     pub fn step(&mut self, i_ref: f32, measured: f32) -> f32 {
-        let error = i_ref - measured;
+        // The feed-forward of a tick brings the coil to that tick's setpoint
+        // by the next one: the current now is due at the last setpoint, and
+        // the error is taken against it. Against `i_ref`, the error of a
+        // ramp would be one tick's step, which the integrator would build
+        // into a lead that carries the current a step past the setpoint
+        // where the ramp stops (past the field limit at a full-scale
+        // plateau). The PI alone aims at `i_ref` itself.
+        let due = if self.feed_forward {
+            self.prev_ref
+        } else {
+            i_ref
+        };
+        let error = due - measured;
         let ff = self.feed_forward(i_ref);
         self.prev_ref = i_ref;
         let unclipped = ff + self.gains.kp * error + self.integral;
@@ -243,6 +255,26 @@ mod tests {
     }
 
     #[test]
+    fn feed_forward_stops_where_a_slewed_ramp_stops() {
+        // The same ramp, held at 15 A (the x axis' 30 mT at 2 mT/A): with
+        // the coil model right, the current never passes the setpoint. It
+        // once went one tick's step (0.025 A) past it, the error having
+        // been taken against the setpoint the coil reaches a tick later.
+        let coil = CoilParams::REFERENCE;
+        let mut lp = CurrentLoop::new(&coil, 0.005, DT);
+        let mut plant = reference_plant();
+        let (mut i, mut peak) = (0f32, 0f32);
+        for n in 0..3_000 {
+            let target = (n as f32 * DT * 250.0).min(15.0);
+            let v = lp.step(target, i);
+            i = plant.step(v);
+            peak = peak.max(i);
+        }
+        assert!(peak <= 15.0 + 1e-4, "{peak}");
+        assert!((i - 15.0).abs() < 1e-4, "{i}");
+    }
+
+    #[test]
     fn saturated_step_recovers_without_overshoot() {
         // 15 A step: the PI wants kp * 15 A = 1000 V, far above 48 V.
         let coil = CoilParams::REFERENCE;
@@ -331,9 +363,10 @@ mod tests {
         assert!((g.ki - 2.4 * LN_9 / 0.005).abs() < 1e-2, "{g:?}");
         let mut lp = CurrentLoop::new(&coil, 0.005, DT);
         assert_eq!(lp.gains(), g);
-        // 0.1 A asked, 0.05 A measured: R I* + L/dt (I* - 0) + kp e.
+        // 0.1 A asked, 0.05 A measured, nothing asked before: R I* + L/dt
+        // (I* - 0) + kp (0 - 0.05), the error against the current due now.
         let v = lp.step(0.1, 0.05);
-        let expect = 2.4 * 0.1 + 0.033 / DT * 0.1 + g.kp * 0.05;
+        let expect = 2.4 * 0.1 + 0.033 / DT * 0.1 - g.kp * 0.05;
         assert!((v - expect).abs() < 1e-3, "{v} vs {expect}");
         assert!(!lp.saturated());
         // Without feed-forward, the PI alone.

@@ -623,19 +623,23 @@ impl<const N: usize> Device<N> {
             },
         };
 
+        // The two ramps end on the tick after their setpoint reached zero:
+        // the current loop brings the coil to a setpoint a tick after it is
+        // asked for (`current`), so the tick that asked for zero is driven
+        // and the drivers go off only once the coil has been brought there.
+        // The mode is looked at first: on most ticks it is no ramp, and the
+        // setpoint need not be compared.
+        let ramp_done = matches!(self.mode, Mode::RampingDown | Mode::LinkLossRamp { .. })
+            && self.limiter.is_zero();
         let setpoint = if let Mode::Faulted { .. } = self.mode {
             self.limiter.zero();
             [0.0; 3]
         } else {
             self.limiter.step(target)
         };
-        // The two ramps end at zero. The mode is looked at first: on most
-        // ticks it is no ramp, and the setpoint need not be compared.
         match self.mode {
-            Mode::RampingDown if self.limiter.is_zero() => self.mode = Mode::Idle,
-            Mode::LinkLossRamp { latched } if self.limiter.is_zero() => {
-                self.mode = Mode::Faulted { latched }
-            }
+            Mode::RampingDown if ramp_done => self.mode = Mode::Idle,
+            Mode::LinkLossRamp { latched } if ramp_done => self.mode = Mode::Faulted { latched },
             _ => {}
         }
 

@@ -308,8 +308,12 @@ fn a_robot_whose_disks_fit_its_mass_crawls_by_the_studys_gait_only_by_its_lag() 
         // rigs (1.6 to 2.0 mm); the lightest robot crawled 0.24 to 0.41 mm
         // by this gait when its closed tilt inertia left out the rows.
         assert!(forward.abs() < 0.3, "{what}: in phase {forward} mm/period");
+        // Mirrored within 10 %, or within what the scene's error-controlled
+        // steps (tol 1e-6) resolve: 0.02 to 0.05 mm of position over the
+        // run (docs/benchmarks/crawl.md), 0.01 mm a period over these three
+        // periods; the lag this robot is left with is a few hundredths.
         assert!(
-            (forward + back).abs() < 0.1 * forward.abs(),
+            (forward + back).abs() < (0.1 * forward.abs()).max(0.01),
             "{what}: antiphase {back} against in phase {forward}"
         );
         for (axis, alone) in [("By", by_alone), ("Bz", bz_alone)] {
