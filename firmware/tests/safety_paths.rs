@@ -412,6 +412,109 @@ fn over_temperature_latches_from_the_i2r_estimate() {
 }
 
 #[test]
+fn over_temperature_latches_on_the_reference_coil_just_above_its_limit() {
+    // The default rig's x coil (2 mT/A, 2.4 ohm, 0.25 K/W, 600 s, 60 K) at
+    // 21.6 mT: 10.8 A, a steady rise of 69.98 K. The first-order model
+    // passes 60 K after -600 s ln(1 - 60/69.98) = 1168.6 s of full current
+    // (the 43 ms slew up heats a third as much: 29 ms lost). The estimate
+    // once stalled 11 K short of such a rise and never tripped.
+    let mut rig = Rig::new(Config::default());
+    rig.ask(&H::SetWaveforms {
+        axes: [Waveform::constant(21.6), Waveform::ZERO, Waveform::ZERO],
+    });
+    let mut fault = None;
+    for _ in 0..13_000_000u64 {
+        if rig.now % 1_000 == 0 {
+            rig.send(&H::Heartbeat);
+        }
+        rig.tick();
+        if let Some(r) = rig.dev.fault() {
+            fault = Some(r);
+            break;
+        }
+    }
+    let r = fault.expect("no fault within 1300 s");
+    assert_eq!(r.fault, Fault::OverTemperature { axis: Axis::X });
+    let t_s = r.tick as f64 * 1e-4;
+    assert!((t_s - 1168.6).abs() < 1.0, "tripped at {t_s} s");
+}
+
+#[test]
+fn a_full_scale_square_keeps_the_coil_field_within_the_limit() {
+    // The coil as the device models it: the field the current makes stays
+    // within 30 mT at every plateau of a full-scale square, at the boards'
+    // 10 kHz and at 1 kHz (where one tick's slew step is 0.5 mT). It once
+    // went one step past it: 30.05 and 30.50 mT.
+    for tick_hz in [10_000u32, 1_000] {
+        let mut rig = Rig::new(Config {
+            tick_hz,
+            ..Config::default()
+        });
+        rig.ask(&H::SetWaveforms {
+            axes: [
+                Waveform::square(30.0, 0.5, 0.0),
+                Waveform::ZERO,
+                Waveform::ZERO,
+            ],
+        });
+        let mut peak = 0f32;
+        for _ in 0..4 * tick_hz {
+            if rig.now % u64::from(tick_hz / 10) == 0 {
+                rig.send(&H::Heartbeat);
+            }
+            rig.tick();
+            peak = peak.max(rig.measured[0].abs() * 2.0);
+        }
+        assert!(rig.dev.fault().is_none());
+        assert!(
+            peak > 29.99,
+            "{tick_hz} Hz: the square reached only {peak} mT"
+        );
+        assert!(peak <= 30.0 * (1.0 + 1e-4), "{tick_hz} Hz: {peak} mT");
+    }
+}
+
+#[test]
+fn the_drivers_go_off_once_the_coil_is_at_zero() {
+    // A stop from a full-scale hold, and a link loss from one: the current
+    // follows the setpoint a tick later, so the tick whose setpoint reaches
+    // zero is still driven, and the coil is at zero when the drivers go
+    // off. Going off on that tick would leave the coil to decay from the
+    // ramp's last step (up to 0.025 A here; 0.0044 A from 10.01 mT). The
+    // fields are chosen for last steps of different sizes.
+    for (stop, b) in [true, false]
+        .into_iter()
+        .flat_map(|s| [(s, 30.0), (s, 10.01), (s, 29.98)])
+    {
+        let mut rig = Rig::new(Config::default());
+        rig.ask(&H::SetWaveforms {
+            axes: [Waveform::constant(b), Waveform::ZERO, Waveform::ZERO],
+        });
+        rig.run(1_000);
+        if stop {
+            rig.ask(&H::Stop);
+        }
+        let settled = if stop { State::Idle } else { State::Faulted };
+        for ticks in 0.. {
+            assert!(ticks < 7_000, "stop {stop}: no end");
+            let out = rig.tick();
+            if rig.dev.state() == settled {
+                assert!(!out.drivers_enabled, "stop {stop}: {out:?}");
+                break;
+            }
+            assert!(out.drivers_enabled, "stop {stop}: the ramp is driven");
+        }
+        // What is left is the feed-forward's error on a step (it takes the
+        // coil's rise as straight over the tick), some 2 % of a step.
+        let i = rig.measured[0];
+        assert!(
+            i.abs() < 1e-3,
+            "stop {stop}, {b} mT: {i} A left in the coil"
+        );
+    }
+}
+
+#[test]
 fn preview_matches_the_device_tick_for_tick() {
     let cfg = Config::default();
     let p = program();
@@ -452,7 +555,15 @@ fn preview_matches_the_device(cfg: Config, p: &[Segment]) {
         assert_eq!(out.current_ref_a, s.current_ref_a, "tick {}", s.tick);
     }
     assert_eq!(preview.last().unwrap().setpoint_mt, [0.0; 3]);
+    // The preview ends on the tick whose setpoint is zero; the device drives
+    // the coil to it on that tick and is idle on the next.
+    assert_eq!(rig.dev.status().state, State::RampingDown);
+    let out = rig.tick();
     assert_eq!(rig.dev.status().state, State::Idle);
+    assert!(
+        !out.drivers_enabled && out.setpoint_mt == [0.0; 3],
+        "{out:?}"
+    );
 }
 
 #[test]
