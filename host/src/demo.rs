@@ -39,7 +39,7 @@ pub const DEMOS: [Demo; 8] = [
     },
     Demo {
         name: "rotate",
-        title: "rigid rotation in State [1] through 720 deg",
+        title: "rigid rotation in State [1] through one full turn",
         script: include_str!("../../examples/rotate.toml"),
     },
     Demo {
