@@ -351,11 +351,13 @@ fn plays_exactly(bench: &mut Bench, id: u32, segments: &[Segment]) -> Result<(),
         return Err(format!("Run answered {reply:?}"));
     }
     let mut current = [0f32; 3];
+    let mut next = t + 1;
     for (k, s) in Preview::new(config(), segments)
         .map_err(|e| format!("{e:?}"))?
         .enumerate()
     {
-        let out = bench.device.tick(t + 1 + k as u64, current);
+        let out = bench.device.tick(next, current);
+        next += 1;
         current = out.current_ref_a;
         if out.setpoint_mt != s.setpoint_mt {
             return Err(format!(
@@ -364,6 +366,9 @@ fn plays_exactly(bench: &mut Bench, id: u32, segments: &[Segment]) -> Result<(),
             ));
         }
     }
+    // The preview ends on the tick whose setpoint is zero; the device is
+    // idle after one more, which drives the coils to it.
+    bench.device.tick(next, current);
     Ok(())
 }
 

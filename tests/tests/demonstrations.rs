@@ -57,6 +57,11 @@ fn crawl_through_the_rig_by_its_quarter_period_gait() {
             "documented miss: {what} moved {d} mm/period (crawl {forward})"
         );
     }
+    assert!(
+        in_phase < 0.0 && antiphase > 0.0,
+        "documented miss: the in-phase gait goes the wrong way (-Y), the antiphase one +Y: \
+         {in_phase} and {antiphase} mm/period"
+    );
     // Crawling along body Y does not turn it.
     assert!(r.delta("m0_psi_deg", 0.0, 20.0).abs() < 1.0);
     eprintln!(
@@ -238,6 +243,7 @@ fn the_stent_crawls_into_the_channel_deploys_and_crawls_out() {
         inside > 5.0 + 12.5,
         "crawls well into the channel (+y): at {inside} mm"
     );
+    assert_eq!(r.value("m0_state", 4.2), 0.0, "crawls in in State [0]");
     assert_eq!(r.value("m0_state", 5.7), 1.0, "+By 24 mT deploys it");
     let widest = r
         .trajectory
@@ -260,8 +266,12 @@ fn the_stent_crawls_into_the_channel_deploys_and_crawls_out() {
     for t in [7.2, 8.7, 13.0] {
         let held = r.value("wall_mm", t);
         assert!(
-            (held - 37.0).abs() < 1.0 && held <= widest,
+            (held - 37.0).abs() < 1.0,
             "the wall stays at 37 +- 1 mm: {held} mm at {t} s"
+        );
+        assert!(
+            (held - widest).abs() < 0.2,
+            "the wall keeps the width the snap pressed it to, {widest} mm: {held} mm at {t} s"
         );
     }
     let held = r.value("wall_mm", 7.2);

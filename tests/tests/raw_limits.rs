@@ -44,21 +44,22 @@ fn segment(axes: [Waveform; 3]) -> Segment {
 }
 
 /// Whether `got` is the refusal `want` (limit values compared loosely: the
-/// device reports the peak it computed).
+/// device reports the peak it computed, which must pass the limit it
+/// reports, and may have a limit tighter than the protocol's).
 fn same_refusal(got: &NackReason, want: &NackReason) -> bool {
     match (got, want) {
         (
             NackReason::LimitExceeded {
                 axis: a,
                 limit_mt: l,
-                ..
+                requested_mt: r,
             },
             NackReason::LimitExceeded {
                 axis: b,
                 limit_mt: m,
                 ..
             },
-        ) => a == b && l <= m,
+        ) => a == b && l <= m && r > l,
         (NackReason::ProgramTooLarge { .. }, NackReason::ProgramTooLarge { .. }) => true,
         _ => got == want,
     }
