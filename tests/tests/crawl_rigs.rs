@@ -191,6 +191,26 @@ fn the_crawl_holds_on_other_coils_and_slew_limits() {
             (f + b).abs() < 0.1 * f,
             "{what}: toward -Y {b} mm/period against {f} toward +Y"
         );
+        // Against the default rig: within the target's 25 % where the unit
+        // opens as fast, and the documented misses where it opens slower
+        // (docs/robot-model.md §8: the anchored row holds longer), each at
+        // the figure the docs give.
+        let ratio = f / forward;
+        let documented = match what {
+            "coils at twice the inductance, slew 70 %" => Some(1.34),
+            "y slewing 20 % slower than z" => Some(1.25),
+            _ => None,
+        };
+        match documented {
+            Some(r) => assert!(
+                (ratio - r).abs() < 0.03,
+                "{what}: {ratio:.3} of the default rig's advance, documented {r}"
+            ),
+            None => assert!(
+                (ratio - 1.0).abs() < 0.25,
+                "{what}: {ratio:.3} of the default rig's advance"
+            ),
+        }
     }
 }
 

@@ -75,6 +75,14 @@ fn check(o: &Outcome, path: &str) {
             s.b_axis_mt
         );
         assert_eq!(s.b_axis_mt.signum(), peak.signum(), "{path}: {s:?}");
+        // The reported switching field, at the figures docs/robot-model.md
+        // gives (+16.5 mT forward, -23.9 mT back, on either unit).
+        let documented = if peak > 0.0 { 16.53 } else { -23.87 };
+        assert!(
+            (s.b_axis_mt - documented).abs() < 0.3,
+            "{path}: {s:?}: switched at {} mT, documented {documented} mT",
+            s.b_axis_mt
+        );
         eprintln!(
             "{path}: module {} [{}] -> [{}] at {:.3} s under {:+.2} mT along {} (slow-ramp threshold {:+.2} mT)",
             s.module, s.from, s.to, s.t, s.b_axis_mt, s.axis, threshold

@@ -40,6 +40,10 @@ fn crawl_through_the_rig_by_its_quarter_period_gait() {
         (forward + back).abs() < 0.1 * forward,
         "Bz late crawls as far toward -Y: {forward} and {back} mm/period"
     );
+    assert!(
+        (forward - 3.36).abs() < 0.1,
+        "the documented 3.36 mm/period: {forward}"
+    );
     for (what, d) in [("By alone", y_alone), ("Bz alone", z_alone)] {
         assert!(
             d.abs() < 0.05 * forward,
@@ -116,6 +120,17 @@ fn l_path_goes_down_turns_clockwise_and_goes_left() {
     // The snaps at the corner move the centre by much less than a leg: the
     // body keeps its momentum while the rows fly apart (docs/robot-model.md
     // §6, the body's inertia).
+    // The figures docs/robot-model.md §8 gives for this script.
+    for (what, leg) in [("down", down), ("left", left)] {
+        assert!(
+            (leg + 16.5).abs() < 0.5,
+            "the {what} leg is the documented 16.5 mm: {leg} mm"
+        );
+    }
+    assert!(
+        (turn + 87.0).abs() < 0.5,
+        "the turn is the documented -87.0 deg: {turn}"
+    );
     let corner = (corner_out.0 - corner_in.0).hypot(corner_out.1 - corner_in.1);
     assert!(
         corner < 0.1 * left.abs().min(down.abs()),
@@ -183,7 +198,15 @@ fn swimming_starts_with_a_crawl_into_the_water() {
             speed > measured / 3.0 && speed < measured / 1.5,
             "documented miss: swims at {speed} mm/s under way (study {measured} mm/s)"
         );
+        assert!(
+            (speed - 90.5).abs() < 3.0,
+            "the documented 90 and 91 mm/s under way: {speed} mm/s"
+        );
     }
+    assert!(
+        (toward - 39.9).abs() < 1.0,
+        "the documented 39.9 mm crawl into the water: {toward} mm"
+    );
     // The robot, coasting after the last stroke, stays in the workspace.
     let (x, y) = (r.trajectory.f64s("m0_x_mm"), r.trajectory.f64s("m0_y_mm"));
     for (xi, yi) in x.iter().zip(&y) {
@@ -223,6 +246,16 @@ fn the_snap_pushes_the_cylinder() {
     }
     let recoil = r.delta("m0_y_mm", 0.0, end);
     assert!(recoil < 0.0, "the robot recoils: {recoil} mm");
+    // The figures docs/robot-model.md §8 gives: the fitted 18.1 mm and the
+    // predicted 14.2 mm recoil.
+    assert!(
+        (pushed - 18.12).abs() < 0.3,
+        "the documented 18.1 mm: {pushed} mm"
+    );
+    assert!(
+        (recoil + 14.16).abs() < 0.5,
+        "the documented 14.2 mm recoil: {recoil} mm"
+    );
     eprintln!("push: cylinder moved {pushed:.2} mm (study: 18 mm), robot {recoil:.2} mm");
 }
 
