@@ -104,23 +104,29 @@ impl CurrentLoop {
         self.r_ohm * i_ref + self.l_per_dt * (i_ref - self.prev_ref)
     }
 
+    /// The current (A) the coil is due at on the tick whose setpoint is
+    /// `i_ref`: with feed-forward the last setpoint, which the feed-forward
+    /// of its tick brings the coil to by this one; for the PI alone, `i_ref`
+    /// itself.
+    #[inline]
+    pub fn due(&self, i_ref: f32) -> f32 {
+        if self.feed_forward {
+            self.prev_ref
+        } else {
+            i_ref
+        }
+    }
+
     /// One tick: the voltage to apply for current setpoint `i_ref` A given
     /// the measured current `measured` A, clipped to `±v_max`.
     #[inline]
     pub fn step(&mut self, i_ref: f32, measured: f32) -> f32 {
-        // The feed-forward of a tick brings the coil to that tick's setpoint
-        // by the next one: the current now is due at the last setpoint, and
-        // the error is taken against it. Against `i_ref`, the error of a
-        // ramp would be one tick's step, which the integrator would build
-        // into a lead that carries the current a step past the setpoint
-        // where the ramp stops (past the field limit at a full-scale
-        // plateau). The PI alone aims at `i_ref` itself.
-        let due = if self.feed_forward {
-            self.prev_ref
-        } else {
-            i_ref
-        };
-        let error = due - measured;
+        // The error is taken against the current due now ([`Self::due`]).
+        // Against `i_ref`, the error of a ramp would be one tick's step,
+        // which the integrator would build into a lead that carries the
+        // current a step past the setpoint where the ramp stops (past the
+        // field limit at a full-scale plateau).
+        let error = self.due(i_ref) - measured;
         let ff = self.feed_forward(i_ref);
         self.prev_ref = i_ref;
         let unclipped = ff + self.gains.kp * error + self.integral;

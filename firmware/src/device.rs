@@ -656,6 +656,15 @@ impl<const N: usize> Device<N> {
             self.mode,
             Mode::Holding { .. } | Mode::Program | Mode::RampingDown | Mode::LinkLossRamp { .. }
         );
+        // The tracking check compares each coil with what it is due at now:
+        // the current follows its setpoint a tick later (`current`), a lag
+        // of one slew step that must not count against it.
+        let [x, y, z] = &self.loops;
+        let due_a = [
+            x.due(current_ref_a[0]),
+            y.due(current_ref_a[1]),
+            z.due(current_ref_a[2]),
+        ];
         let voltage_v = self.drive(driving, sense, current_ref_a, measured_a);
         self.current_a = current;
 
@@ -665,10 +674,7 @@ impl<const N: usize> Device<N> {
             voltage_v,
             drivers_enabled: driving,
         };
-        if let Some(f) = self
-            .supervisor
-            .check(current, current_ref_a, driving && sense)
-        {
+        if let Some(f) = self.supervisor.check(current, due_a, driving && sense) {
             self.raise(f, now);
             out = Output::default();
         }

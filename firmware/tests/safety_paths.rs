@@ -475,6 +475,36 @@ fn a_full_scale_square_keeps_the_coil_field_within_the_limit() {
 }
 
 #[test]
+fn the_currents_lag_of_a_tick_is_not_counted_off_track() {
+    // Full-scale squares on every axis at slower ticks, where one tick's
+    // slew step is large: 1.25 A on x at 200 Hz, above the 1 A tracking
+    // threshold. The current follows its setpoint a tick later; compared
+    // with the setpoint of its own tick, every edge's ramp (12 ticks, past
+    // the 50 ms persistence) latched `TrackingError` at 200 Hz.
+    for tick_hz in [200u32, 1_000, 10_000] {
+        let mut rig = Rig::new(Config {
+            tick_hz,
+            ..Config::default()
+        });
+        rig.ask(&H::SetWaveforms {
+            axes: [
+                Waveform::square(30.0, 0.5, 0.0),
+                Waveform::square(25.0, 0.5, 0.0),
+                Waveform::square(15.0, 0.5, 0.0),
+            ],
+        });
+        for _ in 0..4 * tick_hz {
+            if rig.now % u64::from(tick_hz / 10) == 0 {
+                rig.send(&H::Heartbeat);
+            }
+            rig.tick();
+        }
+        assert_eq!(rig.dev.fault(), None, "{tick_hz} Hz");
+        assert_eq!(rig.dev.state(), State::Holding, "{tick_hz} Hz");
+    }
+}
+
+#[test]
 fn the_drivers_go_off_once_the_coil_is_at_zero() {
     // A stop from a full-scale hold, and a link loss from one: the current
     // follows the setpoint a tick later, so the tick whose setpoint reaches
