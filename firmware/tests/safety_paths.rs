@@ -9,8 +9,8 @@ use helmsman_firmware::preview::Preview;
 use helmsman_firmware::{CoilParams, Config};
 use helmsman_protocol::segment::program_checksum;
 use helmsman_protocol::{
-    Axis, DeviceMessage as D, Fault, HostMessage as H, NackReason, Segment, Start, State, Waveform,
-    PROTOCOL_VERSION,
+    Axis, DeviceMessage as D, Fault, FaultRecord, HostMessage as H, NackReason, Segment, Start,
+    State, Waveform, PROTOCOL_VERSION,
 };
 
 fn program() -> Vec<Segment> {
@@ -386,21 +386,7 @@ fn over_temperature_latches_from_the_i2r_estimate() {
     let mut cfg = Config::default();
     cfg.coils[0] = hot;
     let mut rig = Rig::new(cfg);
-    rig.ask(&H::SetWaveforms {
-        axes: [Waveform::constant(30.0), Waveform::ZERO, Waveform::ZERO],
-    });
-    let mut fault = None;
-    for _ in 0..20_000 {
-        if rig.now % 1_000 == 0 {
-            rig.send(&H::Heartbeat);
-        }
-        rig.tick();
-        if let Some(r) = rig.dev.fault() {
-            fault = Some(r);
-            break;
-        }
-    }
-    let r = fault.expect("no fault");
+    let r = hold_x_until_a_fault(&mut rig, 30.0, 20_000).expect("no fault");
     assert_eq!(r.fault, Fault::OverTemperature { axis: Axis::X });
     // 15 A in 2.4 ohm at 0.25 K/W settles at 135 K; 20 K is reached after
     // -2 s ln(1 - 20/135) = 0.3207 s at full current. The 60 ms ramp up
@@ -419,24 +405,28 @@ fn over_temperature_latches_on_the_reference_coil_just_above_its_limit() {
     // (the 43 ms slew up heats a third as much: 29 ms lost). The estimate
     // once stalled 11 K short of such a rise and never tripped.
     let mut rig = Rig::new(Config::default());
+    let r = hold_x_until_a_fault(&mut rig, 21.6, 13_000_000).expect("no fault within 1300 s");
+    assert_eq!(r.fault, Fault::OverTemperature { axis: Axis::X });
+    let t_s = r.tick as f64 * 1e-4;
+    assert!((t_s - 1168.6).abs() < 1.0, "tripped at {t_s} s");
+}
+
+/// Holds `mt` on x with heartbeats every 1000 ticks for at most `ticks`
+/// ticks, and returns the fault that ended it, if one did.
+fn hold_x_until_a_fault(rig: &mut Rig, mt: f32, ticks: u64) -> Option<FaultRecord> {
     rig.ask(&H::SetWaveforms {
-        axes: [Waveform::constant(21.6), Waveform::ZERO, Waveform::ZERO],
+        axes: [Waveform::constant(mt), Waveform::ZERO, Waveform::ZERO],
     });
-    let mut fault = None;
-    for _ in 0..13_000_000u64 {
+    for _ in 0..ticks {
         if rig.now % 1_000 == 0 {
             rig.send(&H::Heartbeat);
         }
         rig.tick();
         if let Some(r) = rig.dev.fault() {
-            fault = Some(r);
-            break;
+            return Some(r);
         }
     }
-    let r = fault.expect("no fault within 1300 s");
-    assert_eq!(r.fault, Fault::OverTemperature { axis: Axis::X });
-    let t_s = r.tick as f64 * 1e-4;
-    assert!((t_s - 1168.6).abs() < 1.0, "tripped at {t_s} s");
+    None
 }
 
 #[test]
@@ -446,25 +436,8 @@ fn a_full_scale_square_keeps_the_coil_field_within_the_limit() {
     // 10 kHz and at 1 kHz (where one tick's slew step is 0.5 mT). It once
     // went one step past it: 30.05 and 30.50 mT.
     for tick_hz in [10_000u32, 1_000] {
-        let mut rig = Rig::new(Config {
-            tick_hz,
-            ..Config::default()
-        });
-        rig.ask(&H::SetWaveforms {
-            axes: [
-                Waveform::square(30.0, 0.5, 0.0),
-                Waveform::ZERO,
-                Waveform::ZERO,
-            ],
-        });
-        let mut peak = 0f32;
-        for _ in 0..4 * tick_hz {
-            if rig.now % u64::from(tick_hz / 10) == 0 {
-                rig.send(&H::Heartbeat);
-            }
-            rig.tick();
-            peak = peak.max(rig.measured[0].abs() * 2.0);
-        }
+        let square = Waveform::square(30.0, 0.5, 0.0);
+        let (rig, peak) = hold_for_4_s(tick_hz, [square, Waveform::ZERO, Waveform::ZERO]);
         assert!(rig.dev.fault().is_none());
         assert!(
             peak > 29.99,
@@ -482,26 +455,31 @@ fn the_currents_lag_of_a_tick_is_not_counted_off_track() {
     // with the setpoint of its own tick, every edge's ramp (12 ticks, past
     // the 50 ms persistence) latched `TrackingError` at 200 Hz.
     for tick_hz in [200u32, 1_000, 10_000] {
-        let mut rig = Rig::new(Config {
-            tick_hz,
-            ..Config::default()
-        });
-        rig.ask(&H::SetWaveforms {
-            axes: [
-                Waveform::square(30.0, 0.5, 0.0),
-                Waveform::square(25.0, 0.5, 0.0),
-                Waveform::square(15.0, 0.5, 0.0),
-            ],
-        });
-        for _ in 0..4 * tick_hz {
-            if rig.now % u64::from(tick_hz / 10) == 0 {
-                rig.send(&H::Heartbeat);
-            }
-            rig.tick();
-        }
+        let axes = [30.0, 25.0, 15.0].map(|mt| Waveform::square(mt, 0.5, 0.0));
+        let (rig, _) = hold_for_4_s(tick_hz, axes);
         assert_eq!(rig.dev.fault(), None, "{tick_hz} Hz");
         assert_eq!(rig.dev.state(), State::Holding, "{tick_hz} Hz");
     }
+}
+
+/// Holds `axes` for 4 s at `tick_hz` with heartbeats every 100 ms, on the
+/// coils as the device models them; returns the rig and the largest field
+/// (mT) the x coil's current made.
+fn hold_for_4_s(tick_hz: u32, axes: [Waveform; 3]) -> (Rig, f32) {
+    let mut rig = Rig::new(Config {
+        tick_hz,
+        ..Config::default()
+    });
+    rig.ask(&H::SetWaveforms { axes });
+    let mut peak = 0f32;
+    for _ in 0..4 * tick_hz {
+        if rig.now % u64::from(tick_hz / 10) == 0 {
+            rig.send(&H::Heartbeat);
+        }
+        rig.tick();
+        peak = peak.max(rig.measured[0].abs() * 2.0);
+    }
+    (rig, peak)
 }
 
 #[test]
