@@ -132,10 +132,7 @@ fn the_current_follows_the_field_through_the_loop() {
     });
     let mut worst = 0f32;
     for _ in 0..20_000 {
-        if rig.now % 1_000 == 0 {
-            rig.send(&H::Heartbeat);
-        }
-        let out = rig.tick();
+        let out = rig.fed_tick(1_000);
         for i in 0..3 {
             worst = worst.max((rig.measured[i] - out.current_ref_a[i]).abs());
             assert!(out.voltage_v[i].abs() <= 48.0);
@@ -277,10 +274,7 @@ fn heartbeats_keep_the_watchdog_fed_and_idle_needs_no_feeding() {
         axes: [Waveform::constant(2.0), Waveform::ZERO, Waveform::ZERO],
     });
     for _ in 0..20_000 {
-        if rig.now % 4_000 == 0 {
-            rig.send(&H::Heartbeat);
-        }
-        rig.tick();
+        rig.fed_tick(4_000);
     }
     assert_eq!(rig.dev.fault(), None);
     assert_eq!(rig.dev.status().state, State::Holding);
@@ -418,10 +412,7 @@ fn hold_x_until_a_fault(rig: &mut Rig, mt: f32, ticks: u64) -> Option<FaultRecor
         axes: [Waveform::constant(mt), Waveform::ZERO, Waveform::ZERO],
     });
     for _ in 0..ticks {
-        if rig.now % 1_000 == 0 {
-            rig.send(&H::Heartbeat);
-        }
-        rig.tick();
+        rig.fed_tick(1_000);
         if let Some(r) = rig.dev.fault() {
             return Some(r);
         }
@@ -473,10 +464,7 @@ fn hold_for_4_s(tick_hz: u32, axes: [Waveform; 3]) -> (Rig, f32) {
     rig.ask(&H::SetWaveforms { axes });
     let mut peak = 0f32;
     for _ in 0..4 * tick_hz {
-        if rig.now % u64::from(tick_hz / 10) == 0 {
-            rig.send(&H::Heartbeat);
-        }
-        rig.tick();
+        rig.fed_tick(u64::from(tick_hz / 10));
         peak = peak.max(rig.measured[0].abs() * 2.0);
     }
     (rig, peak)
@@ -555,10 +543,7 @@ fn preview_matches_the_device(cfg: Config, p: &[Segment]) {
     let mut rig = Rig::new(cfg);
     start(&mut rig, p);
     for s in &preview {
-        if rig.now % 1_000 == 0 {
-            rig.send(&H::Heartbeat);
-        }
-        let out = rig.tick();
+        let out = rig.fed_tick(1_000);
         assert_eq!(out.setpoint_mt, s.setpoint_mt, "tick {}", s.tick);
         assert_eq!(out.current_ref_a, s.current_ref_a, "tick {}", s.tick);
     }

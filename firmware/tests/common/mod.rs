@@ -130,6 +130,15 @@ impl Rig {
         out
     }
 
+    /// One tick, a host `Heartbeat` sent first on every tick that is a
+    /// multiple of `every` (the watchdog fed as a host that holds a field).
+    pub fn fed_tick(&mut self, every: u64) -> Output {
+        if self.now % every == 0 {
+            self.send(&HostMessage::Heartbeat);
+        }
+        self.tick()
+    }
+
     /// Runs `ticks` ticks.
     pub fn run(&mut self, ticks: u64) {
         for _ in 0..ticks {
