@@ -95,13 +95,9 @@ impl Pose {
         [self.x + g[0], self.y + g[1], 0.0]
     }
 
-    /// Moves the centre by a body-frame displacement `[dX, dY]` (m).
-    pub fn translate_body(&mut self, d: [f64; 2]) {
-        self.translate_body_by(Rotation::of(self.psi), d);
-    }
-
-    /// [`Pose::translate_body`] with the rotation at the pose's heading,
-    /// `rotation`, already taken.
+    /// Moves the centre by a body-frame displacement `[dX, dY]` (m), with
+    /// `rotation` the pose's own ([`Rotation::of`] its heading, or kept by
+    /// a [`HeadingCache`]).
     pub fn translate_body_by(&mut self, rotation: Rotation, d: [f64; 2]) {
         let g = rotation.to_global([d[0], d[1], 0.0]);
         self.x += g[0];
@@ -140,7 +136,7 @@ mod tests {
         // A global +x field is then a body +Y field.
         assert!(close(p.to_body([0.01, 0.0, 0.0]), [0.0, 0.01, 0.0]));
         let mut q = p;
-        q.translate_body([0.0, -0.005]);
+        q.translate_body_by(Rotation::of(q.psi), [0.0, -0.005]);
         assert!((q.x + 0.005).abs() < 1e-15 && q.y.abs() < 1e-15);
     }
 
